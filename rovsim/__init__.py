@@ -1,0 +1,17 @@
+"""rovsim: design cost-effective teams of planetary rovers and check them by simulation.
+
+Unit convention: everything inside rovsim is SI (m, kg, N, s, rad, W, Pa).
+Imperial values of the thesis are converted once, in :mod:`rovsim.units` and
+the mission/design loaders.
+
+Main entry points: :func:`rovsim.load_mission`, :func:`rovsim.evaluate`,
+:class:`rovsim.RobotDesign`, :func:`rovsim.named_design`.
+"""
+
+__version__ = "0.1.0"
+
+from .evaluation import Evaluation, evaluate, evaluate_batch  # noqa: E402
+from .mission import Mission, MissionError, load_mission  # noqa: E402
+from .robot import RobotDesign, named_design  # noqa: E402
+
+__all__ = ["Evaluation", "evaluate", "evaluate_batch", "Mission", "MissionError", "load_mission", "RobotDesign", "named_design", "__version__"]
