@@ -146,15 +146,16 @@ def obstacle_classes(
         "dsc": zero,  # Eq. (3.6)
         "dsm": delay_avoid_slope(patch, v) + zero,
         "bc": _safe(delay_traversable_obstacle(tr.mean_encountered_size(0.0, h, width, bump_s), h, t_star_bump), N["bc"]),
-        "bm": delay_avoid_obstacle(tr.mean_encountered_size(h, np.inf, width, bump_s), v),
+        "bm": _safe(delay_avoid_obstacle(tr.mean_encountered_size(h, np.inf, width, bump_s), v), N["bm"]),
         "dc": _safe(delay_traversable_obstacle(tr.mean_encountered_size(0.0, L, width, ditch_s), L, t_star_ditch), N["dc"]),
-        "dm": delay_avoid_obstacle(tr.mean_encountered_size(L, np.inf, width, ditch_s), v),
+        "dm": _safe(delay_avoid_obstacle(tr.mean_encountered_size(L, np.inf, width, ditch_s), v), N["dm"]),
     }
     return ObstacleClasses(N, T)
 
 
 def _safe(delay, count):
-    # A class that is never met (y* = 0, or L = 0) contributes nothing, not NaN.
+    # A class that is never met (y* = 0, L = 0, or y* so large that e^{-s y*}
+    # underflows and the mean size is 0/0) contributes nothing, not NaN.
     return np.where(count > 0, np.nan_to_num(delay, nan=0.0), 0.0)
 
 
@@ -208,5 +209,6 @@ def ceslv(eslv_value, team_size):
 
 def expected_time(distance, v, K_c, K_m):
     """Mean time to cover a straight-line distance, Eq. (D.12): (D/v)(1+K_c)/(1-K_m) [s]; inf if K_m >= 1."""
+    K_m = np.asanyarray(K_m, dtype=float)  # a float K_m = 1 must not raise ZeroDivisionError
     with np.errstate(divide="ignore"):
-        return np.where(np.asanyarray(K_m) < 1.0, distance / v * (1.0 + K_c) / (1.0 - K_m), np.inf)  # Eq. (D.12)
+        return np.where(K_m < 1.0, distance / v * (1.0 + K_c) / (1.0 - K_m), np.inf)  # Eq. (D.12)

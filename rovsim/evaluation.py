@@ -137,7 +137,7 @@ def _core(d: rb.RobotDesign, mission, max_iter: int = 100, rtol: float = 1e-12) 
         P_drive, P, m_motor, m_solar, m_batt, m_mgmt = subsystem(m)
         m_new = m_struct + m_motor + m_solar + m_batt + m_mgmt  # Eq. (2.13)
         with np.errstate(invalid="ignore"):
-            converged = np.abs(m_new - m) <= rtol * np.abs(m_new)
+            converged = np.isfinite(m_new) & (np.abs(m_new - m) <= rtol * np.abs(m_new))  # inf - inf is not convergence
         m = m_new
         if np.all(converged | ~np.isfinite(m)):
             break
@@ -188,9 +188,9 @@ def _core(d: rb.RobotDesign, mission, max_iter: int = 100, rtol: float = 1e-12) 
     )
     res = es.eslv(v, cls)
     masses = {
-        "payload": k.payload_mass + 0 * m,
-        "electronics": k.electronics_mass + 0 * m,
-        "thermal": k.thermal_mass + 0 * m,
+        "payload": k.payload_mass + np.zeros(np.shape(m)),  # not 0 * m: that is NaN for an infinite mass
+        "electronics": k.electronics_mass + np.zeros(np.shape(m)),
+        "thermal": k.thermal_mass + np.zeros(np.shape(m)),
         "chassis": m_chassis,
         "wheels": m_wheels,
         "motors": m_motor,

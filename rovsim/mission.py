@@ -272,6 +272,7 @@ class Mission:
     tasks: Tasks
     path: str = ""  #: file it was read from
     overrides: tuple = ()  #: the --set overrides applied, as (key, value) pairs
+    plans: tuple = ()  #: explicit team plans from ``[[plans]]`` (:class:`ExplicitPlan`; docs/planning.md)
 
     def replace(self, **changes) -> "Mission":
         """Return a copy with top-level fields, or ``"section.field"`` values, replaced.
@@ -542,8 +543,8 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=()) -> Mis
     if not isinstance(raw, dict):
         raise MissionError(source, [("<file>", "top level must be a table")])
     for key in raw:
-        if key not in _SPECS and key not in _TOP_KEYS:
-            problems.append((key, f"unknown key or section {key!r} (allowed: {', '.join([*_TOP_KEYS, *_SPECS])})"))
+        if key not in _SPECS and key not in _TOP_KEYS and key not in _EXTRA_KEYS:
+            problems.append((key, f"unknown key or section {key!r} (allowed: {', '.join([*_TOP_KEYS, *_SPECS, *_EXTRA_KEYS])})"))
     tops = {}
     for key in _TOP_KEYS:
         val = raw.get(key, "")
@@ -558,6 +559,7 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=()) -> Mis
     c = sections.get("constants")
     if c and c["max_sinkage_ratio"] >= 1:
         problems.append(("constants.max_sinkage_ratio", "must be < 1"))
+    plans = _read_plans(raw.get("plans"), sections.get("tasks"), problems)
     if problems:
         raise MissionError(source, problems)
     built = {sec: _SPECS[sec][0](**vals) for sec, vals in sections.items()}
@@ -566,6 +568,7 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=()) -> Mis
         source=tops["source"],
         path=source,
         overrides=tuple(overrides),
+        plans=plans,
         **built,
     )
 
@@ -639,3 +642,90 @@ def load_mission(path: str | Path, overrides=()) -> Mission:
     ovr = [parse_override(o) if isinstance(o, str) else tuple(o) for o in overrides]
     raw = _apply_overrides(raw, ovr, source)
     return mission_from_dict(raw, source=source, overrides=ovr)
+
+
+# ----------------------------------------------------------------------------
+# Explicit team plans ([[plans]], optional).  Semantics: rovsim.plan, docs/planning.md.
+# ----------------------------------------------------------------------------
+#: Optional top-level keys besides the sections and the strings in _TOP_KEYS.
+_EXTRA_KEYS = ("plans",)
+
+
+@dataclass(frozen=True)
+class ExplicitPlan:
+    """A team plan written in the mission file (``[[plans]]``), 0-based indices.
+
+    ``robots[i]`` is robot i's ordered stops as ``(path, site, samples)``
+    tuples.  The file writes a stop as ``"path:site[:samples]"`` or a run of
+    sites as ``"path:first-last[:samples]"`` (descending runs go inward);
+    samples default to every sample the site requires.
+    """
+
+    team: int  #: team size r the plan is for
+    robots: tuple  #: per robot, a tuple of (path, site, samples)
+    name: str = ""
+
+
+def _read_plans(raw, tasks: dict | None, problems: list) -> tuple:
+    """Validate ``[[plans]]`` against the (already read) tasks; every sample exactly once."""
+    import re
+
+    if raw is None:
+        return ()
+    if not isinstance(raw, list) or not all(isinstance(p, dict) for p in raw):
+        problems.append(("plans", "must be an array of tables, written [[plans]] with team = R and robots = [[...], ...]"))
+        return ()
+    stop_re = re.compile(r"^\s*(\d+)\s*:\s*(\d+)(?:\s*-\s*(\d+))?(?:\s*:\s*(\d+))?\s*$")
+    out, seen = [], {}
+    for k, plan in enumerate(raw):
+        where = f"plans[{k}]"
+        bad = len(problems)
+        for key in plan:
+            if key not in ("team", "name", "robots"):
+                problems.append((f"{where}.{key}", f"unknown key {key!r} (allowed: team, name, robots)"))
+        team, name, robots = plan.get("team"), plan.get("name", ""), plan.get("robots")
+        if isinstance(team, bool) or not isinstance(team, int) or team < 1:
+            problems.append((f"{where}.team", f"{team!r}: must be an integer >= 1"))
+        elif team in seen:
+            problems.append((f"{where}.team", f"{team} already has a plan (plans[{seen[team]}])"))
+        else:
+            seen[team] = k
+        if not isinstance(name, str):
+            problems.append((f"{where}.name", f"{name!r} must be a string"))
+        if not isinstance(robots, list) or not all(isinstance(r, list) for r in robots):
+            problems.append((f"{where}.robots", 'must be a list with one list of stops per robot, e.g. [["0:0-29"], ["1:0-29"]]'))
+            continue
+        if isinstance(team, int) and len(robots) != team:
+            problems.append((f"{where}.robots", f"has {len(robots)} robot(s) but team = {team!r}"))
+        if tasks is None:
+            continue  # the [tasks] section is itself invalid (reported)
+        n_p, n_s, n_q = tasks["n_paths"], tasks["sites_per_path"], tasks["samples_per_site"]
+        taken: dict[tuple[int, int], int] = {}
+        parsed = []
+        for i, stops in enumerate(robots):
+            mine = []
+            for j, text in enumerate(stops):
+                fld = f"{where}.robots[{i}][{j}]"
+                m = stop_re.match(text) if isinstance(text, str) else None
+                if not m:
+                    problems.append((fld, f"{text!r}: expected \"path:site[:samples]\" or \"path:first-last[:samples]\" (0-based integers)"))
+                    continue
+                path, a = int(m[1]), int(m[2])
+                b = int(m[3]) if m[3] is not None else a
+                q = int(m[4]) if m[4] is not None else n_q
+                if not (path < n_p and a < n_s and b < n_s and 1 <= q <= n_q):
+                    problems.append((fld, f"{text!r}: path must be 0..{n_p - 1}, site 0..{n_s - 1}, samples 1..{n_q}"))
+                    continue
+                for site in range(a, b + 1) if b >= a else range(a, b - 1, -1):
+                    mine.append((path, site, q))
+                    taken[(path, site)] = taken.get((path, site), 0) + q
+            parsed.append(tuple(mine))
+        if len(problems) > bad:
+            continue
+        wrong = [(p, s, taken.get((p, s), 0)) for p in range(n_p) for s in range(n_s) if taken.get((p, s), 0) != n_q]
+        if wrong:
+            listed = ", ".join(f"{p}:{s} has {t}" for p, s, t in wrong[:6]) + (" ..." if len(wrong) > 6 else "")
+            problems.append((f"{where}.robots", f"every site needs exactly {n_q} sample(s) in total; {len(wrong)} site(s) do not: {listed}"))
+            continue
+        out.append(ExplicitPlan(team=team, robots=tuple(parsed), name=name))
+    return tuple(out)
