@@ -1,0 +1,733 @@
+/* rovsim tradespace explorer: vanilla JavaScript + inline SVG, no libraries, no network.
+ *
+ * The data block (id "rovsim-explorer-data") holds {schema, title, meta, runs}; runs[i].data is a
+ * results file (tradespace.json or run.json) verbatim, all SI.  Everything below only reads it and
+ * converts units for display.  Machine-readable values are kept on elements as data-si (the SI
+ * number exactly as in the file), so a test can check the page against the results.
+ */
+(function () {
+  "use strict";
+
+  var DATA = JSON.parse(document.getElementById("rovsim-explorer-data").textContent);
+  var META = DATA.meta || {};
+  var RUNS = DATA.runs || [];
+  var CONV = META.conversions || { inch_m: 0.0254, deg_rad: Math.PI / 180, lbm_kg: 0.45359237 };
+  var PALETTE = ["#0072b2", "#d55e00", "#009e73", "#cc79a7", "#e69f00", "#56b4e9", "#7f7f7f", "#8c564b", "#000000", "#b8860b"];
+  var MARKERS = ["circle", "square", "triangle", "diamond"];
+  var SVGNS = "http://www.w3.org/2000/svg";
+
+  var state = { sel: null, visible: RUNS.map(function () { return true; }), cmp: [null, null] };
+
+  // ------------------------------------------------------------------ helpers
+  function el(tag, attrs, children) {
+    var e = document.createElement(tag);
+    setAttrs(e, attrs);
+    append(e, children);
+    return e;
+  }
+  function sv(tag, attrs, children) {
+    var e = document.createElementNS(SVGNS, tag);
+    setAttrs(e, attrs);
+    append(e, children);
+    return e;
+  }
+  function setAttrs(e, attrs) {
+    if (!attrs) return;
+    Object.keys(attrs).forEach(function (k) {
+      var v = attrs[k];
+      if (v === undefined || v === null || v === false) return;
+      if (k === "text") e.textContent = String(v);
+      else if (k === "onclick") e.addEventListener("click", v);
+      else if (k === "onchange") e.addEventListener("change", v);
+      else e.setAttribute(k, v === true ? "" : String(v));
+    });
+  }
+  function append(e, children) {
+    if (children === undefined || children === null) return;
+    if (!Array.isArray(children)) children = [children];
+    children.forEach(function (c) {
+      if (c === null || c === undefined || c === false) return;
+      e.appendChild(typeof c === "string" || typeof c === "number" ? document.createTextNode(String(c)) : c);
+    });
+  }
+  function clear(e) { while (e.firstChild) e.removeChild(e.firstChild); return e; }
+  function byId(id) { return document.getElementById(id); }
+  function isNum(x) { return typeof x === "number" && isFinite(x); }
+  function siAttr(x) { return isNum(x) ? String(x) : ""; }
+  function get(obj, path) {
+    var cur = obj;
+    for (var i = 0; i < path.length; i++) {
+      if (cur === null || cur === undefined || typeof cur !== "object") return undefined;
+      cur = cur[path[i]];
+    }
+    return cur;
+  }
+
+  /** A number with n significant digits, no exponent for ordinary magnitudes. */
+  function sig(x, n) {
+    if (!isNum(x)) return "—";
+    n = n || 4;
+    if (x === 0) return "0";
+    var a = Math.abs(x);
+    if (a >= 1e6 || a < 1e-4) return x.toExponential(n - 1).replace("e+", "e");
+    var digits = Math.max(0, n - 1 - Math.floor(Math.log10(a)));
+    return x.toFixed(Math.min(digits, 12));
+  }
+  function signed(x, n) { return isNum(x) && x > 0 ? "+" + sig(x, n) : sig(x, n); }
+
+  var fmt = {
+    length: function (m) { return isNum(m) ? sig(m * 100, 4) + " cm" : "—"; },
+    lengthIn: function (m) { return isNum(m) ? sig(m / CONV.inch_m, 4) + " in" : "—"; },
+    angle: function (r) { return isNum(r) ? sig(r / CONV.deg_rad, 4) + "°" : "—"; },
+    mass: function (kg) { return isNum(kg) ? sig(kg, 4) + " kg" : "—"; },
+    massLb: function (kg) { return isNum(kg) ? sig(kg / CONV.lbm_kg, 4) + " lb" : "—"; }
+  };
+  /** Display a Table 3.2 margin of the given SI unit. */
+  function fmtMargin(x, unit) {
+    if (!isNum(x)) return "—";
+    switch (unit) {
+      case "rad": return signed(x / CONV.deg_rad, 4) + "°";
+      case "Pa": return signed(x / 1e6, 4) + " MPa";
+      case "m": return signed(x * 1000, 4) + " mm";
+      case "N": return signed(x, 4) + " N";
+      case "kg": return signed(x, 4) + " kg";
+      default: return signed(x, 4);
+    }
+  }
+
+  function runColor(i) { return PALETTE[i % PALETTE.length]; }
+  function teamsOf(run) {
+    var teams = get(run, ["data", "teams"]) || [];
+    return teams.filter(function (t) { return t && typeof t.team === "number"; })
+      .slice().sort(function (a, b) { return a.team - b.team; });
+  }
+  function isFeasible(t) { return !!t && t.feasible !== false && !!t.design && isNum(t.ceslv_m_s); }
+  function findTeam(i, r) {
+    var run = RUNS[i];
+    if (!run) return null;
+    var ts = teamsOf(run);
+    for (var k = 0; k < ts.length; k++) if (ts[k].team === r) return ts[k];
+    return null;
+  }
+  function bestTeam(run) {
+    var b = get(run, ["data", "best_team"]);
+    if (typeof b === "number") return b;
+    var best = null;
+    teamsOf(run).forEach(function (t) { if (isFeasible(t) && (!best || t.ceslv_m_s > best.ceslv_m_s)) best = t; });
+    return best ? best.team : null;
+  }
+  function missionOf(run) {
+    var m = get(run, ["data", "mission"]);
+    if (m && typeof m === "object") return m;
+    var ts = teamsOf(run);
+    for (var k = 0; k < ts.length; k++) if (ts[k].params && typeof ts[k].params === "object") return ts[k].params;
+    return null;
+  }
+  function runName(i) { return RUNS[i] ? RUNS[i].label : "run " + i; }
+  function designLabel(i, r) { return runName(i) + " · r = " + r; }
+
+  // ------------------------------------------------------------------ SVG chart
+  function niceTicks(lo, hi, count) {
+    if (!(hi > lo)) { hi = lo + 1; lo = lo - 1; }
+    var span = hi - lo, step = Math.pow(10, Math.floor(Math.log10(span / count)));
+    var err = span / count / step;
+    if (err >= 7.5) step *= 10; else if (err >= 3.5) step *= 5; else if (err >= 1.5) step *= 2;
+    var t0 = Math.floor(lo / step) * step, t1 = Math.ceil(hi / step) * step, ticks = [];
+    for (var t = t0; t <= t1 + step * 1e-9; t += step) ticks.push(Math.abs(t) < step * 1e-9 ? 0 : t);
+    return { ticks: ticks, lo: t0, hi: t1, step: step };
+  }
+  function tickText(t, step) {
+    var d = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
+    return t.toFixed(Math.min(d, 10));
+  }
+  function marker(shape, x, y, size, color, attrs) {
+    var s = size, node;
+    if (shape === "square") node = sv("rect", { x: x - s, y: y - s, width: 2 * s, height: 2 * s });
+    else if (shape === "triangle") node = sv("path", { d: "M" + x + "," + (y - 1.2 * s) + "L" + (x + 1.1 * s) + "," + (y + 0.9 * s) + "L" + (x - 1.1 * s) + "," + (y + 0.9 * s) + "Z" });
+    else if (shape === "diamond") node = sv("path", { d: "M" + x + "," + (y - 1.3 * s) + "L" + (x + 1.3 * s) + "," + y + "L" + x + "," + (y + 1.3 * s) + "L" + (x - 1.3 * s) + "," + y + "Z" });
+    else if (shape === "cross") node = sv("path", { d: "M" + (x - s) + "," + (y - s) + "L" + (x + s) + "," + (y + s) + "M" + (x - s) + "," + (y + s) + "L" + (x + s) + "," + (y - s), "stroke-width": 2.2, fill: "none" });
+    else node = sv("circle", { cx: x, cy: y, r: s });
+    if (shape === "cross") node.setAttribute("stroke", color);
+    else { node.setAttribute("fill", color); node.setAttribute("stroke", "#fff"); node.setAttribute("stroke-width", 1); }
+    setAttrs(node, attrs);
+    return node;
+  }
+
+  /**
+   * Line chart.  spec = {id, title, xLabel, yLabel, xInteger, yZero, series: [{name, color, dash,
+   * marker, cls, attrs, points: [{x, y, run, team, tip, infeasible, best}], band: [{x, lo, hi}],
+   * noLine, noLegend}]}.  Points with run/team are clickable and select that design.
+   */
+  function lineChart(spec) {
+    var W = 800, H = 400, ml = 70, mr = 250, mt = 34, mb = 50;
+    var pw = W - ml - mr, ph = H - mt - mb;
+    var xs = [], ys = [];
+    spec.series.forEach(function (s) {
+      (s.points || []).forEach(function (p) { xs.push(p.x); if (!p.infeasible && isNum(p.y)) ys.push(p.y); });
+      (s.band || []).forEach(function (b) { if (isNum(b.lo)) ys.push(b.lo); if (isNum(b.hi)) ys.push(b.hi); });
+    });
+    var svg = sv("svg", { viewBox: "0 0 " + W + " " + H, role: "img", "aria-label": spec.title, "data-chart": spec.id });
+    svg.appendChild(sv("text", { x: ml + pw / 2, y: 20, "text-anchor": "middle", "class": "title", text: spec.title }));
+    if (!xs.length) {
+      svg.appendChild(sv("text", { x: ml + pw / 2, y: mt + ph / 2, "text-anchor": "middle", "class": "label", text: "no data in the loaded runs" }));
+      return svg;
+    }
+    var xlo = Math.min.apply(null, xs), xhi = Math.max.apply(null, xs);
+    if (spec.xInteger) { xlo -= 0.5; xhi += 0.5; }
+    var ylo = ys.length ? Math.min.apply(null, ys) : 0, yhi = ys.length ? Math.max.apply(null, ys) : 1;
+    if (spec.yZero) ylo = Math.min(0, ylo);
+    if (yhi === ylo) { yhi += Math.abs(yhi) * 0.1 || 1; ylo -= spec.yZero ? 0 : Math.abs(ylo) * 0.1 || 1; }
+    var yt = niceTicks(ylo, yhi + (yhi - ylo) * 0.04, 6);
+    var xt = spec.xInteger ? null : niceTicks(xlo, xhi, 8);
+    if (xt) { xlo = xt.lo; xhi = xt.hi; }
+    function X(x) { return ml + (x - xlo) / (xhi - xlo) * pw; }
+    function Y(y) { return mt + ph - (y - yt.lo) / (yt.hi - yt.lo) * ph; }
+
+    var grid = sv("g", { "class": "grid" }), axes = sv("g", { "class": "axis" });
+    yt.ticks.forEach(function (t) {
+      grid.appendChild(sv("line", { x1: ml, x2: ml + pw, y1: Y(t), y2: Y(t) }));
+      axes.appendChild(sv("text", { x: ml - 6, y: Y(t) + 4, "text-anchor": "end", "class": "tick", text: tickText(t, yt.step) }));
+    });
+    var xticks = [];
+    if (spec.xInteger) {
+      var stepx = Math.max(1, Math.ceil((xhi - xlo) / 20));
+      for (var xi = Math.ceil(xlo); xi <= xhi; xi += stepx) xticks.push(xi);
+    } else xticks = xt.ticks;
+    xticks.forEach(function (t) {
+      axes.appendChild(sv("line", { x1: X(t), x2: X(t), y1: mt + ph, y2: mt + ph + 4 }));
+      axes.appendChild(sv("text", { x: X(t), y: mt + ph + 17, "text-anchor": "middle", "class": "tick", text: spec.xInteger ? String(t) : tickText(t, xt.step) }));
+    });
+    axes.appendChild(sv("path", { d: "M" + ml + "," + mt + "V" + (mt + ph) + "H" + (ml + pw), fill: "none" }));
+    axes.appendChild(sv("text", { x: ml + pw / 2, y: H - 10, "text-anchor": "middle", "class": "label", text: spec.xLabel }));
+    axes.appendChild(sv("text", { x: 16, y: mt + ph / 2, "text-anchor": "middle", "class": "label", transform: "rotate(-90 16 " + (mt + ph / 2) + ")", text: spec.yLabel }));
+    svg.appendChild(grid);
+    svg.appendChild(axes);
+
+    var legend = sv("g", { "class": "legend" }), ly = mt + 4;
+    spec.series.forEach(function (s, sIdx) {
+      var g = sv("g", Object.assign({ "class": s.cls || "trace" }, s.attrs || {}));
+      if (s.band && s.band.length) {
+        var b = s.band.filter(function (q) { return isNum(q.lo) && isNum(q.hi); }).sort(function (p, q) { return p.x - q.x; });
+        if (b.length) {
+          var d = "M" + b.map(function (q) { return X(q.x) + "," + Y(q.hi); }).join("L") + "L" +
+            b.slice().reverse().map(function (q) { return X(q.x) + "," + Y(q.lo); }).join("L") + "Z";
+          g.appendChild(sv("path", { d: d, fill: s.color, "class": "band" }));
+        }
+      }
+      var pts = (s.points || []).filter(function (p) { return !p.infeasible && isNum(p.y); }).sort(function (p, q) { return p.x - q.x; });
+      if (!s.noLine && pts.length > 1) {
+        g.appendChild(sv("path", { d: "M" + pts.map(function (p) { return X(p.x) + "," + Y(p.y); }).join("L"), fill: "none", stroke: s.color, "stroke-width": 2, "stroke-dasharray": s.dash || null, "class": "line" }));
+      }
+      (s.points || []).forEach(function (p) {
+        // Infeasible teams sit on the axis, one row per series so that runs do not hide each other.
+        var y = p.infeasible || !isNum(p.y) ? mt + ph - 7 - 11 * sIdx : Y(p.y);
+        var attrs = { "class": "point" + (p.infeasible ? " infeasible" : ""), "data-x": siAttr(p.x), "data-y": siAttr(p.y) };
+        if (p.run !== undefined) { attrs["data-run"] = p.run; attrs["data-team"] = p.team; }
+        var m = marker(p.infeasible ? "cross" : (s.marker || "circle"), X(p.x), y, p.infeasible ? 4.5 : 4.2, s.color, attrs);
+        m.appendChild(sv("title", { text: p.tip || (s.name + ": " + p.x + ", " + sig(p.y, 4)) }));
+        if (p.run !== undefined && !s.noClick) m.addEventListener("click", function () { select(p.run, p.team); });
+        g.appendChild(m);
+        if (p.best && !p.infeasible) g.appendChild(sv("circle", { cx: X(p.x), cy: y, r: 8, "class": "best-ring" }));
+      });
+      svg.appendChild(g);
+      if (s.noLegend) return;
+      var lx = ml + pw + 14;
+      var entry = sv("g", { "class": "legend-entry" });
+      if (s.band && s.band.length) entry.appendChild(sv("rect", { x: lx, y: ly - 6, width: 26, height: 12, fill: s.color, "class": "band" }));
+      if (!s.noLine) entry.appendChild(sv("line", { x1: lx, x2: lx + 26, y1: ly, y2: ly, stroke: s.color, "stroke-width": 2, "stroke-dasharray": s.dash || null }));
+      if (s.points && s.points.length) entry.appendChild(marker(s.marker || "circle", lx + 13, ly, 3.6, s.color));
+      var shown = s.name.length > 34 ? s.name.slice(0, 33) + "…" : s.name;
+      entry.appendChild(sv("text", { x: lx + 32, y: ly + 4, text: shown }, shown !== s.name ? sv("title", { text: s.name }) : null));
+      legend.appendChild(entry);
+      ly += 18;
+    });
+    if (spec.legendNote) {
+      spec.legendNote.forEach(function (t) { legend.appendChild(sv("text", { x: ml + pw + 14, y: ly + 4, "class": "tick", text: t })); ly += 16; });
+    }
+    svg.appendChild(legend);
+    if (ly + 10 > H) svg.setAttribute("viewBox", "0 0 " + W + " " + (ly + 10));  // long legends extend the figure
+    return svg;
+  }
+
+  /** Horizontal bar chart. bars = [{key, label, value, color, tip, stack: [{key,label,value,color}]}]. */
+  function barChart(spec) {
+    var W = spec.width || 560, rowH = 24, ml = spec.labelWidth || 150, mr = 110, mt = spec.legend ? 54 : 34, mb = 44;
+    var H = mt + mb + rowH * spec.bars.length, pw = W - ml - mr;
+    var vals = spec.bars.map(function (b) { return isNum(b.value) ? b.value : 0; });
+    var lo = Math.min(0, Math.min.apply(null, vals)), hi = Math.max(0, Math.max.apply(null, vals));
+    var t = niceTicks(lo, hi === lo ? lo + 1 : hi, 5);
+    function X(x) { return ml + (x - t.lo) / (t.hi - t.lo) * pw; }
+    var svg = sv("svg", { viewBox: "0 0 " + W + " " + H, role: "img", "aria-label": spec.title, "data-chart": spec.id });
+    svg.appendChild(sv("text", { x: W / 2, y: 20, "text-anchor": "middle", "class": "title", text: spec.title }));
+    var axes = sv("g", { "class": "axis" }), grid = sv("g", { "class": "grid" });
+    svg.appendChild(grid);
+    t.ticks.forEach(function (v) {
+      grid.appendChild(sv("line", { x1: X(v), x2: X(v), y1: mt - 4, y2: H - mb }));
+      axes.appendChild(sv("text", { x: X(v), y: H - mb + 15, "text-anchor": "middle", "class": "tick", text: tickText(v, t.step) }));
+    });
+    axes.appendChild(sv("text", { x: ml + pw / 2, y: H - 8, "text-anchor": "middle", "class": "label", text: spec.xLabel }));
+    svg.appendChild(axes);
+    spec.bars.forEach(function (b, k) {
+      var y = mt + k * rowH;
+      var g = sv("g", { "class": "bar", "data-key": b.key, "data-si": siAttr(b.value) });
+      g.appendChild(sv("text", { x: ml - 6, y: y + rowH / 2 + 4, "text-anchor": "end", "class": "bar-label", text: b.label }));
+      var parts = b.stack && b.stack.length ? b.stack : [{ key: b.key, value: b.value, color: b.color, label: b.label }];
+      var x0 = 0;
+      parts.forEach(function (p) {
+        if (!isNum(p.value)) return;
+        var a = X(Math.min(x0, x0 + p.value)), w = Math.abs(X(x0 + p.value) - X(x0));
+        var r = sv("rect", { x: a, y: y + 4, width: Math.max(w, 0.5), height: rowH - 8, fill: p.color || b.color, "data-part": p.key });
+        r.appendChild(sv("title", { text: (p.tip || (p.label + ": " + sig(p.value, 4))) }));
+        g.appendChild(r);
+        x0 += p.value;
+      });
+      g.appendChild(sv("text", { x: X(Math.max(0, isNum(b.value) ? b.value : 0)) + 5, y: y + rowH / 2 + 4, "class": "bar-label", text: b.valueText || sig(b.value, 4) }));
+      svg.appendChild(g);
+    });
+    if (spec.legend) {
+      var lg = sv("g", { "class": "legend" }), lx = ml;
+      spec.legend.forEach(function (e) {
+        lg.appendChild(sv("rect", { x: lx, y: 30, width: 10, height: 10, fill: e.color }));
+        lg.appendChild(sv("text", { x: lx + 14, y: 39, text: e.label }));
+        lx += 24 + 6.5 * e.label.length;
+      });
+      svg.appendChild(lg);
+    }
+    return svg;
+  }
+
+  // ------------------------------------------------------------------ runs table
+  function renderRuns() {
+    var box = clear(byId("runs-table"));
+    if (!RUNS.length) { box.appendChild(el("p", { "class": "warn", text: "No runs in this page." })); return; }
+    var thead = el("thead", null, el("tr", null, ["show", "run", "kind", "mission", "overrides", "teams (feasible / total)", "best team", "best CESLV", "rovsim", "file"].map(function (h) { return el("th", { text: h }); })));
+    var tbody = el("tbody");
+    RUNS.forEach(function (run, i) {
+      var ts = teamsOf(run), feas = ts.filter(isFeasible).length, b = bestTeam(run), bt = b !== null ? findTeam(i, b) : null;
+      var m = missionOf(run) || {};
+      var ov = (m.overrides || []).map(function (p) { return Array.isArray(p) ? p[0] + " = " + JSON.stringify(p[1]) : String(p); }).join("; ");
+      var cb = el("input", { type: "checkbox", "data-run": i, checked: state.visible[i], onchange: function (ev) { state.visible[i] = ev.target.checked; renderCharts(); } });
+      tbody.appendChild(el("tr", { "data-run": i }, [
+        el("td", null, cb),
+        el("td", null, [el("span", { "class": "swatch", style: "background:" + runColor(i) }), run.label]),
+        el("td", { text: run.kind || "" }),
+        el("td", { text: m.name || "—" }),
+        el("td", { text: ov || "—" }),
+        el("td", { "class": "num", text: feas + " / " + ts.length }),
+        el("td", { "class": "num", text: b !== null ? String(b) : "—" }),
+        el("td", { "class": "num", "data-si": siAttr(bt && bt.ceslv_m_s), text: bt && isNum(bt.ceslv_m_s) ? sig(bt.ceslv_m_s, 4) + " m/s" : "—" }),
+        el("td", { text: get(run, ["data", "rovsim_version"]) || "—" }),
+        el("td", { text: run.path || "" })
+      ]));
+    });
+    box.appendChild(el("table", null, [thead, tbody]));
+  }
+
+  // ------------------------------------------------------------------ history
+  function teamTip(i, t) {
+    if (!isFeasible(t)) {
+      var bl = Array.isArray(t.blocking) && t.blocking.length ? t.blocking.join(", ") : "not given";
+      return runName(i) + ", r = " + t.team + ": no feasible design (blocking: " + bl + ")";
+    }
+    return runName(i) + ", r = " + t.team + ": CESLV " + sig(t.ceslv_m_s, 4) + " m/s, ESLV " + sig(t.eslv_m_s, 4) + " m/s";
+  }
+  function visibleRuns() { return RUNS.map(function (r, i) { return i; }).filter(function (i) { return state.visible[i]; }); }
+
+  function renderHistory() {
+    var series = visibleRuns().map(function (i) {
+      var b = bestTeam(RUNS[i]);
+      return {
+        name: runName(i), color: runColor(i), cls: "trace", attrs: { "data-run": i, "data-series": "ceslv" },
+        points: teamsOf(RUNS[i]).map(function (t) {
+          return { x: t.team, y: isFeasible(t) ? t.ceslv_m_s : null, infeasible: !isFeasible(t), run: i, team: t.team, best: t.team === b, tip: teamTip(i, t) };
+        })
+      };
+    });
+    var box = clear(byId("chart-history-ceslv"));
+    box.appendChild(lineChart({ id: "history-ceslv", title: "CESLV against team size, every loaded run", xLabel: "team size r [robots]", yLabel: "CESLV [m/s]", xInteger: true, yZero: true, series: series, legendNote: ["○ ring: best team of a run", "× no feasible design"] }));
+
+    // Simulated completion times, where a run has them.
+    var tseries = [];
+    visibleRuns().forEach(function (i) {
+      var pts = [], band = [], pc = [], pp = [];
+      teamsOf(RUNS[i]).forEach(function (t) {
+        var sim = t.simulation, ct = sim && sim.completion_time_s;
+        if (!ct || typeof ct !== "object") return;
+        if (isNum(ct.mean)) pts.push({ x: t.team, y: ct.mean / 3600, run: i, team: t.team,
+          tip: runName(i) + ", r = " + t.team + ": simulated mean " + sig(ct.mean / 3600, 4) + " h" +
+            (isNum(ct.ci95_low) && isNum(ct.ci95_high) ? ", 95% CI " + sig(ct.ci95_low / 3600, 4) + "–" + sig(ct.ci95_high / 3600, 4) + " h" : "") +
+            (isNum(sim.replicates) ? ", " + sim.replicates + " replicates" : "") + (sim.mode ? ", mode " + sim.mode : "") });
+        if (isNum(ct.ci95_low) && isNum(ct.ci95_high)) band.push({ x: t.team, lo: ct.ci95_low / 3600, hi: ct.ci95_high / 3600 });
+        if (isNum(sim.prediction_ceslv_s)) pc.push({ x: t.team, y: sim.prediction_ceslv_s / 3600, run: i, team: t.team, tip: runName(i) + ", r = " + t.team + ": CESLV prediction " + sig(sim.prediction_ceslv_s / 3600, 4) + " h" });
+        if (isNum(sim.prediction_plan_s)) pp.push({ x: t.team, y: sim.prediction_plan_s / 3600, run: i, team: t.team, tip: runName(i) + ", r = " + t.team + ": plan prediction " + sig(sim.prediction_plan_s / 3600, 4) + " h" });
+      });
+      if (!pts.length && !band.length) return;
+      tseries.push({ name: runName(i) + ": simulated mean, 95% CI", color: runColor(i), cls: "trace", attrs: { "data-run": i, "data-series": "completion" }, points: pts, band: band });
+      if (pc.length) tseries.push({ name: runName(i) + ": CESLV prediction", color: runColor(i), dash: "6 4", marker: "square", cls: "prediction", attrs: { "data-run": i, "data-series": "prediction_ceslv" }, points: pc });
+      if (pp.length) tseries.push({ name: runName(i) + ": plan prediction", color: runColor(i), dash: "2 3", marker: "triangle", cls: "prediction", attrs: { "data-run": i, "data-series": "prediction_plan" }, points: pp });
+    });
+    var tbox = clear(byId("chart-history-time"));
+    if (tseries.length) {
+      tbox.appendChild(lineChart({ id: "history-time", title: "Simulated mission completion time against team size", xLabel: "team size r [robots]", yLabel: "completion time [h]", xInteger: true, series: tseries }));
+    } else {
+      tbox.appendChild(el("p", { "class": "hint", text: "No loaded run has simulated completion times (they come from `rovsim run`)." }));
+    }
+  }
+
+  // ------------------------------------------------------------------ trends (Figs. 4.5-4.6)
+  function trendSeries(i, key, name, valueFn, dash, mk) {
+    var pts = [];
+    teamsOf(RUNS[i]).forEach(function (t) {
+      if (!isFeasible(t)) return;
+      var y = valueFn(t.design, t);
+      if (isNum(y)) pts.push({ x: t.team, y: y, run: i, team: t.team, tip: runName(i) + ", r = " + t.team + ": " + name + " " + sig(y, 4) });
+    });
+    return { name: runName(i) + ": " + name, color: runColor(i), dash: dash, marker: mk, cls: "trace", attrs: { "data-run": i, "data-var": key }, points: pts };
+  }
+  function renderTrends() {
+    var vis = visibleRuns();
+    var wheel = vis.map(function (i) { return trendSeries(i, "d_w/B", "d_w/B", function (d) { return d.d_w / d.B; }); });
+    clear(byId("chart-trend-wheel")).appendChild(lineChart({ id: "trend-wheel", title: "Wheel size to robot size, d_w/B (cf. Fig. 4.5)", xLabel: "team size r [robots]", yLabel: "d_w / B [-]", xInteger: true, series: wheel }));
+
+    var slopes = [], obst = [], rel = [];
+    var vars = [["theta_up", "θ_up"], ["theta_dn", "θ_dn"], ["h", "h"], ["L", "L"]];
+    vis.forEach(function (i) {
+      slopes.push(trendSeries(i, "theta_up", "θ_up", function (d) { return d.theta_up / CONV.deg_rad; }, null, "circle"));
+      slopes.push(trendSeries(i, "theta_dn", "θ_dn", function (d) { return d.theta_dn / CONV.deg_rad; }, "6 4", "square"));
+      obst.push(trendSeries(i, "h", "bump h", function (d) { return d.h * 100; }, null, "triangle"));
+      obst.push(trendSeries(i, "L", "ditch L", function (d) { return d.L * 100; }, "6 4", "diamond"));
+      var feas = teamsOf(RUNS[i]).filter(isFeasible);
+      if (!feas.length) return;
+      var ref = feas[0];
+      vars.forEach(function (v, k) {
+        var r0 = ref.design[v[0]];
+        rel.push(trendSeries(i, v[0], v[1] + " / (r = " + ref.team + ")", function (d) { return isNum(r0) && r0 !== 0 ? d[v[0]] / r0 : NaN; }, ["", "6 4", "2 3", "8 3 2 3"][k] || null, MARKERS[k]));
+      });
+    });
+    clear(byId("chart-trend-slopes")).appendChild(lineChart({ id: "trend-slopes", title: "Largest traversable slopes (cf. Fig. 4.6)", xLabel: "team size r [robots]", yLabel: "allowable slope [deg]", xInteger: true, series: slopes }));
+    clear(byId("chart-trend-obstacles")).appendChild(lineChart({ id: "trend-obstacles", title: "Largest traversable bump and ditch (cf. Fig. 4.6)", xLabel: "team size r [robots]", yLabel: "allowable size [cm]", xInteger: true, yZero: true, series: obst }));
+    clear(byId("chart-trend-relative")).appendChild(lineChart({ id: "trend-relative", title: "Largest traversable obstacles relative to the smallest team", xLabel: "team size r [robots]", yLabel: "relative to smallest feasible team [-]", xInteger: true, series: rel }));
+  }
+
+  function renderCharts() {
+    renderHistory();
+    renderTrends();
+    markSelected();
+  }
+
+  // ------------------------------------------------------------------ detail
+  function card(key, label, value, text) {
+    return el("div", { "class": "card", "data-key": key, "data-si": siAttr(value) }, [el("div", { "class": "k", text: label }), el("div", { "class": "v", text: text })]);
+  }
+  function speed(x) { return isNum(x) ? sig(x, 4) + " m/s" : "—"; }
+
+  function designTable(t, id) {
+    var rows = (META.design_variables || []).map(function (v) {
+      var x = t.design ? t.design[v.key] : undefined;
+      var main = v.kind === "angle" ? fmt.angle(x) : fmt.length(x);
+      var alt = v.kind === "angle" ? (isNum(x) ? sig(x, 4) + " rad" : "—") : fmt.lengthIn(x);
+      return el("tr", { "data-key": v.key }, [el("th", { text: v.label }), el("td", { "class": "num val", "data-si": siAttr(x), text: main }), el("td", { "class": "num", text: alt })]);
+    });
+    var d = t.design || {};
+    if (isNum(d.d_w) && isNum(d.B)) rows.push(el("tr", { "data-key": "d_w/B" }, [el("th", { text: "Wheel size ratio d_w/B" }), el("td", { "class": "num val", "data-si": siAttr(d.d_w / d.B), text: sig(d.d_w / d.B, 4) }), el("td")]));
+    return el("table", { id: id || "detail-design" }, [el("thead", null, el("tr", null, [el("th", { text: "decision variable" }), el("th", { "class": "num", text: "value" }), el("th", { "class": "num", text: "thesis units" })])), el("tbody", null, rows)]);
+  }
+
+  function marginsTable(t) {
+    var margins = t.margins || {}, norm = t.normalized_margins || {};
+    var active = t.active_constraints || [], violated = t.violated_constraints || [];
+    var known = (META.constraints || []).map(function (c) { return c.key; });
+    var list = (META.constraints || []).slice();
+    Object.keys(margins).forEach(function (k) { if (known.indexOf(k) < 0) list.push({ key: k, label: k, unit: "", origin: "" }); });
+    var rows = list.filter(function (c) { return c.key in margins || c.key in norm; }).map(function (c) {
+      var cls = violated.indexOf(c.key) >= 0 ? "violated" : (active.indexOf(c.key) >= 0 ? "active" : null);
+      var status = cls === "violated" ? el("span", { "class": "badge no", text: "violated" }) : cls === "active" ? el("span", { "class": "badge act", text: "active" }) : "";
+      return el("tr", { "data-key": c.key, "class": cls }, [
+        el("th", { text: c.label }),
+        el("td", { "class": "num val", "data-si": siAttr(margins[c.key]), text: fmtMargin(margins[c.key], c.unit) }),
+        el("td", { "class": "num norm", "data-si": siAttr(norm[c.key]), text: sig(norm[c.key], 3) }),
+        el("td", null, status),
+        el("td", { "class": "hint", text: c.origin || "" })
+      ]);
+    });
+    if (!rows.length) return el("p", { "class": "hint", text: "No constraint margins in the results file." });
+    return el("table", { id: "detail-margins" }, [el("thead", null, el("tr", null, ["constraint (≤ 0 satisfied)", "margin", "normalised", "", "origin"].map(function (h, k) { return el("th", { "class": k === 1 || k === 2 ? "num" : null, text: h }); }))), el("tbody", null, rows)]);
+  }
+
+  function massChart(t) {
+    var m = t.masses_kg;
+    if (!m || typeof m !== "object") return el("p", { "class": "hint", text: "No subsystem masses in the results file." });
+    var parts = META.power_parts || [];
+    var partColors = ["#f59f00", "#74b816", "#7048e8"];
+    var bars = (META.masses || []).filter(function (s) { return s.key in m; }).map(function (s) {
+      var b = { key: s.key, label: s.label, value: m[s.key], color: "#4c6ef5", valueText: sig(m[s.key], 3) + " kg (" + sig(m[s.key] / CONV.lbm_kg, 3) + " lb)" };
+      if (s.key === "power" && parts.every(function (p) { return isNum(m[p.key]); })) {
+        b.stack = parts.map(function (p, k) { return { key: p.key, label: p.label, value: m[p.key], color: partColors[k % partColors.length], tip: p.label + ": " + sig(m[p.key], 4) + " kg" }; });
+      }
+      return b;
+    });
+    var legend = [{ label: "subsystem", color: "#4c6ef5" }].concat(parts.map(function (p, k) { return { label: p.label, color: partColors[k % partColors.length] }; }));
+    var chart = barChart({ id: "detail-masses", title: "Subsystem masses of one robot" + (isNum(m.robot) ? " (total " + sig(m.robot, 4) + " kg)" : ""), xLabel: "mass [kg]", bars: bars, legend: legend });
+    return el("div", { id: "detail-masses", "class": "chart", "data-robot-kg": siAttr(m.robot) }, chart);
+  }
+
+  function eslvBreakdown(t) {
+    var Kc = t.K_c || {}, Km = t.K_m || {}, N = t.N_per_m || {}, T = t.T_hat_s || {}, NT = t.NT_s_per_m || {};
+    var classes = META.classes || [];
+    if (!classes.some(function (c) { return c.key in Kc || c.key in Km || c.key in N; })) return el("p", { "class": "hint", text: "No ESLV breakdown in the results file." });
+    var rows = classes.map(function (c) {
+      var K = c.group === "K_c" ? Kc[c.key] : Km[c.key];
+      var nt = isNum(NT[c.key]) ? NT[c.key] : (isNum(N[c.key]) && isNum(T[c.key]) ? N[c.key] * T[c.key] : null);
+      return el("tr", { "data-key": c.key }, [
+        el("th", { text: c.key + " — " + c.label }),
+        el("td", { "class": "num n", "data-si": siAttr(N[c.key]), text: isNum(N[c.key]) ? sig(N[c.key] * 1000, 4) : "—" }),
+        el("td", { "class": "num t", "data-si": siAttr(T[c.key]), text: sig(T[c.key], 4) }),
+        el("td", { "class": "num nt", "data-si": siAttr(nt), text: isNum(nt) ? sig(nt * 1000, 4) : "—" }),
+        el("td", { "class": "num k", "data-si": siAttr(K), text: sig(K, 4) }),
+        el("td", { text: c.group })
+      ]);
+    });
+    var v = t.nominal_velocity_m_s, kc = Kc.total, km = Km.total;
+    rows.push(el("tr", { "data-key": "K_c" }, [el("th", { text: "K_c, total of crossed classes (Eq. 3.16)" }), el("td"), el("td"), el("td"), el("td", { "class": "num k", "data-si": siAttr(kc), text: sig(kc, 4) }), el("td")]));
+    rows.push(el("tr", { "data-key": "K_m" }, [el("th", { text: "K_m, total of avoided classes (Eq. 3.17)" }), el("td"), el("td"), el("td"), el("td", { "class": "num k", "data-si": siAttr(km), text: sig(km, 4) }), el("td")]));
+    var table = el("table", { id: "detail-eslv" }, [el("thead", null, el("tr", null, ["obstacle class", "N [1/km]", "T̂ [s]", "N·T̂ [s/km]", "share of K", "in"].map(function (h, k) { return el("th", { "class": k > 0 && k < 5 ? "num" : null, text: h }); }))), el("tbody", null, rows)]);
+    var eq = isNum(v) && isNum(kc) && isNum(km)
+      ? "ESLV = v (1 − K_m)/(1 + K_c) = " + sig(v, 4) + " × (1 − " + sig(km, 4) + ")/(1 + " + sig(kc, 4) + ") = " + sig(v * (1 - km) / (1 + kc), 4) + " m/s (Eq. 3.15)" + (km >= 1 ? "; K_m ≥ 1: the detour cascade diverges, no finite ESLV" : "")
+      : "";
+    var bars = classes.map(function (c) {
+      var K = c.group === "K_c" ? Kc[c.key] : Km[c.key];
+      return { key: c.key, label: c.key + ": " + c.label, value: isNum(K) ? K : 0, color: c.group === "K_c" ? "#1098ad" : "#e8590c" };
+    });
+    var chart = barChart({ id: "detail-eslv-chart", title: "Delay factor by obstacle class, N·T̂·v", xLabel: "contribution to K_c or K_m [-]", labelWidth: 200, width: 600, bars: bars, legend: [{ label: "crossed → K_c", color: "#1098ad" }, { label: "avoided → K_m", color: "#e8590c" }] });
+    return el("div", null, [el("p", { id: "detail-eslv-equation", text: eq }), el("div", { "class": "detail-grid" }, [table, el("div", { "class": "chart" }, chart)])]);
+  }
+
+  function optimizerLine(t) {
+    var parts = [];
+    if (typeof t.message === "string" && t.message) parts.push(t.message);
+    if (isNum(t.n_starts)) parts.push(t.n_starts + " starts" + (isNum(t.n_feasible_starts) ? " (" + t.n_feasible_starts + " feasible)" : ""));
+    if (t.best_start) parts.push("best from " + t.best_start);
+    if (isNum(t.n_evaluations)) parts.push(t.n_evaluations + " evaluations");
+    return parts.length ? "Optimizer: " + parts.join("; ") : "";
+  }
+
+  function renderDetail() {
+    var box = clear(byId("detail-body"));
+    if (!state.sel) { box.appendChild(el("p", { "class": "hint", text: "Click a point on any chart to see that design." })); return; }
+    var i = state.sel[0], r = state.sel[1], t = findTeam(i, r);
+    if (!t) { box.appendChild(el("p", { "class": "warn", text: "No team size " + r + " in run " + runName(i) + "." })); return; }
+    var feas = isFeasible(t);
+    var head = el("div", { id: "detail-header", "data-run": i, "data-team": r }, [
+      el("h3", null, [el("span", { "class": "swatch", style: "background:" + runColor(i) }), designLabel(i, r) + " ",
+        feas ? el("span", { "class": "badge ok", text: "feasible" }) : el("span", { "class": "badge no", text: "no feasible design" })]),
+      feas ? el("div", null, [
+        el("button", { id: "set-compare-a", onclick: function () { setCompare(0, i, r); }, text: "Compare as A" }),
+        el("button", { id: "set-compare-b", onclick: function () { setCompare(1, i, r); }, text: "Compare as B" })
+      ]) : null
+    ]);
+    box.appendChild(head);
+    var opt = optimizerLine(t);
+    if (opt) box.appendChild(el("p", { id: "detail-optimizer", "class": "hint", text: opt }));
+    if (!feas) {
+      var bl = Array.isArray(t.blocking) ? t.blocking : [];
+      box.appendChild(el("p", { id: "detail-blocking", text: "The optimizer found no feasible design for this team size. Blocking constraints: " + (bl.length ? bl.join(", ") : "not given") + "." +
+        (isNum(t.max_normalized_violation) ? " Largest normalised violation: " + sig(t.max_normalized_violation, 3) + "." : "") }));
+      if (!t.design) {
+        var lv = t.least_violating_design;
+        if (lv && typeof lv === "object") {
+          box.appendChild(el("h3", { text: "Least-violating design found (infeasible)" }));
+          box.appendChild(designTable({ design: lv }, "detail-least-violating"));
+        }
+        return;
+      }
+    }
+    var m = t.masses_kg || {};
+    box.appendChild(el("div", { "class": "cards", id: "detail-cards" }, [
+      card("ceslv_m_s", "CESLV (Eq. 3.18)", t.ceslv_m_s, speed(t.ceslv_m_s)),
+      card("eslv_m_s", "ESLV (Eq. 3.15)", t.eslv_m_s, speed(t.eslv_m_s)),
+      card("nominal_velocity_m_s", "nominal velocity v", t.nominal_velocity_m_s, speed(t.nominal_velocity_m_s)),
+      card("K_c", "K_c", get(t, ["K_c", "total"]), sig(get(t, ["K_c", "total"]), 4)),
+      card("K_m", "K_m", get(t, ["K_m", "total"]), sig(get(t, ["K_m", "total"]), 4)),
+      card("robot_mass_kg", "robot mass", m.robot, fmt.mass(m.robot)),
+      card("team_mass_kg", "team mass", t.team_mass_kg, fmt.mass(t.team_mass_kg)),
+      card("drive_power_W", "drive power", t.drive_power_W, isNum(t.drive_power_W) ? sig(t.drive_power_W, 4) + " W" : "—")
+    ]));
+    var left = el("div", null, [el("h3", { text: "Decision variables (Table 3.1)" }), designTable(t), el("h3", { text: "Subsystem masses" }), massChart(t)]);
+    var right = el("div", null, [el("h3", { text: "Constraint margins (Table 3.2); active highlighted" }), marginsTable(t)]);
+    box.appendChild(el("div", { "class": "detail-grid" }, [left, right]));
+    box.appendChild(el("h3", { text: "ESLV by obstacle class (Table 3.4)" }));
+    box.appendChild(eslvBreakdown(t));
+    var sim = t.simulation;
+    if (sim && typeof sim === "object") box.appendChild(simulationTable(sim));
+  }
+
+  function simulationTable(sim) {
+    var ct = sim.completion_time_s || {};
+    var rows = [["mode", sim.mode, null], ["replicates", sim.replicates, null]];
+    [["mean", "mean completion time"], ["ci95_low", "95% CI, low"], ["ci95_high", "95% CI, high"], ["p5", "5th percentile"], ["p95", "95th percentile"]].forEach(function (k) { rows.push([k[1], ct[k[0]], "completion_time_s." + k[0]]); });
+    rows.push(["CESLV prediction", sim.prediction_ceslv_s, "prediction_ceslv_s"]);
+    rows.push(["plan prediction", sim.prediction_plan_s, "prediction_plan_s"]);
+    return el("div", null, [el("h3", { text: "Simulated mission" }), el("table", { id: "detail-simulation" }, el("tbody", null, rows.filter(function (r) { return r[1] !== undefined && r[1] !== null; }).map(function (r) {
+      var isTime = r[2] !== null;
+      return el("tr", { "data-key": r[2] || r[0] }, [el("th", { text: r[0] }), el("td", { "class": "num val", "data-si": isTime ? siAttr(r[1]) : null, text: isTime ? sig(r[1] / 3600, 4) + " h" : String(r[1]) })]);
+    })))]);
+  }
+
+  // ------------------------------------------------------------------ selection
+  function markSelected() {
+    var pts = document.querySelectorAll("svg .point");
+    for (var k = 0; k < pts.length; k++) {
+      var p = pts[k], on = state.sel && p.getAttribute("data-run") === String(state.sel[0]) && p.getAttribute("data-team") === String(state.sel[1]);
+      if (on) p.classList.add("selected"); else p.classList.remove("selected");
+    }
+  }
+  function select(i, r) {
+    state.sel = [i, r];
+    renderDetail();
+    markSelected();
+    try { history.replaceState(null, "", "#sel=" + i + ":" + r); } catch (e) { /* file:// in some browsers */ }
+  }
+
+  // ------------------------------------------------------------------ comparison
+  function allDesigns() {
+    var out = [];
+    RUNS.forEach(function (run, i) { teamsOf(run).forEach(function (t) { if (isFeasible(t)) out.push([i, t.team]); }); });
+    return out;
+  }
+  function setCompare(slot, i, r) {
+    state.cmp[slot] = [i, r];
+    renderComparison();
+  }
+  function renderComparison() {
+    var ctl = clear(byId("comparison-controls")), body = clear(byId("comparison-body"));
+    var designs = allDesigns();
+    if (designs.length < 1) { body.appendChild(el("p", { "class": "hint", text: "No feasible designs to compare." })); return; }
+    ["A", "B"].forEach(function (name, slot) {
+      var s = el("select", { id: "compare-" + name.toLowerCase(), onchange: function (ev) { var v = ev.target.value.split(":"); setCompare(slot, +v[0], +v[1]); } });
+      designs.forEach(function (d) {
+        var cur = state.cmp[slot];
+        s.appendChild(el("option", { value: d[0] + ":" + d[1], selected: !!cur && cur[0] === d[0] && cur[1] === d[1], text: designLabel(d[0], d[1]) }));
+      });
+      ctl.appendChild(el("label", null, ["Design " + name + ": ", s]));
+    });
+    var A = state.cmp[0] && findTeam(state.cmp[0][0], state.cmp[0][1]), B = state.cmp[1] && findTeam(state.cmp[1][0], state.cmp[1][1]);
+    if (!A || !B) { body.appendChild(el("p", { "class": "hint", text: "Choose two designs." })); return; }
+    function row(key, label, a, b, show) {
+      var d = isNum(a) && isNum(b) ? b - a : null;
+      var rel = isNum(d) && a !== 0 ? d / Math.abs(a) : null;
+      var differs = isNum(d) && d !== 0 && (!isNum(rel) || Math.abs(rel) > 0.01);
+      var dtext = "—";
+      if (isNum(d)) {
+        dtext = d === 0 ? "0" : (d > 0 ? "+" : "") + show(d).replace(/^\+/, "");
+        if (isNum(rel) && d !== 0) dtext += " (" + (rel > 0 ? "+" : "") + sig(100 * rel, 3) + " %)";
+      }
+      return el("tr", { "data-key": key, "class": differs ? "differs" : null }, [
+        el("th", { text: label }),
+        el("td", { "class": "num a", "data-si": siAttr(a), text: show(a) }),
+        el("td", { "class": "num b", "data-si": siAttr(b), text: show(b) }),
+        el("td", { "class": "num d", "data-si": siAttr(d), text: dtext })
+      ]);
+    }
+    function group(title) { return el("tr", { "class": "group" }, el("th", { colspan: 4, text: title })); }
+    var rows = [group("Performance")];
+    rows.push(row("ceslv_m_s", "CESLV", A.ceslv_m_s, B.ceslv_m_s, speed));
+    rows.push(row("eslv_m_s", "ESLV", A.eslv_m_s, B.eslv_m_s, speed));
+    rows.push(row("nominal_velocity_m_s", "nominal velocity v", A.nominal_velocity_m_s, B.nominal_velocity_m_s, speed));
+    rows.push(row("K_c", "K_c", get(A, ["K_c", "total"]), get(B, ["K_c", "total"]), function (x) { return sig(x, 4); }));
+    rows.push(row("K_m", "K_m", get(A, ["K_m", "total"]), get(B, ["K_m", "total"]), function (x) { return sig(x, 4); }));
+    rows.push(row("team_mass_kg", "team mass", A.team_mass_kg, B.team_mass_kg, fmt.mass));
+    rows.push(row("drive_power_W", "drive power", A.drive_power_W, B.drive_power_W, function (x) { return isNum(x) ? sig(x, 4) + " W" : "—"; }));
+    rows.push(group("Decision variables"));
+    (META.design_variables || []).forEach(function (v) {
+      rows.push(row("design." + v.key, v.label, get(A, ["design", v.key]), get(B, ["design", v.key]), v.kind === "angle" ? fmt.angle : fmt.length));
+    });
+    rows.push(group("Subsystem masses"));
+    (META.masses || []).concat([{ key: "robot", label: "Robot" }]).forEach(function (s) {
+      rows.push(row("masses_kg." + s.key, s.label, get(A, ["masses_kg", s.key]), get(B, ["masses_kg", s.key]), fmt.mass));
+    });
+    rows.push(group("Constraint margins (≤ 0 satisfied; A/B active marked *)"));
+    (META.constraints || []).forEach(function (c) {
+      var aAct = (A.active_constraints || []).indexOf(c.key) >= 0, bAct = (B.active_constraints || []).indexOf(c.key) >= 0;
+      if (get(A, ["margins", c.key]) === undefined && get(B, ["margins", c.key]) === undefined) return;
+      rows.push(row("margins." + c.key, c.label + (aAct || bAct ? " *" + (aAct ? "A" : "") + (bAct ? "B" : "") : ""), get(A, ["margins", c.key]), get(B, ["margins", c.key]), function (x) { return fmtMargin(x, c.unit); }));
+    });
+    body.appendChild(el("table", { id: "compare-table" }, [
+      el("thead", null, el("tr", null, [el("th", { text: "quantity" }), el("th", { "class": "num", text: "A: " + designLabel(state.cmp[0][0], state.cmp[0][1]) }), el("th", { "class": "num", text: "B: " + designLabel(state.cmp[1][0], state.cmp[1][1]) }), el("th", { "class": "num", text: "B − A" })])),
+      el("tbody", null, rows)
+    ]));
+  }
+
+  // ------------------------------------------------------------------ inputs
+  function inputValue(sec, name, x) {
+    var u = get(META, ["mission_units", sec, name]);
+    if (isNum(x) && u) return sig(x * u.factor, 5) + " " + u.unit;
+    if (isNum(x)) return sig(x, 5);
+    if (x === undefined || x === null) return "—";
+    if (Array.isArray(x)) return x.length > 8 ? x[0] + " … " + x[x.length - 1] + " (" + x.length + ")" : x.join(", ");
+    return typeof x === "object" ? JSON.stringify(x) : String(x);
+  }
+  function sectionTable(sec, title, runsIdx, getter) {
+    var names = [];
+    runsIdx.forEach(function (i) { var s = getter(i); if (s && typeof s === "object") Object.keys(s).forEach(function (k) { if (names.indexOf(k) < 0) names.push(k); }); });
+    if (!names.length) return null;
+    var head = el("tr", null, [el("th", { text: title })].concat(runsIdx.map(function (i) { return el("th", { "class": "num" }, [el("span", { "class": "swatch", style: "background:" + runColor(i) }), runName(i)]); })));
+    var rows = names.map(function (n) {
+      var vals = runsIdx.map(function (i) { var s = getter(i); return s ? s[n] : undefined; });
+      var differs = vals.some(function (v) { return JSON.stringify(v) !== JSON.stringify(vals[0]); });
+      return el("tr", { "data-key": sec + "." + n, "class": differs ? "differs" : null }, [el("th", { text: n })].concat(vals.map(function (v, k) {
+        return el("td", { "class": "num", "data-run": runsIdx[k], "data-si": isNum(v) ? String(v) : null, text: inputValue(sec, n, v) });
+      })));
+    });
+    return el("table", { id: "inputs-" + sec, "class": "inputs" }, [el("thead", null, head), el("tbody", null, rows)]);
+  }
+  function renderInputs() {
+    var box = clear(byId("inputs-body"));
+    var idx = RUNS.map(function (r, i) { return i; });
+    if (!idx.length) return;
+    box.appendChild(el("p", { "class": "hint", text: "Values that differ between runs are in bold." }));
+    var main = [["terrain", "Terrain (Table 4.2)"], ["soil", "Soil (Table 4.1)"]];
+    main.forEach(function (s) {
+      var t = sectionTable(s[0], s[1], idx, function (i) { var m = missionOf(RUNS[i]); return m ? m[s[0]] : null; });
+      box.appendChild(el("h3", { text: s[1] }));
+      box.appendChild(t || el("p", { "class": "hint", text: "Not in the results files." }));
+    });
+    var more = el("details", { id: "inputs-more" }, el("summary", { text: "Other inputs: mass budget, delays, model readings, constants, tasks, run options" }));
+    [["budget", "Budget"], ["delays", "Delays (k, t*)"], ["model", "Model readings"], ["constants", "Constants (Table E.1)"], ["tasks", "Tasks (Section 4.1)"]].forEach(function (s) {
+      var t = sectionTable(s[0], s[1], idx, function (i) { var m = missionOf(RUNS[i]); return m ? m[s[0]] : null; });
+      if (t) { more.appendChild(el("h3", { text: s[1] })); more.appendChild(t); }
+    });
+    var mt = sectionTable("mission", "Mission", idx, function (i) {
+      var m = missionOf(RUNS[i]); if (!m) return null;
+      return { name: m.name, source: m.source, path: m.path, overrides: (m.overrides || []).map(function (p) { return Array.isArray(p) ? p.join(" = ") : String(p); }) };
+    });
+    if (mt) { more.appendChild(el("h3", { text: "Mission" })); more.appendChild(mt); }
+    var ot = sectionTable("options", "Run options", idx, function (i) { var o = get(RUNS[i], ["data", "options"]); return o && typeof o === "object" ? o : null; });
+    if (ot) { more.appendChild(el("h3", { text: "Run options" })); more.appendChild(ot); }
+    box.appendChild(more);
+  }
+
+  // ------------------------------------------------------------------ start
+  function init() {
+    renderRuns();
+    renderCharts();
+    var m = /^#sel=(\d+):(\d+)$/.exec(location.hash || "");
+    var start = null;
+    if (m && findTeam(+m[1], +m[2])) start = [+m[1], +m[2]];
+    else if (RUNS.length && bestTeam(RUNS[0]) !== null) start = [0, bestTeam(RUNS[0])];
+    if (start) { state.sel = start; renderDetail(); markSelected(); } else renderDetail();
+    var designs = allDesigns();
+    if (designs.length) {
+      state.cmp[0] = RUNS.length && bestTeam(RUNS[0]) !== null && isFeasible(findTeam(0, bestTeam(RUNS[0]))) ? [0, bestTeam(RUNS[0])] : designs[0];
+      var other = null;
+      if (RUNS.length > 1 && bestTeam(RUNS[1]) !== null && isFeasible(findTeam(1, bestTeam(RUNS[1])))) other = [1, bestTeam(RUNS[1])];
+      if (!other) other = designs.filter(function (d) { return d[0] !== state.cmp[0][0] || d[1] !== state.cmp[0][1]; })[0] || designs[0];
+      state.cmp[1] = other;
+    }
+    renderComparison();
+    renderInputs();
+    byId("footer").textContent = "Built by rovsim " + (DATA.rovsim_version || "") + " from " + RUNS.length + " run(s); data schema " + (DATA.schema || "") + ". All numbers are from the embedded results files (SI), converted for display.";
+    document.body.setAttribute("data-ready", "1");
+  }
+
+  init();
+})();
