@@ -159,7 +159,7 @@ def _core(d: rb.RobotDesign, mission, max_iter: int = 100, rtol: float = 1e-12) 
     mg["bump_front_traction"] = bf.FT2 - _axle_traction(bf.R2, d, soil, k, opts)  # B.15
     mg["bump_rear_traction"] = br.FT1 - _axle_traction(br.R1, d, soil, k, opts)  # B.26
     mg["bump_force"] = -br.R2  # B.25
-    mg["bump_stability"] = d.h - mech.bump_stability_limit(B, d.eps, z_cg, d.d_w)  # B.8, B.9
+    mg["bump_stability"] = d.h - mech.bump_stability_limit(B, d.eps, z_cg, d.d_w, opts.bump_stability)  # B.8, B.9
     mg["bump_clearance"] = d.h - d.d_w  # B.30
     df = mech.ditch_front_forces(Wfin, B, d.eps, z_cg, d.d_w, d.L, mu, f)
     dr = mech.ditch_rear_forces(Wfin, B, d.eps, z_cg, d.d_w, d.L, mu, f)

@@ -155,13 +155,24 @@ def bump_contact_geometry(d_w, h):
     return x_b, alpha
 
 
-def bump_stability_limit(B, eps, z_cg, d_w):
+def bump_stability_limit(B, eps, z_cg, d_w, reading="both"):
     r"""Largest bump crossed without tipping, Eqs. (B.7)-(B.9) [m].
 
     .. math:: h_{max} = \frac{B(B/2+\epsilon)}{\sqrt{(z_{cg}-d_w/2)^2+(B/2+\epsilon)^2}}
+
+    B.9 is the front-wheel climb (the robot tips back over the rear axle).
+    §B.2 asks for stability over *either* axle: the rear-wheel climb tips the
+    robot forward over the front axle, the same formula with ε → -ε.
+    ``reading="both"`` (default) returns the smaller of the two;
+    ``"front"`` returns B.9 as printed.
     """
+    b = z_cg - 0.5 * d_w
     a = 0.5 * B + eps
-    return B * a / np.sqrt((z_cg - 0.5 * d_w) ** 2 + a * a)  # Eq. (B.9)
+    front = B * a / np.sqrt(b * b + a * a)  # Eq. (B.9)
+    if reading == "front":
+        return front
+    a2 = 0.5 * B - eps
+    return np.minimum(front, B * a2 / np.sqrt(b * b + a2 * a2))
 
 
 @dataclass(frozen=True)

@@ -214,10 +214,11 @@ class ModelOptions:
     """Named readings of ambiguous places in the thesis (docs/thesis-notes.md)."""
 
     cog_height: str = "axle"  #: "axle" or "clearance" (erratum 17)
-    bulldozing: bool = True  #: include R_b of Eq. (A.9) in drawbar pull
+    bulldozing: bool = False  #: include R_b of Eq. (A.9) in drawbar pull
     grouser_surcharge: str = "contact_pressure"  #: "contact_pressure" or "none" (erratum 8)
     solar_oversizing: str = "one_plus"  #: "one_plus": area x (1+s); "literal": x s (Eq. 2.19)
     ditch_moment_c32: str = "cos"  #: "cos" (erratum 20) or "sin" (as printed)
+    bump_stability: str = "both"  #: "both": tip-over over either axle; "front": B.9 as printed
 
 
 @dataclass(frozen=True)
@@ -376,10 +377,11 @@ _SPECS: dict[str, tuple[type, dict[str, _Spec]]] = {
         ModelOptions,
         {
             "cog_height": CHOICE("axle", "clearance", default="axle"),
-            "bulldozing": BOOL(default=True),
+            "bulldozing": BOOL(default=False),
             "grouser_surcharge": CHOICE("contact_pressure", "none", default="contact_pressure"),
             "solar_oversizing": CHOICE("one_plus", "literal", default="one_plus"),
             "ditch_moment_c32": CHOICE("cos", "sin", default="cos"),
+            "bump_stability": CHOICE("both", "front", default="both"),
         },
     ),
     "tasks": (

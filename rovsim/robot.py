@@ -83,11 +83,14 @@ class RobotDesign:
         except tomllib.TOMLDecodeError as exc:
             raise MissionError(str(path), [("<file>", f"not valid TOML: {exc}")]) from None
         raw = raw.get("design", raw)
-        return cls.from_mapping(raw, source=str(path))
+        return cls.from_mapping(raw, source=str(path), allow_bare_numbers=False)
 
     @classmethod
-    def from_mapping(cls, raw: dict, source="<design>") -> "RobotDesign":
-        """Validate a mapping of field -> quantity string (or SI float) into a design."""
+    def from_mapping(cls, raw: dict, source="<design>", allow_bare_numbers: bool = True) -> "RobotDesign":
+        """Validate a mapping of field -> quantity string (or SI float) into a design.
+
+        Design *files* must give units (``allow_bare_numbers=False``); the Python
+        API may pass SI floats."""
         from .mission import MissionError
 
         problems, vals = [], {}
@@ -99,6 +102,9 @@ class RobotDesign:
                 problems.append((name, f"missing; a quantity of dimension {dim}"))
                 continue
             value = raw[name]
+            if not allow_bare_numbers and isinstance(value, (int, float)) and not isinstance(value, bool):
+                problems.append((name, f"{value!r} has no unit; write it as a string with a unit of dimension {dim}, e.g. \"{value} in\""))
+                continue
             try:
                 v = float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else u.to_si(value, dim)
             except (u.UnitError, TypeError, ValueError) as exc:

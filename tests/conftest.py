@@ -1,0 +1,34 @@
+"""Shared fixtures.
+
+``mission`` is the canonical Mars case study, loaded from
+``missions/mars_viking1.toml`` (tests never copy its constants), and
+``table43`` is the thesis's Table 4.3 design (``named_design("thesis-table-4.3")``).
+Both are frozen, so they are shared by the whole session.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from rovsim.mission import MISSIONS_DIR, load_mission
+from rovsim.robot import named_design
+
+MARS_MISSION_PATH = MISSIONS_DIR / "mars_viking1.toml"
+
+
+@pytest.fixture(scope="session")
+def mission_path():
+    """Path of the canonical Mars mission file."""
+    return MARS_MISSION_PATH
+
+
+@pytest.fixture(scope="session")
+def mission():
+    """The canonical Mars (Viking Lander 1) mission, SI, as loaded from its file."""
+    return load_mission(MARS_MISSION_PATH)
+
+
+@pytest.fixture(scope="session")
+def table43():
+    """The Table 4.3 design of the thesis (12-robot team), SI."""
+    return named_design("thesis-table-4.3")
