@@ -1,0 +1,500 @@
+"""The mission executor: a team plan driven through the traversal engine (issue 6, item 3).
+
+Every robot of a :class:`rovsim.plan.TeamPlan` starts at the start point at
+time 0, drives its legs one after another and takes its samples at each stop
+(``samples x sample_time``).  Robots do not interact: they never wait for each
+other or collide (the thesis models none of this).  The mission's completion
+time is the last robot's finish (§4.1: "complete once all the core samples
+have been collected").
+
+Modes
+-----
+``"thesis"``
+    The renewal process of :func:`rovsim.sim.traverse.thesis_replicate`
+    (§2.2, §3.2, App. D).  With ``route="whole"`` (the default, and the fast
+    one) each robot's route is ONE thesis-mode traverse of its total planned
+    distance D_i = Σ_k ℓ_k.  This has the distribution of the leg-by-leg sum
+    because the thesis-mode ground is memoryless: bumps and ditches are
+    Poisson streams, and the sum of independent Poisson counts over the legs
+    is the Poisson count over their total length (for every layer of the
+    App. D cascade, since each layer's extra distance is again exposed to
+    independent Poisson streams).  The one non-Poisson part is the number of
+    slope patches, ``floor(x/Δ + U)`` per traverse: its mean is x/Δ either
+    way, and its variance is at most 1/4 per traverse, so the whole-route
+    form has a slightly smaller variance of the slope-patch count (at most
+    n_legs/4 patches², i.e. a relative change in the variance of the travel
+    time far below Monte Carlo error on the Mars mission).
+    ``tests/test_executor.py`` checks mean and variance against
+    ``route="legs"`` within 4 standard errors.
+    ``route="legs"`` drives every leg as its own traverse, and gives the
+    per-leg timeline (the Gantt chart of ``rovsim run``).
+``"map"``
+    Leg by leg with :func:`rovsim.sim.traverse.traverse_leg` across ONE
+    :class:`rovsim.sim.sampling.TerrainMap` per replicate, shared by the whole
+    team, so robots that drive the same ground meet the same rocks, ditches
+    and slope cells.  Map mode is slow (tens of ms per metre driven at the
+    Viking Lander 1 density, see docs/mission-simulator.md): use it on short
+    routes (``window=``) or shrunken missions.
+
+Random streams
+--------------
+A replicate is a pure function of its ``SeedSequence`` child (from
+:func:`rovsim.parallel.run_replicates`) and the parameters.  Sub-streams are
+derived without spawning (which would mutate the child), by extending the
+child's spawn key:
+
+* ``child + (0,)``: the replicate's terrain map (map mode);
+* ``child + (1, j)``: robot j's whole route (thesis mode, ``route="whole"``);
+* ``child + (2, j, k)``: leg k of robot j (thesis legs; map-mode tie breaks).
+
+Units: lengths [m], times [s], speeds [m/s].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..eslv import CLASSES
+from ..mission import Mission, RovsimError
+from ..plan import Leg, TeamPlan
+from ..robot import RobotDesign
+from .sampling import TerrainMap, _child
+from .traversability import Traversability
+from .traverse import thesis_replicate, traverse_leg
+
+__all__ = [
+    "MODES",
+    "ROUTES",
+    "STATUS_CODES",
+    "ExecutorError",
+    "MissionParams",
+    "Segment",
+    "RobotRun",
+    "MissionRun",
+    "route_legs",
+    "replicate_map",
+    "run_mission",
+    "mission_replicate",
+    "record_columns",
+]
+
+#: Simulation modes (see the module docstring).
+MODES = ("thesis", "map")
+#: How thesis mode drives a route: one traverse of the total distance, or leg by leg.
+ROUTES = ("whole", "legs")
+#: Robot / replicate status and its integer code in replicate records.
+STATUS_CODES = {"ok": 0, "diverged": 1, "blocked": 2}
+
+
+class ExecutorError(RovsimError):
+    """Bad input to the mission executor (the message names the field and what is allowed)."""
+
+
+# ----------------------------------------------------------------------------
+# Parameters
+# ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class MissionParams:
+    """Everything one mission replicate needs (picklable, described in the results manifest).
+
+    Attributes
+    ----------
+    plan : TeamPlan
+        Who drives where and samples what (:mod:`rovsim.plan`).
+    design : RobotDesign
+        The design of every robot of the (homogeneous) team.
+    mission : Mission
+        Terrain statistics, delays (k, t*) and the velocity factor.
+    mode : {"thesis", "map"}
+    traversability : Traversability or None
+        Limits deciding cross or avoid; None = the design's own (analytic).
+    route : {"whole", "legs"}
+        Thesis mode only: one traverse per robot route, or one per leg.
+        Map mode always drives leg by leg.
+    window : float or None
+        Drive only the first ``window`` metres of every robot's route (the
+        leg that crosses it is cut there and its stop is not reached); None
+        drives the whole plan.  For map-mode illustrations [m].
+    max_extra_factor : float
+        Thesis mode: a traverse whose detour cascade passes this many times
+        its distance is stopped as "diverged" (K_m >= 1) [-].
+    """
+
+    plan: TeamPlan
+    design: RobotDesign
+    mission: Mission
+    mode: str = "thesis"
+    traversability: Traversability | None = None
+    route: str = "whole"
+    window: float | None = None
+    max_extra_factor: float = 100.0
+
+    def __post_init__(self):
+        problems = []
+        if not isinstance(self.plan, TeamPlan):
+            problems.append(f"plan must be a rovsim.plan.TeamPlan, not {type(self.plan).__name__}")
+        if not isinstance(self.design, RobotDesign):
+            problems.append(f"design must be a rovsim.RobotDesign, not {type(self.design).__name__}")
+        elif not np.all(np.isfinite(self.design.to_array())) or self.design.to_array().ndim != 1:
+            problems.append("design: every variable must be a finite scalar (one design for the whole team)")
+        if not isinstance(self.mission, Mission):
+            problems.append(f"mission must be a rovsim.Mission, not {type(self.mission).__name__}")
+        if self.mode not in MODES:
+            problems.append(f"mode {self.mode!r} is not allowed; allowed: {', '.join(map(repr, MODES))}")
+        if self.route not in ROUTES:
+            problems.append(f"route {self.route!r} is not allowed; allowed: {', '.join(map(repr, ROUTES))}")
+        if self.traversability is not None and not isinstance(self.traversability, Traversability):
+            problems.append(f"traversability must be a rovsim.sim.traversability.Traversability or None, "
+                            f"not {type(self.traversability).__name__}")
+        if self.window is not None and not (isinstance(self.window, (int, float)) and math.isfinite(self.window) and self.window > 0):
+            problems.append(f"window {self.window!r} must be None or a finite length > 0 [m]")
+        f = self.max_extra_factor
+        if isinstance(f, bool) or not (isinstance(f, (int, float)) and math.isfinite(f) and f > 0):
+            problems.append(f"max_extra_factor {f!r} must be a finite number > 0")
+        if not problems and self.mode == "map" and self.mission.terrain.slope_mean != 0.0:
+            problems.append(f"mode 'map' needs terrain.slope_mean = 0 (got {self.mission.terrain.slope_mean!r} rad): "
+                            "an isotropic slope field has zero mean along every heading")
+        if problems:
+            raise ExecutorError("mission executor: " + "; ".join(problems))
+
+    @property
+    def team(self) -> int:
+        """Team size r."""
+        return self.plan.team
+
+    @property
+    def nominal_velocity(self) -> float:
+        """v = 2(2h + L) of the design (Table E.1) [m/s]."""
+        return float(self.mission.constants.velocity_factor * (2.0 * self.design.h + self.design.L))
+
+
+# ----------------------------------------------------------------------------
+# Results
+# ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Segment:
+    """One entry of a robot's timeline.
+
+    Attributes
+    ----------
+    robot : int
+    kind : str
+        ``"drive"`` or ``"sample"``.
+    start, end : float
+        Times since the mission start [s].
+    leg : int
+        Index of the leg in the robot's route (the sample segment of a stop
+        has the index of the leg that reached it).
+    site : str
+        ``"path:index"`` of the stop (empty for a leg that ends at no stop).
+    samples : int
+        Samples taken (sample segments; 0 for drives).
+    distance : float
+        Distance driven, detours included [m] (0 for sample segments).
+    """
+
+    robot: int
+    kind: str
+    start: float
+    end: float
+    leg: int
+    site: str
+    samples: int
+    distance: float
+
+    def to_dict(self) -> dict:
+        return {"robot": self.robot, "kind": self.kind, "start_s": self.start, "end_s": self.end, "leg": self.leg,
+                "site": self.site, "samples": self.samples, "distance_m": self.distance}
+
+
+@dataclass(frozen=True)
+class RobotRun:
+    """One robot's simulated route.
+
+    Attributes
+    ----------
+    robot : int
+    status : str
+        ``"ok"``, ``"diverged"`` (thesis mode, K_m >= 1) or ``"blocked"`` (map
+        mode: no detour found); the robot stops at the first failed leg.
+    finish_time : float
+        Time of its last sample [s] (``inf`` unless ``status == "ok"``; 0 for an idle robot).
+    travel_time : float
+        Driving time, obstacle delays included [s].
+    sampling_time : float
+        Sampling time of the stops reached [s].
+    planned_distance : float
+        Straight-line length of the legs driven (the plan's, or up to the window) [m].
+    driven_distance : float
+        Distance driven, detours included [m].
+    n_legs : int
+        Legs driven.
+    counts : dict
+        Encounters per Table 3.3 class [-].
+    delays : dict
+        Time lost per class [s].
+    segments : tuple of Segment
+        The timeline (leg-by-leg routes only; empty for ``route="whole"``).
+    tracks : tuple of ndarray
+        Map mode with ``record_tracks``: each leg's driven track (N, 2) [m].
+    """
+
+    robot: int
+    status: str
+    finish_time: float
+    travel_time: float
+    sampling_time: float
+    planned_distance: float
+    driven_distance: float
+    n_legs: int
+    counts: dict
+    delays: dict
+    segments: tuple = ()
+    tracks: tuple = field(default=(), repr=False)
+
+    def to_dict(self, tracks: bool = False) -> dict:
+        d = {"robot": self.robot, "status": self.status, "finish_time_s": self.finish_time, "travel_time_s": self.travel_time,
+             "sampling_time_s": self.sampling_time, "planned_distance_m": self.planned_distance,
+             "driven_distance_m": self.driven_distance, "n_legs": self.n_legs,
+             "counts": {c: int(self.counts[c]) for c in CLASSES}, "delays_s": {c: float(self.delays[c]) for c in CLASSES},
+             "segments": [s.to_dict() for s in self.segments]}
+        if tracks:
+            d["tracks_m"] = [np.asarray(t).tolist() for t in self.tracks]
+        return d
+
+
+@dataclass(frozen=True)
+class MissionRun:
+    """One simulated mission (one replicate).
+
+    Attributes
+    ----------
+    mode, route : str
+        As in :class:`MissionParams` (map mode reports ``route="legs"``).
+    completion_time : float
+        The last robot's finish [s]; ``inf`` if any robot failed.
+    last_robot : int
+        The robot that finishes last (lowest number on ties; -1 if every robot is idle).
+    status : str
+        ``"ok"`` or the first failed robot's status.
+    robots : tuple of RobotRun
+    nominal_velocity : float
+        v of the design [m/s].
+    """
+
+    mode: str
+    route: str
+    completion_time: float
+    last_robot: int
+    status: str
+    robots: tuple
+    nominal_velocity: float
+
+    @property
+    def team(self) -> int:
+        return len(self.robots)
+
+    @property
+    def finish_times(self) -> np.ndarray:
+        """Finish time of every robot [s]."""
+        return np.array([r.finish_time for r in self.robots], float)
+
+    def to_record(self) -> dict:
+        """The replicate's small scalars (the :func:`mission_replicate` record); see :func:`record_columns`."""
+        rec = {
+            "completion_time_s": self.completion_time,
+            "last_robot": self.last_robot,
+            "ok": self.status == "ok",
+            "status_code": STATUS_CODES[self.status],
+            "n_failed_robots": sum(r.status != "ok" for r in self.robots),
+            "travel_time_s": float(sum(r.travel_time for r in self.robots)),
+            "driven_distance_m": float(sum(r.driven_distance for r in self.robots)),
+        }
+        for c in CLASSES:
+            rec[f"delay_s.{c}"] = float(sum(r.delays[c] for r in self.robots))
+        for c in CLASSES:
+            rec[f"count.{c}"] = int(sum(r.counts[c] for r in self.robots))
+        for r in self.robots:
+            rec[f"finish_s.r{r.robot}"] = r.finish_time
+        for r in self.robots:
+            rec[f"travel_s.r{r.robot}"] = r.travel_time
+        return rec
+
+    def to_dict(self, tracks: bool = False) -> dict:
+        return {"schema": "rovsim.mission_run/1", "mode": self.mode, "route": self.route, "team": self.team,
+                "completion_time_s": self.completion_time, "last_robot": self.last_robot, "status": self.status,
+                "nominal_velocity_m_s": self.nominal_velocity, "robots": [r.to_dict(tracks) for r in self.robots]}
+
+
+def record_columns(team: int) -> tuple:
+    """Names of the scalars in a :func:`mission_replicate` record for a team of ``team`` robots.
+
+    ``completion_time_s`` [s], ``last_robot``, ``ok`` (0/1), ``status_code``
+    (:data:`STATUS_CODES`), ``n_failed_robots``, ``travel_time_s`` (summed
+    over robots) [s], ``driven_distance_m`` (summed) [m], ``delay_s.<class>``
+    (summed over robots) [s], ``count.<class>`` (summed) [-], then per robot
+    j ``finish_s.r<j>`` and ``travel_s.r<j>`` [s].
+    """
+    head = ("completion_time_s", "last_robot", "ok", "status_code", "n_failed_robots", "travel_time_s", "driven_distance_m")
+    return (head + tuple(f"delay_s.{c}" for c in CLASSES) + tuple(f"count.{c}" for c in CLASSES)
+            + tuple(f"finish_s.r{j}" for j in range(team)) + tuple(f"travel_s.r{j}" for j in range(team)))
+
+
+# ----------------------------------------------------------------------------
+# Routes
+# ----------------------------------------------------------------------------
+def route_legs(robot_plan, window: float | None = None) -> tuple:
+    """The legs a robot drives: ``robot_plan.legs()``, cut after ``window`` metres [m] if given.
+
+    The leg that crosses ``window`` ends at the point ``window`` metres along
+    the route, with ``stop=None`` (its stop is not reached); later legs are
+    dropped.
+    """
+    legs = robot_plan.legs()
+    if window is None:
+        return legs
+    out, done = [], 0.0
+    for leg in legs:
+        if done + leg.length <= window:
+            out.append(leg)
+            done += leg.length
+            continue
+        f = (window - done) / leg.length
+        if f > 0.0:
+            x1 = leg.x0 + f * (leg.x1 - leg.x0)
+            y1 = leg.y0 + f * (leg.y1 - leg.y0)
+            out.append(Leg(leg.x0, leg.y0, x1, y1, float(math.hypot(x1 - leg.x0, y1 - leg.y0)), None))
+        break
+    return tuple(out)
+
+
+# ----------------------------------------------------------------------------
+# The executor
+# ----------------------------------------------------------------------------
+def _zero_counts() -> tuple[dict, dict]:
+    return {c: 0 for c in CLASSES}, {c: 0.0 for c in CLASSES}
+
+
+def _whole_route(params: MissionParams, j: int, legs, child) -> RobotRun:
+    """Thesis mode, one traverse of the robot's total planned distance."""
+    counts, delays = _zero_counts()
+    D = float(sum(leg.length for leg in legs))
+    S = float(sum(leg.stop.sampling_time for leg in legs if leg.stop is not None))
+    travel, driven, status = 0.0, 0.0, "ok"
+    if D > 0.0:
+        r = thesis_replicate(params.design, params.mission, D, _child(child, 1, j), params.traversability,
+                             max_extra_factor=params.max_extra_factor)
+        travel, driven, status = r.time, r.distance, r.status
+        counts, delays = dict(r.counts), dict(r.delays)
+    finish = travel + S if status == "ok" else math.inf
+    return RobotRun(j, status, finish, travel, S, D, driven, len(legs), counts, delays)
+
+
+def _leg_by_leg(params: MissionParams, j: int, legs, child, tmap, record_tracks: bool) -> RobotRun:
+    """Each leg its own traverse (thesis mode) or drive on the shared map (map mode); sample at each stop."""
+    counts, delays = _zero_counts()
+    t = travel = sampling = planned = driven = 0.0
+    status, segments, tracks, n = "ok", [], [], 0
+    for k, leg in enumerate(legs):
+        seed = _child(child, 2, j, k)
+        if params.mode == "map":
+            r = traverse_leg(params.design, params.mission, (leg.x0, leg.y0), (leg.x1, leg.y1), tmap,
+                             params.traversability, seed, record_tracks)
+            if record_tracks and r.track is not None:
+                tracks.append(np.asarray(r.track))
+        elif leg.length > 0.0:
+            r = thesis_replicate(params.design, params.mission, leg.length, seed, params.traversability,
+                                 max_extra_factor=params.max_extra_factor)
+        else:
+            r = None  # a zero-length leg (a second visit to the same site) takes no time
+        n += 1
+        planned += leg.length
+        site = leg.stop.site.label if leg.stop is not None else ""
+        if r is not None:
+            for c in CLASSES:
+                counts[c] += r.counts[c]
+                delays[c] += r.delays[c]
+            driven += r.distance
+            if r.status != "ok":
+                status = r.status
+                segments.append(Segment(j, "drive", t, math.inf, k, site, 0, r.distance))
+                break
+            segments.append(Segment(j, "drive", t, t + r.time, k, site, 0, r.distance))
+            t += r.time
+            travel += r.time
+        if leg.stop is not None:
+            s = leg.stop.sampling_time
+            segments.append(Segment(j, "sample", t, t + s, k, site, leg.stop.samples, 0.0))
+            t += s
+            sampling += s
+    finish = t if status == "ok" else math.inf
+    return RobotRun(j, status, finish, travel, sampling, planned, driven, n, counts, delays, tuple(segments), tuple(tracks))
+
+
+def _as_seed_sequence(child) -> np.random.SeedSequence:
+    if isinstance(child, np.random.SeedSequence):
+        return child
+    if isinstance(child, (int, np.integer)) and not isinstance(child, (bool, np.bool_)) and child >= 0:
+        return np.random.SeedSequence(int(child))
+    raise ExecutorError(f"child {child!r} must be a numpy.random.SeedSequence (a replicate's stream) or a seed int >= 0")
+
+
+def replicate_map(params: MissionParams, child) -> TerrainMap:
+    """The terrain map a map-mode replicate drives on (a pure function of ``child``: stream ``child + (0,)``).
+
+    Built again from the same ``child`` it holds the same rocks, ditches and
+    slope cells, so figures can show the ground a replicate met.
+    """
+    return TerrainMap.for_design(params.mission, _child(_as_seed_sequence(child), 0), params.design)
+
+
+def run_mission(params: MissionParams, child, *, record_tracks: bool = False) -> MissionRun:
+    """Simulate one mission replicate and return everything about it.
+
+    Parameters
+    ----------
+    params : MissionParams
+    child : numpy.random.SeedSequence or int
+        The replicate's stream (``rovsim.parallel.replicate_seed(seed, i)``
+        for replicate i of a run); an int seed is wrapped in a SeedSequence.
+        It is never spawned from (its state is not changed).
+    record_tracks : bool
+        Map mode: keep every leg's driven track (for figures).
+
+    Returns
+    -------
+    MissionRun
+        Robot j finishes at the sum of its legs' travel times plus its
+        sampling times; the completion time is the largest finish.
+    """
+    if not isinstance(params, MissionParams):
+        raise ExecutorError(f"params must be a rovsim.sim.executor.MissionParams, not {type(params).__name__}")
+    child = _as_seed_sequence(child)
+    tmap = replicate_map(params, child) if params.mode == "map" else None
+    leg_by_leg = params.mode == "map" or params.route == "legs"
+    robots = []
+    for j, rp in enumerate(params.plan.robots):
+        legs = route_legs(rp, params.window)
+        if leg_by_leg:
+            robots.append(_leg_by_leg(params, j, legs, child, tmap, record_tracks))
+        else:
+            robots.append(_whole_route(params, j, legs, child))
+    fin = np.array([r.finish_time for r in robots], float)
+    failed = [r.status for r in robots if r.status != "ok"]
+    busy = [r for r in robots if r.n_legs > 0]
+    last = int(np.argmax(fin)) if busy else -1
+    completion = float(fin.max()) if robots else 0.0
+    return MissionRun(params.mode, "legs" if leg_by_leg else "whole", completion, last, failed[0] if failed else "ok",
+                      tuple(robots), params.nominal_velocity)
+
+
+def mission_replicate(child, params: MissionParams) -> dict:
+    """The work unit of :func:`rovsim.parallel.run_replicates`: one replicate's small scalars.
+
+    ``mission_replicate(child, params) == run_mission(params, child).to_record()``;
+    the keys are :func:`record_columns` ``(params.team)``.
+    """
+    return run_mission(params, child).to_record()

@@ -1,0 +1,474 @@
+"""Terrain sampling for the traversal engine: replicate streams, the thesis-mode
+renewal sampler and the map-mode lazy tiled terrain map.
+
+Randomness
+----------
+Every stochastic entry point takes ``rng`` (``int``, ``SeedSequence``,
+``numpy.random.Generator`` or ``None``), normalised once with
+``numpy.random.default_rng``.  Replicate ``i`` gets the child ``i`` of the
+root ``SeedSequence`` (:func:`replicate_seeds`), so it draws the same numbers
+whether it runs alone, in a batch, serially or on any worker.
+
+Thesis mode (a renewal process, §2.2, §3.2, App. D)
+---------------------------------------------------
+Along a stretch of ground of length ``x`` a robot with path width
+``c = C + 2 b_w`` meets
+
+* ``floor(x/Δ + U)`` slope patches (``U`` uniform, so E[count] = x/Δ exactly,
+  Eq. 2.1 with Δ = B), each with a Gaussian angle (§2.2.2);
+* bumps and ditches as a Poisson stream of rate
+  λ = ∫(c + y) n(y) dy = L (c + 1/s) (Eq. 2.5), sizes distributed as
+  (c + y) s e^{-sy} / (s c + 1).  That size law is a mixture of Exp(s)
+  (weight s c/(s c + 1)) and Gamma(2, s) (weight 1/(s c + 1)), so the stream is
+  exactly the superposition of two independent Poisson streams: rate ``L c``
+  with Exp(s) sizes and rate ``L/s`` with Gamma(2, s) sizes.  Sampling the two
+  streams separately needs 1 + 1/(s c + 1) exponentials per obstacle instead of
+  the 2-3 of the mixture draw.
+
+Only the per-class counts and size sums are returned: every delay of
+Eqs. (3.2)-(3.7) is linear in the obstacle size, so sums are all the engine
+needs (the thesis makes the same remark in §3.2.2).
+
+Map mode (spatially explicit)
+-----------------------------
+:class:`TerrainMap` is generated lazily in square tiles.  A tile's contents are
+a pure function of (map seed, layer, tile index) through ``SeedSequence``
+spawn keys, so two robots -- or one robot driving twice -- on the same ground
+meet the same obstacles, whatever order the tiles are visited in.  Rocks
+(bumps) and ditches are 2D Poisson fields of density L with exponential
+diameters (Golombek & Rapp, Eq. 2.2), treated as discs of diameter y.  The
+slope field is a grid of square cells; each cell holds an isotropic Gaussian
+"slope vector" g ~ N(0, σ² I) [rad], and the along-track slope on heading u is
+g·u: N(0, σ²) in every heading, and the reverse heading sees -g·u.
+
+Units: lengths [m], angles [rad], densities [1/m^2], size parameters [1/m].
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..eslv import CLASSES
+from .contact import point_segment_distance
+
+__all__ = [
+    "root_seed_sequence",
+    "replicate_seeds",
+    "RenewalTerrain",
+    "TerrainMap",
+    "CLASS_INDEX",
+    "BUMP",
+    "DITCH",
+]
+
+#: Position of each Table 3.3 class in the count/sum vectors.
+CLASS_INDEX = {c: i for i, c in enumerate(CLASSES)}
+_USC, _USM, _DSC, _DSM, _BC, _BM, _DC, _DM = (CLASS_INDEX[c] for c in CLASSES)
+
+#: Obstacle kinds in a :class:`TerrainMap`.
+BUMP, DITCH = 0, 1
+_SLOPE_LAYER = 2
+
+#: Random numbers are drawn in chunks of this many (cache-sized; fixed, so the
+#: stream consumption, and hence every result, does not depend on the machine).
+CHUNK = 1 << 16
+
+
+# ----------------------------------------------------------------------------
+# Seeds
+# ----------------------------------------------------------------------------
+def root_seed_sequence(rng) -> np.random.SeedSequence:
+    """The root ``SeedSequence`` behind ``rng`` (normalised with ``default_rng``).
+
+    Parameters
+    ----------
+    rng : int, SeedSequence, numpy.random.Generator or None
+        An int (or ``SeedSequence``) always gives the same root; ``None`` gives
+        fresh OS entropy; a ``Generator`` gives its own seed sequence.
+    """
+    if isinstance(rng, np.random.SeedSequence):
+        return rng
+    if isinstance(rng, (bool, np.bool_)) or not (rng is None or isinstance(rng, (int, np.integer, np.random.Generator))):
+        raise TypeError(f"rng must be an int seed, a numpy SeedSequence, a numpy Generator or None, not {type(rng).__name__}")
+    if isinstance(rng, (int, np.integer)) and rng < 0:
+        raise ValueError(f"rng seed {rng} must be >= 0")
+    gen = np.random.default_rng(rng)
+    return gen.bit_generator.seed_seq
+
+
+def replicate_seeds(rng, n: int, start: int = 0) -> list[np.random.SeedSequence]:
+    """``SeedSequence`` children for replicates ``start .. start+n-1``.
+
+    For an int/``SeedSequence``/``None`` root these are exactly the children
+    ``SeedSequence(seed).spawn(start + n)[start:]`` (spawn key ``(i,)``), built
+    without advancing the root, so replicate ``i`` is the same whether it is
+    run alone (``start=i, n=1``) or in a batch.  A ``Generator`` root is
+    spawned from (``seed_seq.spawn(n)``), so repeated calls with the same
+    generator give fresh streams, as a generator user expects.
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+        raise ValueError(f"number of replicates {n!r} must be an integer >= 0")
+    if isinstance(start, bool) or not isinstance(start, (int, np.integer)) or start < 0:
+        raise ValueError(f"first replicate index {start!r} must be an integer >= 0")
+    root = root_seed_sequence(rng)
+    if isinstance(rng, np.random.Generator):
+        return root.spawn(int(n))
+    return [
+        np.random.SeedSequence(root.entropy, spawn_key=tuple(root.spawn_key) + (int(start) + i,), pool_size=root.pool_size)
+        for i in range(int(n))
+    ]
+
+
+def _child(ss: np.random.SeedSequence, *key: int) -> np.random.SeedSequence:
+    """The child of ``ss`` with extra spawn key ``key`` (a pure function)."""
+    return np.random.SeedSequence(ss.entropy, spawn_key=tuple(ss.spawn_key) + tuple(int(k) for k in key), pool_size=ss.pool_size)
+
+
+def _zig(i):
+    """Map a signed tile index to a non-negative spawn key (0,-1,1,-2,.. -> 0,1,2,3,..)."""
+    i = int(i)
+    return 2 * i if i >= 0 else -2 * i - 1
+
+
+# ----------------------------------------------------------------------------
+# Thesis mode: the renewal process
+# ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RenewalTerrain:
+    """The thesis's terrain as seen by one footprint (thesis mode).
+
+    Attributes
+    ----------
+    patch : float
+        Slope patch length Δ = B [m] (§2.2.2, Eq. 2.1).
+    width : float
+        Path width c = C + 2 b_w [m] (Fig. 2.9).
+    slope_mean, slope_sigma : float
+        Gaussian slope angle [rad].
+    bump_L, ditch_L : float
+        Areal densities [1/m^2].
+    bump_s, ditch_s : float
+        Exponential size parameters [1/m].
+    """
+
+    patch: float
+    width: float
+    slope_mean: float
+    slope_sigma: float
+    bump_L: float
+    bump_s: float
+    ditch_L: float
+    ditch_s: float
+
+    @classmethod
+    def from_mission(cls, design, mission) -> "RenewalTerrain":
+        """Δ = B and c = C + 2 b_w from the design, statistics from ``mission.terrain``."""
+        t = mission.terrain
+        return cls(float(design.B), float(design.C + 2.0 * design.b_w), float(t.slope_mean), float(t.slope_sigma),
+                   float(t.bump_L), float(t.bump_s), float(t.ditch_L), float(t.ditch_s))
+
+    def encounter_rates(self) -> dict:
+        """Mean events per metre [1/m]: slope patches 1/Δ (Eq. 2.1) and bumps,
+        ditches λ(0, ∞) = L (c + 1/s) (Eq. 2.5)."""
+        return {
+            "slope": 1.0 / self.patch,
+            "bump": self.bump_L * (self.width + 1.0 / self.bump_s),
+            "ditch": self.ditch_L * (self.width + 1.0 / self.ditch_s),
+        }
+
+    def sample(self, gen: np.random.Generator, length: float, theta_up: float, theta_dn: float,
+               bump_limit: float, ditch_limit: float):
+        """Sample one stretch of ground and sort what is met into the 8 classes.
+
+        Parameters
+        ----------
+        gen : numpy.random.Generator
+            The replicate's stream.
+        length : float
+            Length of ground driven [m].
+        theta_up, theta_dn : float
+            Steepest uphill slope and steepest downhill slope (magnitude) crossed [rad].
+        bump_limit, ditch_limit : float
+            Largest bump and ditch crossed, the y* of each type [m].
+
+        Returns
+        -------
+        counts : ndarray of int64, shape (8,)
+            Encounters per class, in :data:`rovsim.eslv.CLASSES` order.
+        sums : ndarray of float, shape (8,)
+            Size sums per class: Σθ [rad] for ``usc`` (0 <= θ <= θ_up),
+            Σy [m] for the bump and ditch classes, 0 for the other slope classes.
+        """
+        counts = np.zeros(8, dtype=np.int64)
+        sums = np.zeros(8)
+        if length <= 0.0:
+            return counts, sums
+        n_patch = int(math.floor(length / self.patch + gen.random()))  # Eq. (2.1), E = length/Δ exactly
+        self._slopes(gen, n_patch, theta_up, theta_dn, counts, sums)
+        for L, s, limit, ic, im in ((self.bump_L, self.bump_s, bump_limit, _BC, _BM),
+                                    (self.ditch_L, self.ditch_s, ditch_limit, _DC, _DM)):
+            if L <= 0.0:
+                continue
+            n_exp = int(gen.poisson(L * self.width * length))  # c n(y) part of Eq. (2.5): Exp(s) sizes
+            n_gam = int(gen.poisson(L / s * length))  # y n(y) part of Eq. (2.5): Gamma(2, s) sizes
+            nc, sc, na, sa = _size_sums(gen, n_exp, n_gam, s * limit)
+            counts[ic] += nc
+            counts[im] += na
+            sums[ic] += sc / s
+            sums[im] += sa / s
+        return counts, sums
+
+    def _slopes(self, gen, n, theta_up, theta_dn, counts, sums):
+        mu, sig = self.slope_mean, self.slope_sigma
+        z_up = (theta_up - mu) / sig  # standardised class bounds
+        z_0 = -mu / sig
+        z_dn = (-theta_dn - mu) / sig
+        n_usm = n_dsm = n_below0 = 0
+        zsum = 0.0
+        done = 0
+        while done < n:
+            k = min(CHUNK, n - done)
+            z = gen.standard_normal(k)
+            n_usm += np.count_nonzero(z > z_up)
+            n_dsm += np.count_nonzero(z < z_dn)
+            n_below0 += np.count_nonzero(z < z_0)
+            np.clip(z, z_0, z_up, out=z)
+            zsum += float(z.sum())
+            done += k
+        n_usc = n - n_below0 - n_usm
+        # Σ z over z0 <= z <= z_up = Σ clip(z) - z0 * #(z < z0) - z_up * #(z > z_up)
+        zsum_usc = zsum - z_0 * n_below0 - z_up * n_usm
+        counts[_USC] += n_usc
+        counts[_USM] += n_usm
+        counts[_DSC] += n_below0 - n_dsm
+        counts[_DSM] += n_dsm
+        sums[_USC] += mu * n_usc + sig * zsum_usc
+
+
+def _size_sums(gen, n_exp, n_gam, thr):
+    """Count and sum standard-exponential sizes below/above ``thr`` = s y*.
+
+    ``n_exp`` sizes are Exp(1), ``n_gam`` are Gamma(2, 1) (sum of two Exp(1)).
+    Returns (n_cross, sum_cross, n_avoid, sum_avoid) in units of 1/s.
+    """
+    n_av = 0
+    total = 0.0
+    smin = 0.0  # Σ min(y, thr) = sum_cross + thr * n_avoid
+    for n, two in ((n_exp, False), (n_gam, True)):
+        done = 0
+        while done < n:
+            k = min(CHUNK, n - done)
+            if two:
+                e = gen.standard_exponential(2 * k)
+                y = e[:k]
+                y += e[k:]
+            else:
+                y = gen.standard_exponential(k)
+            total += float(y.sum())
+            n_av += np.count_nonzero(y > thr)
+            np.minimum(y, thr, out=y)
+            smin += float(y.sum())
+            done += k
+    n_tot = n_exp + n_gam
+    if np.isinf(thr):
+        return n_tot, total, 0, 0.0
+    sum_cross = smin - thr * n_av
+    return n_tot - n_av, sum_cross, n_av, total - sum_cross
+
+
+# ----------------------------------------------------------------------------
+# Map mode: lazy tiled terrain
+# ----------------------------------------------------------------------------
+class TerrainMap:
+    """A spatially explicit terrain map, generated lazily in tiles.
+
+    Parameters
+    ----------
+    mission : Mission
+        Its ``terrain`` statistics are used (``slope_mean`` must be 0: an
+        isotropic slope field has zero mean along every heading).
+    seed : int, SeedSequence, Generator or None
+        The map seed.  Tile contents are pure functions of (seed, tile).
+    tile_size : float
+        Side of the square obstacle tiles [m].  8 m keeps a tile at about 360
+        obstacles at the Viking Lander 1 density while a 12 km leg touches only
+        a few thousand tiles.
+    slope_cell : float or None
+        Side ``a`` of the square slope cells [m].  None binds it on first use
+        to 4Δ/π for the first design that drives on the map (see
+        :meth:`bind_slope_cell`): by Cauchy's formula a straight line at a
+        uniformly random heading crosses a square cell of side a along a mean
+        chord of πa/4, so a = 4B/π gives the thesis's mean patch length
+        Δ = B (§2.2.2).  A homogeneous team shares one B, so one map serves
+        the team.
+    size_tail : float
+        Probability per obstacle that it is larger than the reach used when
+        collecting obstacles near a path (default 1e-12).  Obstacles are not
+        truncated; a larger one whose centre lies in a tile that is not
+        collected is missed, with this probability.
+    cache_tiles : int
+        Number of tiles kept in memory (LRU).  Tiles are regenerated on demand,
+        identically, so the cache changes speed only.
+    """
+
+    def __init__(self, mission, seed=None, *, tile_size: float = 8.0, slope_cell: float | None = None,
+                 size_tail: float = 1e-12, cache_tiles: int = 4096):
+        from ..mission import MissionError
+
+        t = mission.terrain
+        problems = []
+        if abs(t.slope_mean) > 0.0:
+            problems.append(("terrain.slope_mean", f"{t.slope_mean!r} rad: map mode needs 0 (an isotropic slope field has zero mean along every heading)"))
+        if not (np.isfinite(tile_size) and tile_size > 0):
+            problems.append(("tile_size", f"{tile_size!r} must be a finite length > 0 [m]"))
+        if slope_cell is not None and not (np.isfinite(slope_cell) and slope_cell > 0):
+            problems.append(("slope_cell", f"{slope_cell!r} must be a finite length > 0 [m] or None"))
+        if not (0.0 < size_tail < 1.0):
+            problems.append(("size_tail", f"{size_tail!r} must be in (0, 1)"))
+        if problems:
+            raise MissionError("TerrainMap", problems)
+        self.terrain = t
+        self.seed_seq = root_seed_sequence(seed)
+        self.tile_size = float(tile_size)
+        self.size_tail = float(size_tail)
+        self._slope_cell = None if slope_cell is None else float(slope_cell)
+        self._cache: OrderedDict = OrderedDict()
+        self._cache_max = int(cache_tiles)
+        self.tiles_generated = 0  #: number of tile generations (cache misses), for benchmarks
+
+    # -- construction helpers -------------------------------------------------
+    @classmethod
+    def for_design(cls, mission, seed, design, **kw) -> "TerrainMap":
+        """A map whose slope cell is bound to ``design`` (a = 4B/π)."""
+        m = cls(mission, seed, **kw)
+        m.bind_slope_cell(design)
+        return m
+
+    @property
+    def slope_cell(self) -> float | None:
+        """Side of the slope cells [m] (None until bound)."""
+        return self._slope_cell
+
+    def bind_slope_cell(self, design) -> float:
+        """Fix the slope cell to 4B/π for ``design`` unless already fixed; return it."""
+        if self._slope_cell is None:
+            self._slope_cell = 4.0 * float(design.B) / math.pi
+        return self._slope_cell
+
+    def reach(self, kind: int) -> float:
+        """Radius [m] exceeded by an obstacle of ``kind`` with probability ``size_tail``."""
+        s = self.terrain.bump_s if kind == BUMP else self.terrain.ditch_s
+        return 0.5 * math.log(1.0 / self.size_tail) / s
+
+    # -- tiles ----------------------------------------------------------------
+    def _tile(self, layer: int, I: int, J: int):
+        key = (layer, I, J)
+        hit = self._cache.get(key)
+        if hit is not None:
+            self._cache.move_to_end(key)
+            return hit
+        gen = np.random.default_rng(_child(self.seed_seq, layer, _zig(I), _zig(J)))
+        if layer == _SLOPE_LAYER:
+            m = self._cells_per_tile()
+            data = self.terrain.slope_sigma * gen.standard_normal((m, m, 2))
+        else:
+            L, s = (self.terrain.bump_L, self.terrain.bump_s) if layer == BUMP else (self.terrain.ditch_L, self.terrain.ditch_s)
+            T = self.tile_size
+            n = int(gen.poisson(L * T * T))
+            xy = gen.random((n, 2))
+            x = (I + xy[:, 0]) * T
+            y = (J + xy[:, 1]) * T
+            diam = gen.standard_exponential(n) / s  # Eq. (2.2): exponential diameters
+            ids = _obstacle_ids(layer, I, J, n)
+            data = (x, y, diam, ids)
+        self.tiles_generated += 1
+        self._cache[key] = data
+        if len(self._cache) > self._cache_max:
+            self._cache.popitem(last=False)
+        return data
+
+    def _cells_per_tile(self) -> int:
+        if self._slope_cell is None:
+            raise RuntimeError("TerrainMap slope cell is not bound yet (bind_slope_cell(design) or slope_cell=...)")
+        return max(1, int(round(self.tile_size / self._slope_cell)))
+
+    def obstacles_in_tiles(self, tiles) -> dict:
+        """Concatenate the rocks and ditches of obstacle ``tiles`` ((k, 2) int array).
+
+        Returns a dict of arrays: ``kind`` (:data:`BUMP`/:data:`DITCH`), ``x``,
+        ``y`` (centre [m]), ``diameter`` [m] and ``id`` (unique in the map).
+        """
+        parts = {"kind": [], "x": [], "y": [], "diameter": [], "id": []}
+        for layer in (BUMP, DITCH):
+            L = self.terrain.bump_L if layer == BUMP else self.terrain.ditch_L
+            if L <= 0:
+                continue
+            for I, J in tiles:
+                x, y, d, ids = self._tile(layer, int(I), int(J))
+                parts["kind"].append(np.full(x.size, layer, dtype=np.int8))
+                parts["x"].append(x)
+                parts["y"].append(y)
+                parts["diameter"].append(d)
+                parts["id"].append(ids)
+        if not parts["x"]:
+            return {"kind": np.zeros(0, np.int8), "x": np.zeros(0), "y": np.zeros(0), "diameter": np.zeros(0), "id": np.zeros(0, np.int64)}
+        return {k: np.concatenate(v) for k, v in parts.items()}
+
+    def tiles_near_segment(self, a, b, margin: float) -> np.ndarray:
+        """Obstacle tiles (k, 2) that may hold a point within ``margin`` [m] of segment a-b."""
+        T = self.tile_size
+        a = np.asarray(a, float)
+        b = np.asarray(b, float)
+        lo = np.floor((np.minimum(a, b) - margin) / T).astype(np.int64)
+        hi = np.floor((np.maximum(a, b) + margin) / T).astype(np.int64)
+        I, J = np.meshgrid(np.arange(lo[0], hi[0] + 1), np.arange(lo[1], hi[1] + 1), indexing="ij")
+        I = I.ravel()
+        J = J.ravel()
+        centre = np.stack([(I + 0.5) * T, (J + 0.5) * T], axis=1)
+        keep = point_segment_distance(centre[:, 0], centre[:, 1], a[0], a[1], b[0], b[1]) <= margin + T * math.sqrt(0.5)
+        return np.stack([I[keep], J[keep]], axis=1)
+
+    def obstacles_near_segment(self, a, b, margin: float) -> dict:
+        """Rocks and ditches whose centres lie within ``margin`` [m] of segment a-b (world frame)."""
+        tiles = self.tiles_near_segment(a, b, margin)
+        obs = self.obstacles_in_tiles(tiles)
+        if obs["x"].size:
+            a = np.asarray(a, float)
+            b = np.asarray(b, float)
+            keep = point_segment_distance(obs["x"], obs["y"], a[0], a[1], b[0], b[1]) <= margin
+            obs = {k: v[keep] for k, v in obs.items()}
+        return obs
+
+    def slope_vectors(self, ix, iy) -> np.ndarray:
+        """Slope vectors g [rad] of cells (ix, iy), shape (n, 2); along-track slope is g·u."""
+        ix = np.asarray(ix, dtype=np.int64)
+        iy = np.asarray(iy, dtype=np.int64)
+        m = self._cells_per_tile()
+        out = np.empty((ix.size, 2))
+        if ix.size == 0:
+            return out
+        I = np.floor_divide(ix, m)
+        J = np.floor_divide(iy, m)
+        key = np.stack([I, J], axis=1)
+        uniq, inv = np.unique(key, axis=0, return_inverse=True)
+        inv = inv.ravel()
+        li = ix - I * m
+        lj = iy - J * m
+        for k, (TI, TJ) in enumerate(uniq):
+            sel = inv == k
+            g = self._tile(_SLOPE_LAYER, int(TI), int(TJ))
+            out[sel] = g[li[sel], lj[sel]]
+        return out
+
+
+def _obstacle_ids(layer, I, J, n):
+    """Unique 63-bit obstacle ids: (zig I: 21 bits, zig J: 21 bits, layer: 1 bit, index: 20 bits)."""
+    zi, zj = _zig(I), _zig(J)
+    if zi >= 1 << 21 or zj >= 1 << 21 or n >= 1 << 20:
+        raise ValueError("terrain map too large for obstacle ids (more than 2^20 tiles per axis or 2^20 obstacles per tile)")
+    base = ((((zi << 21) | zj) << 1) | layer) << 20
+    return base + np.arange(n, dtype=np.int64)
