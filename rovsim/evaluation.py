@@ -132,13 +132,16 @@ def _core(d: rb.RobotDesign, mission, max_iter: int = 100, rtol: float = 1e-12) 
         return P_drive, P, m_motor, m_solar, m_batt, m_mgmt
 
     m = np.asarray(m_struct, dtype=float) * 1.2
+    # A row stops updating once it has converged, so that its result is the same
+    # bits whether it is evaluated alone or in a batch with slower rows.
     converged = np.zeros(np.shape(m), dtype=bool)
     for _ in range(max_iter):
         P_drive, P, m_motor, m_solar, m_batt, m_mgmt = subsystem(m)
         m_new = m_struct + m_motor + m_solar + m_batt + m_mgmt  # Eq. (2.13)
         with np.errstate(invalid="ignore"):
-            converged = np.isfinite(m_new) & (np.abs(m_new - m) <= rtol * np.abs(m_new))  # inf - inf is not convergence
-        m = m_new
+            now = np.isfinite(m_new) & (np.abs(m_new - m) <= rtol * np.abs(m_new))  # inf - inf is not convergence
+        m = np.where(converged, m, m_new)
+        converged = converged | now
         if np.all(converged | ~np.isfinite(m)):
             break
     m = np.where(converged & np.isfinite(m), m, np.inf)

@@ -96,8 +96,14 @@ class Tradespace:
         return n
 
     def strategies_agree(self) -> bool | None:
-        """Whether strategy (b) picks the same team as the sweep (None if (b) was not run or found nothing)."""
+        """Whether strategy (b) picks the same team as the sweep.
+
+        None if (b) was not run, found nothing, or picked a team size the sweep did not cover
+        (then the two cannot be compared).
+        """
         if self.strategy_b is None or self.strategy_b.best_team is None or self.best_team is None:
+            return None
+        if self.strategy_b.best_team not in self.teams:
             return None
         return self.strategy_b.best_team == self.best_team
 

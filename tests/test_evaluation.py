@@ -207,6 +207,25 @@ def test_evaluate_batch_matches_evaluate(mission, table43):
     np.testing.assert_allclose(one.margins[0], b.margins[0], rtol=1e-9)
 
 
+def test_batch_rows_do_not_depend_on_their_neighbours(mission, table43):
+    # Invariant: a design's result is a function of that design alone.  The mass
+    # fixed point stops updating a row once it has converged, so a design that
+    # shares a batch with slow-converging (or runaway) ones gets the same bits as
+    # when it is evaluated alone, and the optimizer's results do not depend on
+    # how its starts are grouped.
+    rng = np.random.default_rng(7)
+    x0 = table43.to_array()
+    X = x0 * rng.uniform(0.5, 1.5, size=(40, x0.size))
+    b = rovsim.evaluate_batch(X, mission, team=12)
+    for i in range(len(X)):
+        one = rovsim.evaluate_batch(X[i:i + 1], mission, team=12)
+        np.testing.assert_array_equal(one.margins[0], b.margins[i])
+        np.testing.assert_array_equal(one.robot_mass[0], b.robot_mass[i])
+        np.testing.assert_array_equal(one.eslv[0], b.eslv[i])
+    perm = rng.permutation(len(X))
+    np.testing.assert_array_equal(rovsim.evaluate_batch(X[perm], mission, team=12).margins, b.margins[perm])
+
+
 def test_nominal_velocity_table_e1(mission, table43):
     # v = 2(2h + L) = 2(2*5.678 + 16.89) in/s = 56.492 in/s = 1.4348968 m/s
     assert rovsim.evaluate(table43, mission).nominal_velocity == pytest.approx(56.492 * 0.0254, rel=1e-14)

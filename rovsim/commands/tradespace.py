@@ -81,7 +81,8 @@ def print_table(ts, file=None) -> None:
             agree = ts.strategies_agree()
             print(f"strategy (b): ESLV/mass optimum gives m_budget/m_robot = {sb.team_real:.2f}; best of "
                   f"{sorted(sb.candidates)} is {sb.best_team} robots, CESLV {sb.best.ceslv:.4f} m/s; "
-                  f"{'agrees' if agree else 'disagrees'} with strategy (a)", file=out)
+                  f"{ {True: 'agrees', False: 'disagrees', None: 'not comparable (outside the swept team sizes)'}[agree]} "
+                  "with strategy (a)", file=out)
 
 
 def run(args) -> int:
