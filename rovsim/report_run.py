@@ -149,7 +149,7 @@ def _comparisons(result) -> list:
                      f"{fmt_hours(lo, 3)} to {fmt_hours(hi, 3)} h; {verdict}).")
     ceslv_best = max(teams, key=lambda r: teams[r].ceslv)
     lines.append(f"- Highest CESLV among the simulated teams: team {ceslv_best} ({teams[ceslv_best].ceslv:.3f} m/s); "
-                 f"CESLV's choice {'agrees' if ceslv_best == best else 'differs'} from the simulation's.")
+                 f"CESLV's choice {'agrees with' if ceslv_best == best else 'differs from'} the simulation's.")
     pairs = [(11, 12), (8, 16)]
     for a, b in pairs:
         if a in teams and b in teams:
@@ -174,7 +174,13 @@ def write_summary(result, path, figures=None) -> None:
              f"{t.sample_time / 60:g} min per sample ({t.total_sampling_time / HOUR:.1f} h of sampling in all).")
     L.append(f"- Simulation: {o.mode} mode" + (f" (route {o.route})" if o.mode == "thesis" else "")
              + f", {o.replicates} replicates per team, seed {o.seed}; planner {o.planner}; optimizer {o.starts} starts per team size.")
-    L.append(f"- Executor: {result.executor.get('executor')} (workers {result.executor.get('workers') or 'one per CPU'}).")
+    L.append(f"- Crossing limits simulated: {o.traversability}"
+             + (" (the design's own h, L, θ_up, θ_dn: the thesis's)" if o.traversability == "analytic" else
+                " (pymunk side-view bump, rock and ditch limits per design; slope limits the design's own). "
+                "Plans and (a), (b) use the design's analytic ESLV; (b*) below uses the ESLV of the limits simulated")
+             + ".")
+    kind = result.executor.get("executor")
+    L.append(f"- Executor: {kind}" + ("" if kind == "serial" else f" (workers {result.executor.get('workers') or 'one per CPU'})") + ".")
     secs = ", ".join(f"{k} {v:.1f} s" for k, v in result.seconds.items())
     L.append(f"- Wall time: {secs}.")
     L.append("")
@@ -210,6 +216,28 @@ def write_summary(result, path, figures=None) -> None:
                  f"| {fmt_hours(s.p5)}–{fmt_hours(s.p95)} | {_pct(e['ceslv']['relative'])} | {_pct(e['plan']['relative'])} "
                  f"| {_num(e['plan']['z'])} |")
     L.append("")
+    skipped = [r for r in sorted(result.tradespace.teams) if r not in result.teams]
+    if skipped:
+        L.append(f"Not simulated (no feasible design, see the tradespace table): team(s) {', '.join(map(str, skipped))}.")
+        L.append("")
+    if o.traversability != "analytic":
+        L.append("### Crossing limits simulated")
+        L.append("")
+        L.append("(b*) is (b) with the ESLV the Table 3.4 classes give when cut at the limits simulated. "
+                 "Analytic limits: the design's h (bump), L (ditch).")
+        L.append("")
+        L.append("| r | bump [m] (analytic h) | rock [m] | ditch [m] (analytic L) | ESLV analytic [m/s] | ESLV at limits [m/s] "
+                 "| (b*) [h] | (c) mean [h] | err (b*) |")
+        L.append("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        for r in sorted(result.teams):
+            tr = result.teams[r]
+            lim, d = tr._traversability_dict(), tr.design.design
+            rock = lim.get("rock_limit")
+            err = (tr.limits_prediction - tr.stats.mean) / tr.stats.mean if tr.stats.mean else math.nan
+            L.append(f"| {r} | {lim['bump_limit']:.4f} ({d.h:.4f}) | {'–' if rock is None else f'{rock:.4f}'} "
+                     f"| {lim['ditch_limit']:.4f} ({d.L:.4f}) | {tr.eslv:.4f} | {tr.limits_eslv:.4f} "
+                     f"| {fmt_hours(tr.limits_prediction)} | {fmt_hours(tr.stats.mean)} | {_pct(err)} |")
+        L.append("")
     L.append("## Findings")
     L.append("")
     L.extend(_comparisons(result))
@@ -294,7 +322,7 @@ def plot_gantt(run, path, title: str = ""):
                           label=f"completion {fmt_hours(run.completion_time)} h (robot {run.last_robot} last)")
     ax.set_yticks(range(run.team))
     ax.set_yticklabels([f"robot {j}" for j in range(run.team)], fontsize=7)
-    ax.invert_yaxis()
+    ax.set_ylim(run.team + 1.4, -0.6)  # robot 0 on top; a free band at the bottom for the legend
     ax.set_xlabel("time since mission start [h]")
     ax.set_ylabel("robot")
     handles = [Patch(color=colours["drive"], label="driving (obstacle delays included)"),
@@ -318,9 +346,9 @@ def map_window_data(run, team_result, mission, seed, window: float) -> dict:
     from .sim.traversability import Traversability
 
     design = team_result.design.design
-    params = MissionParams(team_result.plan, design, mission, mode="map", window=window)
+    params = MissionParams(team_result.plan, design, mission, mode="map", window=window, traversability=team_result.traversability)
     tmap = replicate_map(params, seed)
-    trav = Traversability.analytic(design)
+    trav = team_result.traversability if team_result.traversability is not None else Traversability.analytic(design)
     legs = [(j, leg) for j, rp in enumerate(team_result.plan.robots) for leg in route_legs(rp, window)]
     margin = 3.0
     parts = [tmap.obstacles_near_segment((leg.x0, leg.y0), (leg.x1, leg.y1), margin) for _, leg in legs if leg.length > 0]

@@ -33,6 +33,7 @@ Units: lengths m, times s, speeds m/s.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import math
 import sys
@@ -52,6 +53,7 @@ __all__ = [
     "TRADESPACE_SCHEMA",
     "DEFAULT_REPLICATES",
     "RUN_PLANNERS",
+    "TRAVERSABILITY_SOURCES",
     "RunError",
     "RunOptions",
     "CompletionStats",
@@ -60,6 +62,8 @@ __all__ = [
     "RunResult",
     "optimise",
     "plan_team",
+    "team_traversability",
+    "map_illustration",
     "team_seed",
     "simulate_plan",
     "run_study",
@@ -71,6 +75,8 @@ TRADESPACE_SCHEMA = "rovsim.tradespace/1"
 DEFAULT_REPLICATES = 100
 #: Planners the run can simulate (``explicit`` needs ``[[plans]]`` in the mission for every team).
 RUN_PLANNERS = ("makespan", "natural", "explicit")
+#: Where the crossing limits come from: the design's own (Table 3.1) or the pymunk side-view model.
+TRAVERSABILITY_SOURCES = ("analytic", "physics")
 
 
 class RunError(RovsimError):
@@ -104,6 +110,16 @@ class RunOptions:
         Also make the figures (and their illustration replicates).
     map_window : float
         Length of route each robot drives in the map figure [m].
+    traversability : {"analytic", "physics"}
+        Crossing limits the simulation uses: the design's own θ_up, θ_dn, h, L
+        (the thesis's), or :func:`rovsim.sim.limits.physics_traversability`
+        (pymunk side view; the slope limits stay the design's).  Plans and
+        predictions (a), (b) always use the design's analytic ESLV; with
+        physics limits (b) is also given for the ESLV of the limits simulated.
+    map_seconds : float
+        Wall-time budget of the map-figure replicate [s]; it runs in a child
+        process that is stopped after this long (a design that avoids nearly
+        every rock can take far longer), and the figure is then left out with a note.
     """
 
     teams: tuple | None = None
@@ -114,7 +130,9 @@ class RunOptions:
     starts: int = 16
     route: str = "whole"
     figures: bool = True
-    map_window: float = 8.0
+    map_window: float = 2.0
+    traversability: str = "analytic"
+    map_seconds: float = 30.0
 
     def __post_init__(self):
         from .sim.executor import MODES, ROUTES
@@ -144,13 +162,19 @@ class RunOptions:
         w = self.map_window
         if isinstance(w, bool) or not (isinstance(w, (int, float)) and math.isfinite(w) and w > 0):
             problems.append(f"map_window={w!r} is not allowed: it must be a finite length > 0 [m]")
+        if self.traversability not in TRAVERSABILITY_SOURCES:
+            problems.append(f"traversability={self.traversability!r} is not allowed; allowed: {', '.join(TRAVERSABILITY_SOURCES)}")
+        w = self.map_seconds
+        if isinstance(w, bool) or not (isinstance(w, (int, float)) and math.isfinite(w) and w > 0):
+            problems.append(f"map_seconds={w!r} is not allowed: it must be a finite time > 0 [s]")
         if problems:
             raise RunError("run options: " + "; ".join(problems))
 
     def to_dict(self) -> dict:
         return {"teams": None if self.teams is None else list(self.teams), "replicates": self.replicates, "mode": self.mode,
                 "planner": self.planner, "seed": self.seed, "starts": self.starts, "route": self.route,
-                "figures": self.figures, "map_window_m": self.map_window}
+                "figures": self.figures, "map_window_m": self.map_window, "traversability": self.traversability,
+                "map_seconds": self.map_seconds}
 
 
 @dataclass(frozen=True)
@@ -343,6 +367,90 @@ def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, 
     return np.array([r["completion_time_s"] for r in records], float), records
 
 
+def team_traversability(design, mission: Mission, source: str = "analytic", cache_dir=None):
+    """The crossing limits a team's simulation uses, and the design's ESLV under them.
+
+    Parameters
+    ----------
+    design : RobotDesign
+    mission : Mission
+    source : {"analytic", "physics"}
+        ``"analytic"``: None (the design's own limits, Table 3.1);
+        ``"physics"``: :func:`rovsim.sim.limits.physics_traversability` (pymunk
+        side view, seconds per design at the first call, then cached).
+    cache_dir : path or None
+        On-disk cache of the physics limits.
+
+    Returns
+    -------
+    (Traversability or None, float)
+        The limits, and ESLV [m/s] for them (Eq. 3.15 with Table 3.4 cut at
+        those limits; 0 if K_m >= 1).
+    """
+    from .sim.traverse import analytic_reference
+
+    if source not in TRAVERSABILITY_SOURCES:
+        raise RunError(f"traversability={source!r} is not allowed; allowed: {', '.join(TRAVERSABILITY_SOURCES)}")
+    trav = None
+    if source == "physics":
+        from .sim.limits import physics_traversability
+
+        trav = physics_traversability(design, mission, cache_dir=None if cache_dir is None else str(cache_dir))
+    return trav, float(analytic_reference(design, mission, trav)["eslv"])
+
+
+def _map_worker(params, child, conn) -> None:  # pragma: no cover - runs in a child process
+    try:
+        from .sim.executor import run_mission
+
+        conn.send(("ok", run_mission(params, child, record_tracks=True)))
+    except BaseException as exc:  # reported to the parent, which decides
+        conn.send(("error", f"{type(exc).__name__}: {exc}"))
+    finally:
+        conn.close()
+
+
+def map_illustration(params, child, seconds: float) -> tuple:
+    """Run one map-mode replicate (with tracks) in a child process, stopped after ``seconds`` [s].
+
+    Returns ``(MissionRun, None)``, or ``(None, note)`` when it failed or ran
+    out of time (the child process is then terminated).  Map mode's cost
+    grows steeply with the number of rocks a design must drive round: a
+    design with a bump limit of a millimetre avoids nearly all of them.
+    """
+    import multiprocessing as mp
+
+    method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+    ctx = mp.get_context(method)
+    recv, send = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_map_worker, args=(params, child, send), daemon=True)
+    try:
+        proc.start()
+    except (RuntimeError, OSError) as exc:  # e.g. a script without an ``if __name__ == "__main__":`` guard
+        recv.close()
+        send.close()
+        return None, f"map figure not made: could not start its child process ({type(exc).__name__}: {str(exc).strip()[:120]})"
+    send.close()
+    try:
+        if recv.poll(seconds):
+            kind, value = recv.recv()
+        else:
+            kind, value = "timeout", None
+    except (EOFError, OSError):
+        kind, value = "error", "the child process ended without a result"
+    finally:
+        recv.close()
+        if proc.is_alive():
+            proc.terminate()
+        proc.join(10)
+    if kind == "ok":
+        return value, None
+    if kind == "timeout":
+        return None, (f"map figure not made: the map-mode replicate did not finish within {seconds:g} s "
+                      "(raise --map-seconds or lower --map-window)")
+    return None, f"map figure not made: the map-mode replicate failed with {value}"
+
+
 # ----------------------------------------------------------------------------
 # Results
 # ----------------------------------------------------------------------------
@@ -370,6 +478,14 @@ class TeamResult:
     mode, route : str
     store : str or None
         Results directory of the replicates.
+    traversability : Traversability or None
+        The crossing limits simulated (None: the design's own, analytic).
+    limits_eslv : float
+        ESLV of the design under the limits simulated (Eq. 3.15 with the
+        Table 3.4 classes cut at those limits) [m/s]; equals ``design.eslv``
+        for analytic limits.
+    limits_prediction : float
+        (b) with ``limits_eslv`` instead of the design's ESLV [s].
     """
 
     team: int
@@ -383,6 +499,14 @@ class TeamResult:
     mode: str = "thesis"
     route: str = "whole"
     store: str | None = None
+    traversability: object = None
+    limits_eslv: float = math.nan
+    limits_prediction: float = math.nan
+
+    @property
+    def traversability_source(self) -> str:
+        """``"analytic"`` or ``"physics"``."""
+        return "analytic" if self.traversability is None else str(self.traversability.source)
 
     @property
     def eslv(self) -> float:
@@ -423,7 +547,16 @@ class TeamResult:
                         "total_distance_m": self.natural.total_distance,
                         "max_distance_m": float(self.natural.distances.max())},
             "store": self.store,
+            "traversability": self._traversability_dict(),
+            "eslv_simulated_limits_m_s": self.limits_eslv,
+            "prediction_plan_simulated_limits_s": self.limits_prediction,
         }
+
+    def _traversability_dict(self) -> dict:
+        from .sim.traversability import Traversability
+
+        t = self.traversability if self.traversability is not None else Traversability.analytic(self.design.design)
+        return t.to_dict()
 
     def row(self) -> dict:
         """One flat row of ``run.csv`` (SI)."""
@@ -439,6 +572,8 @@ class TeamResult:
             "sim_p95_s": s.p95, "sim_std_s": s.std, "sim_se_s": s.se,
             "error_ceslv_rel": e["ceslv"]["relative"], "error_ceslv_plan_distance_rel": e["ceslv_plan_distance"]["relative"],
             "error_plan_rel": e["plan"]["relative"], "error_ceslv_z": e["ceslv"]["z"], "error_plan_z": e["plan"]["z"],
+            "traversability": self.traversability_source, "eslv_simulated_limits_m_s": self.limits_eslv,
+            "prediction_plan_simulated_limits_s": self.limits_prediction,
         }
 
 
@@ -544,6 +679,7 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
     -------
     RunResult
     """
+    from . import parallel
     from .parallel import ExecutorOptions, replicate_seed
     from .sim.executor import MissionParams, run_mission
 
@@ -576,18 +712,39 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
         planned[r] = plan_team(mission, r, td.eslv, options.planner, options.seed)
     seconds["planning"] = time.perf_counter() - t0
 
+    limits = {}
+    if options.traversability == "physics":
+        t0 = time.perf_counter()
+        _say(f"[2/3] physics crossing limits (pymunk) for {len(feasible)} design(s)", show)
+        cache = None if out is None else out / "physics_limits"
+        with progress_bar(len(feasible), desc="physics limits", unit="design", quiet=not show) as bar:
+            for r in feasible:
+                limits[r] = team_traversability(ts.teams[r].design, mission, "physics", cache)
+                bar.update(1)
+        seconds["physics_limits"] = time.perf_counter() - t0
+    else:
+        for r in feasible:
+            limits[r] = team_traversability(ts.teams[r].design, mission, "analytic")
+
     t0 = time.perf_counter()
     results = {}
-    for k, r in enumerate(feasible):
-        td = ts.teams[r]
-        plan, natural = planned[r]
-        _say(f"[3/3] simulating team {r} ({k + 1}/{len(feasible)}): {options.replicates} {options.mode}-mode replicates", show)
-        store = None if out is None else out / "sim" / f"team_{r:02d}"
-        times, _ = simulate_plan(mission, td.design, plan, replicates=options.replicates, seed=team_seed(options.seed, r),
-                                 mode=options.mode, route=options.route, store=store, executor=executor, progress=show)
-        results[r] = TeamResult(r, td, plan, natural, predict(plan, td.eslv), plan_estimate(natural, td.eslv),
-                                CompletionStats.from_times(times), times, options.mode,
-                                "legs" if options.mode == "map" else options.route, None if store is None else str(store))
+    session = getattr(parallel, "executor_session", None)
+    with (session(executor) if session is not None else contextlib.nullcontext(executor)) as ex_opts:
+        for k, r in enumerate(feasible):
+            td = ts.teams[r]
+            plan, natural = planned[r]
+            trav, limits_eslv = limits[r]
+            _say(f"[3/3] simulating team {r} ({k + 1}/{len(feasible)}): {options.replicates} {options.mode}-mode replicates"
+                 + ("" if trav is None else ", physics limits"), show)
+            store = None if out is None else out / "sim" / f"team_{r:02d}"
+            times, _ = simulate_plan(mission, td.design, plan, replicates=options.replicates, seed=team_seed(options.seed, r),
+                                     mode=options.mode, route=options.route, traversability=trav, store=store,
+                                     executor=ex_opts, progress=show)
+            limits_pred = plan_estimate(plan, limits_eslv).time if limits_eslv > 0 else math.inf
+            results[r] = TeamResult(r, td, plan, natural, predict(plan, td.eslv), plan_estimate(natural, td.eslv),
+                                    CompletionStats.from_times(times), times, options.mode,
+                                    "legs" if options.mode == "map" else options.route, None if store is None else str(store),
+                                    trav, limits_eslv, limits_pred)
     seconds["simulation"] = time.perf_counter() - t0
     best = min(results, key=lambda r: (results[r].stats.mean, r))
 
@@ -597,14 +754,21 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
         t0 = time.perf_counter()
         b = results[best]
         child = replicate_seed(team_seed(options.seed, best), 0)
-        timeline = run_mission(MissionParams(b.plan, b.design.design, mission, mode=options.mode, route="legs"), child)
+        _say(f"illustrations: one leg-by-leg replicate of team {best}, and a map-mode replicate of its first "
+             f"{options.map_window:g} m (at most {options.map_seconds:g} s)", show)
+        timeline = run_mission(MissionParams(b.plan, b.design.design, mission, mode=options.mode, route="legs",
+                                             traversability=b.traversability), child)
         map_seed = child
-        try:
-            map_run = run_mission(MissionParams(b.plan, b.design.design, mission, mode="map", window=options.map_window),
-                                  child, record_tracks=True)
-        except Exception as exc:  # an illustration only: the run's numbers do not depend on it, so report and go on
-            notes.append(f"map figure not made: map-mode replicate failed with {type(exc).__name__}: {exc}")
-            _say(f"warning: {notes[-1]}", True)
+        if mission.terrain.slope_mean != 0.0:
+            notes.append("map figure not made: map mode needs terrain.slope_mean = 0")
+        else:
+            # an illustration only: the run's numbers do not depend on it, so a failure is reported and the run goes on
+            map_run, note = map_illustration(MissionParams(b.plan, b.design.design, mission, mode="map",
+                                                           traversability=b.traversability, window=options.map_window),
+                                             child, options.map_seconds)
+            if note:
+                notes.append(note)
+                _say(f"warning: {note}", True)
         seconds["illustrations"] = time.perf_counter() - t0
     result = RunResult(mission, options, ts, results, best, seconds, executor.to_dict(), timeline, map_run, map_seed, tuple(notes))
     if out is not None:

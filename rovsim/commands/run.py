@@ -6,14 +6,15 @@ Writes into --out DIR: summary.md (the tables), run.json (the tradespace JSON wi
 "simulation" block per team; `rovsim explore DIR` reads it), run.csv, tradespace.json,
 sim/team_XX/ (every replicate, resumable with --resume), completion_vs_team.png,
 gantt_team_XX.png/.csv (one replicate of the best team) and map_team_XX.png/.json
-(a map-mode replicate of the first metres of every route).
+(a map-mode replicate of the first --map-window metres of every route).
 
 Defaults (all team sizes of the mission, 16 starts, 100 thesis-mode replicates per
 team, local process pool) finish in a few minutes on 2 cores; see
-docs/mission-simulator.md.  Map mode costs tens of milliseconds per metre driven:
-on the full Mars mission that is hours per replicate, so shrink the mission
-(e.g. --set tasks.sites_per_path=2 --set tasks.site_spacing="20 m"
---set tasks.first_site_distance="20 m") before using --mode map.
+docs/mission-simulator.md.  Map mode's cost grows much faster than the distance
+driven (seconds for a few metres at the Viking Lander 1 density, minutes for
+20 m), so the full Mars mission is out of its reach: shrink the mission
+(e.g. --set tasks.sites_per_path=2 --set tasks.site_spacing="5 m"
+--set tasks.first_site_distance="5 m") before using --mode map.
 """
 
 from __future__ import annotations
@@ -55,7 +56,7 @@ def _positive(text: str) -> int:
 
 def add_arguments(p) -> None:
     from ..parallel import add_executor_arguments
-    from ..run import DEFAULT_REPLICATES, RUN_PLANNERS
+    from ..run import DEFAULT_REPLICATES, RUN_PLANNERS, TRAVERSABILITY_SOURCES
     from ._common import add_mission_arguments
 
     add_mission_arguments(p)
@@ -72,8 +73,14 @@ def add_arguments(p) -> None:
     p.add_argument("--out", metavar="DIR", default=None, help="output directory (default: run_<mission name>)")
     p.add_argument("--seed", type=_nonneg, default=0, help="root seed of optimizer starts, planner and simulation (default 0)")
     p.add_argument("--starts", type=_positive, default=16, metavar="N", help="optimizer starts per team size (default 16)")
-    p.add_argument("--map-window", type=float, default=8.0, metavar="M",
-                   help="metres of every route driven in the map figure (default 8)")
+    p.add_argument("--traversability", choices=TRAVERSABILITY_SOURCES, default="analytic",
+                   help="crossing limits simulated: analytic (the design's own h, L, θ_up, θ_dn; the thesis's) or "
+                        "physics (pymunk side-view bump/rock/ditch limits per design, seconds per design, cached in "
+                        "DIR/physics_limits)")
+    p.add_argument("--map-window", type=float, default=2.0, metavar="M",
+                   help="metres of every route driven in the map figure (default 2; map mode costs grow steeply with it)")
+    p.add_argument("--map-seconds", type=float, default=30.0, metavar="S",
+                   help="time budget of the map figure's replicate; it is left out with a note when exceeded (default 30)")
     p.add_argument("--no-figures", action="store_true", help="tables and JSON/CSV only")
     add_executor_arguments(p)
 
@@ -85,8 +92,9 @@ def _map_warning(mission, options) -> None:
         return
     t = mission.tasks
     km = t.n_paths * (t.first_site_distance + (t.sites_per_path - 1) * t.site_spacing) / 1000.0
-    print(f"note: map mode drives at least {km:.1f} km per replicate; it costs tens of ms per metre driven "
-          "(docs/mission-simulator.md), so this may take very long", file=sys.stderr)
+    print(f"note: map mode drives at least {km:.3g} km per replicate; its cost grows much faster than the distance "
+          "(minutes for 20 m at the Viking Lander 1 density, docs/mission-simulator.md), so this may take very long",
+          file=sys.stderr)
 
 
 def run(args) -> int:
@@ -100,14 +108,20 @@ def run(args) -> int:
     mission = load_mission_from_args(args)
     opts = executor_options_from_args(args)
     if not (math.isfinite(args.map_window) and args.map_window > 0):
-        raise RunError(f"--map-window {args.map_window!r} must be a finite length > 0 [m]")
+        raise RunError(f"--map-window {args.map_window!r} is not allowed: it must be a finite length > 0 [m]")
+    if not (math.isfinite(args.map_seconds) and args.map_seconds > 0):
+        raise RunError(f"--map-seconds {args.map_seconds!r} is not allowed: it must be a finite time > 0 [s]")
     options = RunOptions(teams=args.teams, replicates=args.replicates, mode=args.mode, planner=args.planner, seed=args.seed,
-                         starts=args.starts, route=args.route, figures=not args.no_figures, map_window=args.map_window)
+                         starts=args.starts, route=args.route, figures=not args.no_figures, map_window=args.map_window,
+                         traversability=args.traversability, map_seconds=args.map_seconds)
     out = Path(args.out) if args.out else Path(f"run_{mission.name}")
     _map_warning(mission, options)
     result = run_study(mission, options, out=out, executor=opts, progress=not args.quiet)
     print(f"rovsim run {mission.name}: {len(result.teams)} team(s) simulated, {options.replicates} {options.mode}-mode "
-          f"replicates each; results in {out}/ (summary.md, run.json, run.csv)")
+          f"replicates each, {options.traversability} crossing limits; results in {out}/ (summary.md, run.json, run.csv)")
+    skipped = [r for r in sorted(result.tradespace.teams) if r not in result.teams]
+    if skipped:
+        print(f"  not simulated (no feasible design): team(s) {', '.join(map(str, skipped))}")
     print(f"  {'r':>3}  {'CESLV m/s':>9}  {'(a) h':>7}  {'(b) h':>7}  {'sim mean h':>10}  {'95% CI h':>15}")
     for r in sorted(result.teams):
         t = result.teams[r]

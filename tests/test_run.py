@@ -1,0 +1,325 @@
+"""The main job (rovsim/run.py, rovsim/report_run.py, rovsim/commands/run.py; issue 6, item 5).
+
+One small run (two 1.2-km paths, teams 1, 2 and an infeasible 30) is made
+once per module and checked against independent truths: the statistics
+recomputed from the stored replicates, prediction (a) by hand from the task
+geometry, (b) from the plan written in run.json, and the team streams rerun
+alone.  Executors and resume are tested in tests/test_run_scale.py.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from rovsim.cli import main
+from rovsim.explore import build_page, extract_page_data, load_results
+from rovsim.parallel import ExecutorOptions, replicate_seed
+from rovsim.report_run import fmt_hours
+from rovsim.run import (CompletionStats, RunError, RunOptions, map_illustration, run_study, simulate_plan,
+                        team_seed, team_traversability)
+from rovsim.sim.executor import MissionParams
+from rovsim.sim.traverse import analytic_reference
+
+from _plan_helpers import MARS
+
+# Two paths of 3 sites (1.2 km each) on sparse ground (0.05 rocks and ditches per m^2 instead of 5.61, slope
+# sigma 10 deg): the optimizer's small-team designs avoid every rock (h ~ 1 mm), and on Viking Lander 1
+# ground the map-mode engine takes minutes to find their detours; here the map figure takes a second.
+MISSION = MARS.replace(**{"tasks.n_paths": 2, "tasks.sites_per_path": 3, "terrain.bump_L": 0.05, "terrain.ditch_L": 0.05,
+                          "terrain.slope_sigma": math.radians(10.0)})
+SEED = 3
+N = 40
+SERIAL = ExecutorOptions(executor="serial", progress=False)
+REL = 1e-12  # float64 round-off: the same numbers through JSON / CSV (repr round-trips exactly) or a short sum
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "out"
+    res = run_study(MISSION, RunOptions(teams=(2, 1, 30, 2), replicates=N, starts=1, seed=SEED, map_window=2.0, map_seconds=30.0),
+                    out=out, executor=SERIAL, progress=False)
+    return res, out, json.loads((out / "run.json").read_text(encoding="utf-8"))
+
+
+def _entry(doc, r):
+    return next(t for t in doc["teams"] if t["team"] == r)
+
+
+def test_files_are_written(study):
+    res, out, _ = study
+    b = res.best_team
+    assert not res.notes, res.notes
+    for name in ("summary.md", "run.json", "run.csv", "tradespace.json", "completion_vs_team.png", f"gantt_team_{b:02d}.png",
+                 f"gantt_team_{b:02d}.csv", f"map_team_{b:02d}.png", f"map_team_{b:02d}.json"):
+        assert (out / name).is_file(), name
+    for png in out.glob("*.png"):
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    for r in (1, 2):
+        assert (out / "sim" / f"team_{r:02d}" / "replicates.csv").is_file()
+    assert not (out / "sim" / "team_30").exists()
+
+
+def test_infeasible_team_is_reported_not_simulated(study):
+    res, out, doc = study
+    assert sorted(res.teams) == [1, 2]
+    e30 = _entry(doc, 30)
+    assert e30["feasible"] is False and "mass" in e30["blocking"] and "simulation" not in e30
+    assert all("simulation" in _entry(doc, r) for r in (1, 2))
+    assert "Not simulated (no feasible design, see the tradespace table): team(s) 30." in (out / "summary.md").read_text()
+    with (out / "run.csv").open() as fh:
+        assert [int(row["team"]) for row in csv.DictReader(fh)] == [1, 2]
+
+
+def test_run_json_schema_and_options(study):
+    res, _, doc = study
+    assert doc["schema"] == "rovsim.run/1"
+    assert doc["run"]["options"]["teams"] == [1, 2, 30]  # sorted, deduplicated
+    assert doc["run"]["options"]["traversability"] == "analytic"
+    assert doc["run"]["best_team_simulated"] == res.best_team
+    means = {r: _entry(doc, r)["simulation"]["completion_time_s"]["mean"] for r in (1, 2)}
+    assert res.best_team == min(means, key=means.get)
+    for r in (1, 2):
+        sim, e = _entry(doc, r)["simulation"], _entry(doc, r)
+        assert sim["mode"] == "thesis" and sim["route"] == "whole" and sim["replicates"] == N
+        # analytic limits are the design's own decision variables h, L, theta_up, theta_dn (Table 3.1)
+        assert sim["traversability"]["source"] == "analytic"
+        assert sim["traversability"]["bump_limit"] == e["design"]["h"]
+        assert sim["traversability"]["ditch_limit"] == e["design"]["L"]
+        # ESLV of the limits simulated = the tradespace's ESLV (two code paths: evaluate() and analytic_reference())
+        assert sim["eslv_simulated_limits_m_s"] == pytest.approx(e["eslv_m_s"], rel=1e-9)
+
+
+def test_statistics_match_the_stored_replicates(study):
+    _, out, doc = study
+    for r in (1, 2):
+        with (out / "sim" / f"team_{r:02d}" / "replicates.csv").open() as fh:
+            rows = sorted(csv.DictReader(fh), key=lambda row: int(row["replicate"]))
+        assert [int(row["replicate"]) for row in rows] == list(range(N))
+        x = np.array([float(row["completion_time_s"]) for row in rows])
+        ct = _entry(doc, r)["simulation"]["completion_time_s"]
+        se = x.std(ddof=1) / math.sqrt(N)
+        half = stats.t.ppf(0.975, N - 1) * se  # Student t, n - 1 degrees of freedom
+        truth = {"mean": x.mean(), "se": se, "ci95_low": x.mean() - half, "ci95_high": x.mean() + half,
+                 "p5": np.percentile(x, 5), "p95": np.percentile(x, 95), "min": x.min(), "max": x.max()}
+        for k, v in truth.items():
+            assert ct[k] == pytest.approx(v, rel=REL), k
+        assert ct["n"] == N and ct["n_failed"] == 0
+
+
+def test_predictions_by_hand(study):
+    _, _, doc = study
+    t = MISSION.tasks
+    path = t.first_site_distance + (t.sites_per_path - 1) * t.site_spacing  # start -> farthest site [m]
+    S = t.n_paths * t.sites_per_path * t.samples_per_site * t.sample_time  # total sampling [s]
+    for r in (1, 2):
+        e = _entry(doc, r)
+        sim = e["simulation"]
+        # (a): sum of path lengths / CESLV + S / r (section 3.2.3), CESLV = r x ESLV (Eq. 3.18)
+        assert e["ceslv_m_s"] == pytest.approx(r * e["eslv_m_s"], rel=REL)
+        assert sim["prediction_ceslv_s"] == pytest.approx(t.n_paths * path / e["ceslv_m_s"] + S / r, rel=REL)
+        # (b): max over the plan's robots of D_i / ESLV + S_i, from the plan as written
+        robots = sim["plan"]["robots"]
+        assert sum(rb["samples"] for rb in robots) == t.n_paths * t.sites_per_path * t.samples_per_site
+        b = max(rb["distance_m"] / e["eslv_m_s"] + rb["sampling_time_s"] for rb in robots)
+        assert sim["prediction_plan_s"] == pytest.approx(b, rel=REL)
+        errs = sim["errors"]["plan"]
+        m = sim["completion_time_s"]["mean"]
+        assert errs["relative"] == pytest.approx((b - m) / m, rel=1e-9)
+
+
+def test_single_robot_plan_prediction_within_4_se(study):
+    # r = 1: (b) is exact in expectation (Eq. D.12), so the simulated mean is within 4 SE of it
+    _, _, doc = study
+    sim = _entry(doc, 1)["simulation"]
+    assert abs(sim["errors"]["plan"]["z"]) < 4.0
+
+
+def test_csv_rows_equal_json(study):
+    _, out, doc = study
+    with (out / "run.csv").open() as fh:
+        rows = {int(row["team"]): row for row in csv.DictReader(fh)}
+    for r in (1, 2):
+        sim = _entry(doc, r)["simulation"]
+        assert float(rows[r]["sim_mean_s"]) == sim["completion_time_s"]["mean"]
+        assert float(rows[r]["sim_p95_s"]) == sim["completion_time_s"]["p95"]
+        assert float(rows[r]["prediction_plan_s"]) == sim["prediction_plan_s"]
+        assert float(rows[r]["prediction_ceslv_s"]) == sim["prediction_ceslv_s"]
+        assert rows[r]["traversability"] == "analytic"
+
+
+def test_summary_tables(study):
+    res, out, _ = study
+    text = (out / "summary.md").read_text()
+    assert "## Completion time: predictions against the simulation" in text
+    assert "Crossing limits simulated: analytic" in text
+    for r in (1, 2):
+        tr = res.teams[r]
+        row = next(line for line in text.splitlines() if line.startswith(f"| {r} | {tr.plan.planner} ("))
+        assert f"| {fmt_hours(tr.stats.mean)} |" in row
+        assert f"| {fmt_hours(tr.predictions.plan.time)} |" in row
+    assert f"**team {res.best_team}**" in text
+
+
+def test_each_team_reruns_alone_with_the_same_numbers(study):
+    # team r's replicate i has the stream SeedSequence(seed, spawn_key=(r, i)), whatever else ran
+    res, _, _ = study
+    tr = res.teams[2]
+    times, records = simulate_plan(MISSION, tr.design.design, tr.plan, replicates=5, seed=team_seed(SEED, 2),
+                                   executor=SERIAL, progress=False)
+    np.testing.assert_array_equal(times, tr.completion_times[:5])
+    assert replicate_seed(team_seed(SEED, 2), 4).spawn_key == (2, 4)
+    # the teams' streams differ: team 1 and team 2 do not share numbers
+    assert not np.any(np.isin(res.teams[1].completion_times, tr.completion_times))
+
+
+def test_explorer_reads_run_output(study):
+    _, out, doc = study
+    rs = load_results(out)
+    assert rs.kind == "run"
+    data = extract_page_data(build_page([out]).html)
+    assert data["runs"][0]["data"]["teams"][0]["simulation"]["completion_time_s"]["mean"] == \
+        doc["teams"][0]["simulation"]["completion_time_s"]["mean"]
+
+
+def test_map_illustration_time_budget_is_enforced(study):
+    # a budget far shorter than starting a child process: no result, a note, and the child is gone
+    res, _, _ = study
+    tr = res.teams[1]
+    p = MissionParams(tr.plan, tr.design.design, MISSION, mode="map", window=2.0)
+    run, note = map_illustration(p, replicate_seed(1, 0), 1e-3)
+    assert run is None and "did not finish within 0.001 s" in note
+
+
+def test_completion_stats_small_cases():
+    s = CompletionStats.from_times([10.0, 12.0, 14.0])
+    assert s.mean == 12.0 and s.std == 2.0  # hand calculation
+    assert s.ci95_high - s.mean == pytest.approx(stats.t.ppf(0.975, 2) * 2.0 / math.sqrt(3), rel=REL)
+    one = CompletionStats.from_times([5.0])
+    assert one.mean == 5.0 and math.isnan(one.se) and math.isnan(one.ci95_low)
+    failed = CompletionStats.from_times([1.0, math.inf])
+    assert failed.n_failed == 1 and math.isinf(failed.mean)
+    with pytest.raises(RunError, match="no completion times"):
+        CompletionStats.from_times([])
+
+
+# ----------------------------------------------------------------------------
+# Bad options
+# ----------------------------------------------------------------------------
+@pytest.mark.parametrize("kw, msg", [
+    (dict(replicates=0), "replicates=0 is not allowed: it must be an integer >= 1"),
+    (dict(starts=1.5), "starts=1.5 is not allowed"),
+    (dict(teams=(0, 3)), "teams=(0, 3) is not allowed: team sizes are integers >= 1"),
+    (dict(teams=()), "teams=() is not allowed"),
+    (dict(mode="real"), "mode='real' is not allowed; allowed: thesis, map"),
+    (dict(planner="best"), "planner='best' is not allowed; allowed: makespan, natural, explicit"),
+    (dict(traversability="magic"), "traversability='magic' is not allowed; allowed: analytic, physics"),
+    (dict(map_window=float("nan")), "map_window=nan is not allowed"),
+    (dict(map_seconds=0), "map_seconds=0 is not allowed: it must be a finite time > 0"),
+])
+def test_bad_run_options_are_named(kw, msg):
+    with pytest.raises(RunError, match=msg.replace("(", r"\(").replace(")", r"\)")):
+        RunOptions(**kw)
+
+
+def test_run_refuses_to_overwrite_or_resume_nothing(study, tmp_path):
+    _, out, _ = study
+    with pytest.raises(RunError, match="already holds a rovsim run.*--resume"):
+        run_study(MISSION, RunOptions(teams=(1,), replicates=2, starts=1), out=out, executor=SERIAL, progress=False)
+    with pytest.raises(RunError, match="resume needs an output directory"):
+        run_study(MISSION, RunOptions(teams=(1,), replicates=2, starts=1), out=None,
+                  executor=ExecutorOptions(executor="serial", resume=True), progress=False)
+    with pytest.raises(RunError, match="mission must be a rovsim.Mission"):
+        run_study("mars_viking1", RunOptions(teams=(1,)), progress=False)
+    with pytest.raises(RunError, match="traversability='pymunk' is not allowed"):
+        team_traversability(None, MISSION, "pymunk")
+
+
+@pytest.mark.parametrize("argv, msg", [
+    (["--replicates", "0"], "0 is not allowed: it must be >= 1"),
+    (["--teams", "eight"], "'eight'"),
+    (["--traversability", "magic"], "invalid choice: 'magic'"),
+    (["--mode", "real"], "invalid choice: 'real'"),
+])
+def test_cli_rejects_bad_arguments(capsys, argv, msg):
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "mars_viking1", *argv])
+    assert exc.value.code == 2
+    assert msg in capsys.readouterr().err
+
+
+def test_cli_reports_run_errors_without_traceback(capsys, study):
+    _, out, _ = study
+    assert main(["run", "mars_viking1", "--teams", "1", "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "already holds a rovsim run" in err and "Traceback" not in err
+    assert main(["run", "mars_viking1", "--map-window", "-1", "--quiet"]) == 2
+    assert "--map-window -1.0 is not allowed" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------
+# --traversability physics
+# ----------------------------------------------------------------------------
+def _physics_run(tmp_path):
+    out = tmp_path / "phys"
+    res = run_study(MISSION, RunOptions(teams=(2,), replicates=8, starts=1, seed=SEED, traversability="physics",
+                                        figures=False), out=out, executor=SERIAL, progress=False)
+    return res, out, json.loads((out / "run.json").read_text(encoding="utf-8"))
+
+
+def _check_physics_run(res, out, doc, truth):
+    tr = res.teams[2]
+    sim = _entry(doc, 2)["simulation"]
+    assert doc["run"]["options"]["traversability"] == "physics"
+    assert sim["traversability"] == truth.to_dict()
+    assert _entry(doc, 2)["design"]["theta_up"] == truth.theta_up  # slope limits stay the design's own
+    # ESLV for those limits: Table 3.4 cut at them (the closed form of the traversal engine)
+    assert sim["eslv_simulated_limits_m_s"] == pytest.approx(analytic_reference(tr.design.design, MISSION, truth)["eslv"],
+                                                            rel=REL)
+    b_star = max(rb["distance_m"] / sim["eslv_simulated_limits_m_s"] + rb["sampling_time_s"] for rb in sim["plan"]["robots"])
+    assert sim["prediction_plan_simulated_limits_s"] == pytest.approx(b_star, rel=REL)
+    # the replicates were driven with those limits: rerunning with them reproduces the stored times,
+    # and the design's own limits give other numbers
+    times, _ = simulate_plan(MISSION, tr.design.design, tr.plan, replicates=3, seed=team_seed(SEED, 2),
+                             traversability=truth, executor=SERIAL, progress=False)
+    np.testing.assert_array_equal(times, tr.completion_times[:3])
+    own, _ = simulate_plan(MISSION, tr.design.design, tr.plan, replicates=3, seed=team_seed(SEED, 2),
+                           executor=SERIAL, progress=False)
+    assert not np.array_equal(own, times)
+    text = (out / "summary.md").read_text()
+    assert "Crossing limits simulated: physics" in text and "### Crossing limits simulated" in text
+
+
+def test_physics_traversability_plumbing(tmp_path, monkeypatch):
+    # the pymunk bisection costs seconds to a minute per design (the real one is the slow test below); here
+    # physics_traversability is replaced by limits 3x the design's own bump, 0.5x its ditch, a 2h rock, so the
+    # test checks what rovsim.run does with whatever the physics model returns
+    from rovsim.sim import limits
+    from rovsim.sim.traversability import Traversability
+
+    made = {}
+
+    def fake(design, mission, cache_dir=None, **kw):
+        made["cache_dir"] = cache_dir
+        made["t"] = Traversability(design.theta_up, design.theta_dn, 3 * design.h, 0.5 * design.L, 2 * design.h, "physics")
+        return made["t"]
+
+    monkeypatch.setattr(limits, "physics_traversability", fake)
+    res, out, doc = _physics_run(tmp_path)
+    assert made["cache_dir"] == str(out / "physics_limits")
+    _check_physics_run(res, out, doc, made["t"])
+
+
+@pytest.mark.slow
+def test_physics_traversability_run(tmp_path):
+    from rovsim.sim.limits import physics_traversability
+
+    res, out, doc = _physics_run(tmp_path)
+    truth = physics_traversability(res.teams[2].design.design, MISSION)
+    assert truth.source == "physics" and truth.rock_limit is not None
+    _check_physics_run(res, out, doc, truth)

@@ -1,0 +1,273 @@
+"""The thesis's §4.2 question: which team finishes the Mars mission first, 11 or 12 (and 8 or 16)?
+
+The thesis finds 11 robots CESLV-optimal, then argues that for the eight-path
+coring mission a 12-robot team is probably better, because 12 divides the 8
+paths better (less crossover between paths, so a shorter longest route), and
+that short sampling times favour small teams, long ones large teams.  This
+script answers both with the mission simulator:
+
+1. the best design per team size (``rovsim.run.optimise``; the designs do not
+   depend on the tasks, so one tradespace serves every sampling time);
+2. for every sampling time (default 1, 5, 10, 30, 60 min per sample; the
+   thesis's is 10) and both the thesis's natural plan and the makespan
+   planner, each team's plan is simulated in thesis mode (``replicates``
+   missions, Student-t 95 % CI of the mean);
+3. the answer: per sampling time and planner, the team with the lowest mean
+   completion time, the differences 11 − 12 and 8 − 16 with their 95 % CIs
+   (independent teams: SE = sqrt(SE_a² + SE_b²), normal), and CESLV's own choice.
+
+Streams: team r uses ``SeedSequence(seed, spawn_key=(r,))`` (replicate i its
+child i) for every sampling time and planner: common random numbers, so that
+a change in the answer with the sampling time is not Monte Carlo noise.
+
+Usage::
+
+    python validation/team_size_study.py OUTDIR            # full run (minutes on 2 cores)
+    python validation/team_size_study.py OUTDIR --quick    # smoke test: 2 teams, 2 sampling times, few replicates
+
+Writes ``OUTDIR/team_size_study.csv`` (one row per sampling time, planner and
+team; SI), ``team_size_study.json`` (the same plus the verdicts and the
+designs), ``team_size_study.png`` (completion time against sampling time,
+relative to team 12) and ``summary.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+PLANNERS = ("natural", "makespan")
+FULL = dict(teams=(8, 11, 12, 16), sample_times_min=(1.0, 5.0, 10.0, 30.0, 60.0), replicates=100, starts=16)
+QUICK = dict(teams=(11, 12), sample_times_min=(1.0, 10.0), replicates=4, starts=1)
+HOUR = 3600.0
+
+
+def _floats(text):
+    try:
+        vals = tuple(float(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: write sampling times in minutes like '1,5,10,30,60'") from None
+    if not vals or any(not math.isfinite(v) or v < 0 for v in vals):
+        raise argparse.ArgumentTypeError(f"{text!r}: sampling times must be finite and >= 0 [min]")
+    return vals
+
+
+def _teams(text):
+    from rovsim.mission import parse_team_sizes
+
+    try:
+        return parse_team_sizes(text)
+    except (ValueError, TypeError) as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
+
+
+def _positive(text):
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{v} is not allowed: it must be >= 1")
+    return v
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("outdir", help="output directory")
+    p.add_argument("--quick", action="store_true", help="smoke test: teams 11,12, sampling 1 and 10 min, 4 replicates, 1 start")
+    p.add_argument("--teams", type=_teams, default=None, help="team sizes (default 8,11,12,16)")
+    p.add_argument("--sample-times", type=_floats, default=None, metavar="MIN",
+                   help="minutes per sample (default 1,5,10,30,60)")
+    p.add_argument("--replicates", type=_positive, default=None, help="missions per team and case (default 100)")
+    p.add_argument("--starts", type=_positive, default=None, help="optimizer starts per team size (default 16)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--executor", choices=("serial", "process"), default="process")
+    p.add_argument("--workers", type=_positive, default=None)
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    a = p.parse_args(argv)
+    cfg = dict(QUICK if a.quick else FULL)
+    for key, val in (("teams", a.teams), ("sample_times_min", a.sample_times), ("replicates", a.replicates),
+                     ("starts", a.starts)):
+        if val is not None:
+            cfg[key] = tuple(val) if isinstance(val, (list, tuple)) else val
+    return a, cfg
+
+
+def _difference(a, b):
+    """Mean of a − b and its normal 95 % CI for independent samples [s]."""
+    d = a.mean - b.mean
+    se = math.hypot(a.se, b.se)
+    return d, d - 1.96 * se, d + 1.96 * se
+
+
+def study(cfg, seed=0, executor="process", workers=None, progress=True) -> dict:
+    """Run the study; returns the JSON document (rows, verdicts, designs)."""
+    from rovsim.mission import MISSIONS_DIR, load_mission
+    from rovsim.parallel import ExecutorOptions
+    from rovsim.predict import predict
+    from rovsim.run import CompletionStats, optimise, plan_team, simulate_plan, team_seed
+
+    mission = load_mission(MISSIONS_DIR / "mars_viking1.toml")
+    ex = ExecutorOptions(executor=executor, workers=workers, progress=progress)
+    t0 = time.perf_counter()
+    ts = optimise(mission, cfg["teams"], starts=cfg["starts"], seed=seed, progress=progress)
+    feasible = [r for r in sorted(ts.teams) if ts.teams[r].feasible]
+    rows, stats = [], {}
+    for T in cfg["sample_times_min"]:
+        m = mission.replace(**{"tasks.sample_time": 60.0 * T})
+        for planner in PLANNERS:
+            for r in feasible:
+                td = ts.teams[r]
+                plan, natural = plan_team(m, r, td.eslv, planner, seed)
+                if progress:
+                    print(f"sampling {T:g} min, {planner} plan, team {r}", file=sys.stderr, flush=True)
+                times, _ = simulate_plan(m, td.design, plan, replicates=cfg["replicates"], seed=team_seed(seed, r),
+                                         executor=ex, progress=progress)
+                s = CompletionStats.from_times(times)
+                p = predict(plan, td.eslv)
+                stats[(T, planner, r)] = s
+                rows.append({
+                    "sample_time_min": T, "planner": planner, "variant": plan.variant, "team": r,
+                    "ceslv_m_s": td.ceslv, "eslv_m_s": td.eslv, "longest_route_m": float(plan.distances.max()),
+                    "total_distance_m": plan.total_distance, "prediction_ceslv_s": p.ceslv_paths.time,
+                    "prediction_plan_s": p.plan.time, "replicates": s.n, "n_failed": s.n_failed, "sim_mean_s": s.mean,
+                    "sim_ci95_low_s": s.ci95_low, "sim_ci95_high_s": s.ci95_high, "sim_p5_s": s.p5, "sim_p95_s": s.p95,
+                    "sim_se_s": s.se,
+                })
+    verdicts = []
+    for T in cfg["sample_times_min"]:
+        for planner in PLANNERS:
+            here = {r: stats[(T, planner, r)] for r in feasible}
+            best = min(here, key=lambda r: (here[r].mean, r))
+            v = {"sample_time_min": T, "planner": planner, "fastest_team": best, "fastest_mean_s": here[best].mean,
+                 "ceslv_choice": max(feasible, key=lambda r: ts.teams[r].ceslv)}
+            for a, b in ((11, 12), (8, 16), (11, 16), (12, 16)):
+                if a in here and b in here:
+                    d, lo, hi = _difference(here[a], here[b])
+                    v[f"diff_{a}_minus_{b}_s"] = {"mean": d, "ci95_low": lo, "ci95_high": hi,
+                                                  "faster": b if lo > 0 else (a if hi < 0 else None)}
+            verdicts.append(v)
+    return {
+        "schema": "rovsim.team_size_study/1",
+        "config": {**{k: list(v) if isinstance(v, tuple) else v for k, v in cfg.items()}, "seed": seed,
+                   "executor": executor, "workers": workers},
+        "mission": "missions/mars_viking1.toml (sample_time varied)",
+        "designs": {str(r): {"feasible": ts.teams[r].feasible, "ceslv_m_s": ts.teams[r].ceslv if ts.teams[r].feasible else None,
+                             "eslv_m_s": ts.teams[r].eslv if ts.teams[r].feasible else None,
+                             "design": ts.teams[r].design.to_dict() if ts.teams[r].feasible else None}
+                    for r in sorted(ts.teams)},
+        "rows": rows,
+        "verdicts": verdicts,
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+def _fmt_diff(d) -> str:
+    who = f"team {d['faster']} faster" if d["faster"] is not None else "not significant"
+    return f"{d['mean'] / HOUR:+.3f} h [{d['ci95_low'] / HOUR:+.3f}, {d['ci95_high'] / HOUR:+.3f}] ({who})"
+
+
+def write_outputs(doc: dict, outdir: Path) -> None:
+    """CSV, JSON, figure and summary.md of a :func:`study` document."""
+    import csv
+
+    from rovsim.report_run import _figure
+
+    outdir.mkdir(parents=True, exist_ok=True)
+    (outdir / "team_size_study.json").write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n", encoding="utf-8")
+    with (outdir / "team_size_study.csv").open("w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(doc["rows"][0]))
+        w.writeheader()
+        for row in doc["rows"]:
+            w.writerow({k: repr(v) if isinstance(v, float) else v for k, v in row.items()})
+
+    rows = doc["rows"]
+    teams = sorted({r["team"] for r in rows})
+    Ts = sorted({r["sample_time_min"] for r in rows})
+    ref = 12 if 12 in teams else teams[0]
+    fig = _figure(11.0, 4.8)
+    for k, planner in enumerate(PLANNERS):
+        ax = fig.add_subplot(1, 2, k + 1)
+        base = {r["sample_time_min"]: r for r in rows if r["planner"] == planner and r["team"] == ref}
+        for team in teams:
+            sel = sorted((r for r in rows if r["planner"] == planner and r["team"] == team), key=lambda r: r["sample_time_min"])
+            x = [r["sample_time_min"] for r in sel]
+            y = [(r["sim_mean_s"] - base[r["sample_time_min"]]["sim_mean_s"]) / HOUR for r in sel]
+            half = [1.96 * math.hypot(r["sim_se_s"], base[r["sample_time_min"]]["sim_se_s"]) / HOUR if team != ref else 0.0
+                    for r in sel]
+            ax.errorbar(x, y, yerr=half, marker="o", capsize=3, label=f"team {team}")
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_xscale("log")
+        ax.set_xticks(Ts)
+        ax.set_xticklabels([f"{t:g}" for t in Ts])
+        ax.minorticks_off()
+        ax.set_xlabel("sampling time per sample [min] (log scale)")
+        ax.set_ylabel(f"mean completion time − team {ref}'s [h]")
+        ax.set_title(f"{planner} plans: simulated mean (95 % CI of the difference)", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Mars mission, thesis mode: which team finishes first as the sampling time changes (§4.2)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(outdir / "team_size_study.png")
+
+    L = ["# Team-size study (§4.2): 11 or 12 robots? 8 or 16?", ""]
+    c = doc["config"]
+    L.append(f"Mars mission (missions/mars_viking1.toml), thesis-mode simulation, {c['replicates']} replicates per team and "
+             f"case, optimizer {c['starts']} starts per team size, seed {c['seed']}; wall time {doc['seconds']:.0f} s.")
+    L.append("Times in hours; differences with normal 95 % CIs (independent teams).")
+    L.append("")
+    L.append("| team | CESLV [m/s] | ESLV [m/s] |")
+    L.append("|---:|---:|---:|")
+    for r, d in doc["designs"].items():
+        L.append(f"| {r} | {d['ceslv_m_s']:.3f} | {d['eslv_m_s']:.4f} |" if d["feasible"] else f"| {r} | infeasible | |")
+    L.append("")
+    L.append("| sampling [min] | plan | team | longest route [km] | (a) CESLV [h] | (b) plan [h] | simulated mean [h] | 95 % CI [h] |")
+    L.append("|---:|---|---:|---:|---:|---:|---:|---|")
+    for r in rows:
+        L.append(f"| {r['sample_time_min']:g} | {r['planner']} ({r['variant']}) | {r['team']} | {r['longest_route_m'] / 1000:.1f} "
+                 f"| {r['prediction_ceslv_s'] / HOUR:.2f} | {r['prediction_plan_s'] / HOUR:.2f} | {r['sim_mean_s'] / HOUR:.3f} "
+                 f"| {r['sim_ci95_low_s'] / HOUR:.3f}–{r['sim_ci95_high_s'] / HOUR:.3f} |")
+    L.append("")
+    L.append("## Verdicts")
+    L.append("")
+    for v in doc["verdicts"]:
+        parts = [f"fastest team {v['fastest_team']} ({v['fastest_mean_s'] / HOUR:.3f} h)"]
+        for key, label in (("diff_11_minus_12_s", "11 − 12"), ("diff_8_minus_16_s", "8 − 16")):
+            if key in v:
+                parts.append(f"{label}: {_fmt_diff(v[key])}")
+        L.append(f"- sampling {v['sample_time_min']:g} min, {v['planner']} plans: " + "; ".join(parts) + ".")
+    L.append(f"- CESLV's own choice among these teams: team {doc['verdicts'][0]['ceslv_choice']}.")
+    L.append("")
+    for planner in PLANNERS:
+        seq = [(v["sample_time_min"], v["fastest_team"]) for v in doc["verdicts"] if v["planner"] == planner]
+        mono = all(b[1] >= a[1] for a, b in zip(seq, seq[1:]))
+        L.append(f"- {planner} plans, fastest team by sampling time: " + ", ".join(f"{t:g} min → {r}" for t, r in seq)
+                 + (" (never smaller for longer sampling: consistent with the thesis's claim)." if mono else
+                    " (not monotone: the thesis's claim does not hold here)."))
+    L.append("")
+    (outdir / "summary.md").write_text("\n".join(L), encoding="utf-8")
+
+
+def main(argv=None) -> int:
+    from rovsim.mission import RovsimError
+    from rovsim.progress import progress_enabled
+
+    args, cfg = parse_args(argv)
+    show = progress_enabled(args.quiet)
+    try:
+        doc = study(cfg, seed=args.seed, executor=args.executor, workers=args.workers, progress=show)
+    except RovsimError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.outdir)
+    write_outputs(doc, out)
+    print((out / "summary.md").read_text(encoding="utf-8"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
