@@ -15,6 +15,8 @@ given as a ratio against baselines measured in the same run:
   is the cost of rovsim's contact laws and bookkeeping;
 * ``one crossing``: a limit's cost in crossings (the number of bisection steps
   is log2(bracket / tol) + 2 ~ 11 at 1 mm);
+* the same bisection without the upward scan (``scan_step=None``, bracket
+  growth x1.5, assumes a single switch): the price of the scan;
 * the quasi-static LP limit (rovsim.sim.statics) of the same shape, which
   costs no simulation at all.
 """
@@ -101,17 +103,22 @@ def main(argv=None) -> int:
                                  "bare_pymunk_s": tb, "ratio_to_bare_pymunk": t / tb, "within_target": t <= 0.050}
         print(f"{key:24s} {res.outcome:12s} {res.steps:6d} {1000 * t:7.1f} ms {1e6 * t / res.steps:6.1f} µs {1000 * tb:9.1f} ms {t / tb:6.2f}")
     t_one = out["crossings"][f"bump {0.8 * design.h:.3f} m"]["time_s"]
-    print(f"\n{'limit (tol 1 mm)':24s} {'limit':>8s} {'sims':>5s} {'time':>9s} {'= crossings':>12s} {'static LP':>10s}")
+    print(f"\n{'limit (tol 1 mm)':24s} {'limit':>8s} {'sims':>5s} {'time':>9s} {'= crossings':>12s} "
+          f"{'no scan':>9s} {'sims':>5s} {'time':>9s} {'ratio':>6s} {'static LP':>10s}")
     for shape in ("bump", "rock", "ditch"):
-        def bisect():
+        def bisect(scan="auto"):
             lm.clear_cache()
-            return lm.crossing_limit(design, mission, shape, tol=1e-3, settings=s, model=model)
+            return lm.crossing_limit(design, mission, shape, tol=1e-3, settings=s, model=model, scan_step=scan)
 
         t, res = _best(bisect, repeats)
+        t1, r1 = _best(lambda: bisect(None), repeats)
         tl, sl = _best(lambda: static_limit(model, shape, tol=1e-3), max(1, repeats // 2))
         out["limits"][shape] = {"limit_m": res.limit, "simulations": len(res.evaluations), "time_s": t, "in_crossings": t / t_one,
+                                "single_switch_limit_m": r1.limit, "single_switch_simulations": len(r1.evaluations),
+                                "single_switch_time_s": t1, "ratio_to_single_switch": t / t1,
                                 "static_lp_limit_m": sl.limit, "static_lp_time_s": tl, "within_target": t <= 1.0}
-        print(f"{shape:24s} {res.limit:8.4f} {len(res.evaluations):5d} {1000 * t:7.1f} ms {t / t_one:12.1f} {1000 * tl:8.1f} ms")
+        print(f"{shape:24s} {res.limit:8.4f} {len(res.evaluations):5d} {1000 * t:7.1f} ms {t / t_one:12.1f} "
+              f"{r1.limit:9.4f} {len(r1.evaluations):5d} {1000 * t1:7.1f} ms {t / t1:6.2f} {1000 * tl:8.1f} ms")
     ok = all(c["within_target"] for c in out["crossings"].values()) and all(c["within_target"] for c in out["limits"].values())
     out["all_within_targets"] = ok
     print(f"\nall within targets (crossing <= 50 ms, limit <= 1 s): {ok}")

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python validation/physics_vs_quasistatic.py OUTDIR [--quick] [--starts N] [--teams 4,8,12,16]
+    python validation/physics_vs_quasistatic.py OUTDIR [--quick] [--starts N] [--teams 4,8,12,16] [--map-replicates N]
 
 For the Table 4.3 design and the optimized designs across team sizes
 (rovsim.design.optimize_teams; if the optimizer is not available, a family of
@@ -13,7 +13,9 @@ Table 4.3 designs scaled in size), it writes to OUTDIR:
   L < d_w), the quasi-static limits of the physics model (LP force balance,
   rovsim.sim.statics), and the pymunk limits at creep speed and at the
   nominal speed for a box bump, a round rock, an infinitely deep ditch and a
-  ditch of finite depth (one wheel radius).
+  ditch of finite depth (one wheel radius); the nominal-speed limits also
+  without the upward scan (``*_single_switch_m``), which shows where the
+  outcome is not monotone in the size.
 * ``sweep_mu.csv``, ``sweep_speed.csv``, ``sweep_torque.csv``: how the gap
   depends on the obstacle friction μ, the approach speed and the motor torque
   cap (Table 4.3 design).
@@ -23,7 +25,8 @@ Table 4.3 designs scaled in size), it writes to OUTDIR:
   physics-based t* (Eq. 3.2) and the linearity check.
 * ``traverse.csv``: ESLV and travel time with the analytic limits and with the
   physics limits (closed form of Table 3.4 for the limits used, thesis-mode
-  Monte Carlo, and, without ``--quick``, map mode), from rovsim.sim.traverse.
+  Monte Carlo, and, without ``--quick``, map mode), from rovsim.sim.traverse,
+  and the completion time of the 12-robot coring mission (rovsim.run).
 * ``summary.json``: everything above, plus the settings.
 * Figures (PNG): ``limits_by_design.png``, ``sweeps.png``,
   ``convergence.png``, ``delays.png``, ``snapshot.png`` (a crossing's
@@ -108,13 +111,13 @@ def _designs(mission, quick, teams, starts, log):
     return out, "table-4.3 and lengths scaled by 0.7 and 1.4 (optimizer not available)"
 
 
-def _limit(design, mission, shape, settings, tol, lo=None, hi=None, model=None):
+def _limit(design, mission, shape, settings, tol, lo=None, hi=None, model=None, scan_step="auto"):
     from rovsim.sim.limits import crossing_limit
 
-    return crossing_limit(design, mission, shape, tol=tol, settings=settings, lo=lo, hi=hi, model=model)
+    return crossing_limit(design, mission, shape, tol=tol, settings=settings, lo=lo, hi=hi, model=model, scan_step=scan_step)
 
 
-def run(outdir: Path, quick: bool = False, teams=(4, 8, 12, 16), starts: int = 8, quiet: bool = False) -> dict:
+def run(outdir: Path, quick: bool = False, teams=(4, 8, 12, 16), starts: int = 8, quiet: bool = False, map_replicates: int = 10) -> dict:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -169,6 +172,9 @@ def run(outdir: Path, quick: bool = False, teams=(4, 8, 12, 16), starts: int = 8
             row[f"{sh}_nominal_m"] = ln.limit
             row[f"{sh}_nominal_fails_by"] = ln.hi_outcome
             row[f"{sh}_nominal_bounded"] = ln.bounded
+            # the same bisection without the upward scan (assumes a single switch): where the two
+            # differ, the outcome is not monotone in the size (docs/physics.md)
+            row[f"{sh}_nominal_single_switch_m"] = _limit(d, mission, sh, nominal, tol, model=mdl, scan_step=None).limit
         fin = PhysicsSettings(ditch_depth=mdl.r)
         lf = _limit(d, mission, "ditch", fin, tol, model=rover_model(d, mission, fin, evaluation=e))
         row["ditch_depth_r_nominal_m"] = lf.limit
@@ -214,7 +220,7 @@ def run(outdir: Path, quick: bool = False, teams=(4, 8, 12, 16), starts: int = 8
     sweep_mu = []
     for mu in mus:
         mm = mission.replace(**{"constants.obstacle_friction": mu})
-        ref = app_b_limits(t43, mm)
+        ref = app_b_limits(t43, mm, weight=m43.weight)  # the same rover (mass held) at another μ
         md = rover_model(t43, mm, nominal, evaluation=e43)
         row = {"mu": mu, "h_star_app_b_m": ref.h_star, "L_star_app_b_m": ref.L_star}
         for sh in shapes:
@@ -400,19 +406,27 @@ def run(outdir: Path, quick: bool = False, teams=(4, 8, 12, 16), starts: int = 8
     summary["snapshots"] = snaps
 
     # ------------------------------------------------------------------ use in the simulator
-    trav_rows = _traverse_comparison(t43, mission, quick, log)
+    trav_rows = _traverse_comparison(t43, mission, quick, log, map_replicates)
     if trav_rows:
         _write_csv(outdir / "traverse.csv", trav_rows)
-        fig, ax = plt.subplots(figsize=(8, 4.6))
-        names = [f"{r['mode']}\n{r['limits']}" for r in trav_rows]
-        ax.bar(range(len(trav_rows)), [r["eslv_m_s"] for r in trav_rows], color=["C0" if r["limits"] == "analytic" else "C3" for r in trav_rows],
+        es = [r for r in trav_rows if "eslv_m_s" in r]
+        ms = [r for r in trav_rows if "mission_time_s" in r]
+        fig, axes = plt.subplots(1, 2 if ms else 1, figsize=(13 if ms else 8, 4.6), squeeze=False, gridspec_kw={"width_ratios": [3, 1] if ms else [1]})
+        ax = axes[0, 0]
+        ax.bar(range(len(es)), [r["eslv_m_s"] for r in es], color=["C0" if r["limits"] == "analytic" else "C3" for r in es],
                label="ESLV (blue: analytic limits, red: physics limits)")
-        lo = [r["eslv_m_s"] - (r.get("eslv_lo_m_s") or r["eslv_m_s"]) for r in trav_rows]
-        hi = [(r.get("eslv_hi_m_s") or r["eslv_m_s"]) - r["eslv_m_s"] for r in trav_rows]
-        ax.errorbar(range(len(trav_rows)), [r["eslv_m_s"] for r in trav_rows], yerr=[lo, hi], fmt="none", ecolor="k", capsize=3,
+        lo = [r["eslv_m_s"] - (r.get("eslv_lo_m_s") or r["eslv_m_s"]) for r in es]
+        hi = [(r.get("eslv_hi_m_s") or r["eslv_m_s"]) - r["eslv_m_s"] for r in es]
+        ax.errorbar(range(len(es)), [r["eslv_m_s"] for r in es], yerr=[lo, hi], fmt="none", ecolor="k", capsize=3,
                     label="95 % interval (Monte Carlo)")
-        ax.set_xticks(range(len(trav_rows)), names, fontsize=7)
+        ax.set_xticks(range(len(es)), [f"{r['mode']}\n{r['limits']}" for r in es], fontsize=6)
         _label(ax, "traversal mode and limits used", "ESLV [m/s]", "Table 4.3 design: ESLV with analytic vs pymunk (nominal-speed) limits")
+        if ms:
+            ax = axes[0, 1]
+            ax.bar(range(len(ms)), [r["mission_time_s"] / 3600 for r in ms], yerr=[2 * r["mission_time_se_s"] / 3600 for r in ms],
+                   color=["C0" if r["limits"] == "analytic" else "C3" for r in ms], capsize=3, label="mean ± 2 SE")
+            ax.set_xticks(range(len(ms)), [r["limits"] for r in ms], fontsize=6, rotation=15)
+            _label(ax, "limits used", "mission completion time [h]", "12-robot coring mission")
         _save(fig, outdir / "traverse.png")
     summary["traverse"] = trav_rows
     summary["elapsed_s"] = time.perf_counter() - t_start
@@ -423,7 +437,7 @@ def run(outdir: Path, quick: bool = False, teams=(4, 8, 12, 16), starts: int = 8
     return summary
 
 
-def _traverse_comparison(design, mission, quick, log) -> list:
+def _traverse_comparison(design, mission, quick, log, map_replicates=10) -> list:
     """ESLV and travel time with analytic vs physics limits (rovsim.sim.traverse), [] if it is not available."""
     try:
         from rovsim.sim import traverse as tv
@@ -437,7 +451,7 @@ def _traverse_comparison(design, mission, quick, log) -> list:
     cal = calibrate_delays(design, mission, fractions=(0.25, 0.5, 1.0) if quick else (0.2, 0.4, 0.6, 0.8, 1.0))
     m_cal = mission.replace(**{"delays.t_star_bump": cal.t_star_bump, "delays.t_star_ditch": cal.t_star_ditch})
     cases = [("analytic", None, mission), ("physics", phys, mission), ("physics + calibrated t*", phys, m_cal)]
-    rows = []
+    rows = _mission_time_comparison(design, cases, quick, log)
     n, D = (20, 200.0) if quick else (400, 1000.0)
     base_T = None
     for name, trav, m in cases:
@@ -454,17 +468,47 @@ def _traverse_comparison(design, mission, quick, log) -> list:
         rows.append({"mode": f"thesis Monte Carlo ({n} x {D:g} m)", "limits": name, "eslv_m_s": est["eslv"], "eslv_lo_m_s": est["lo"],
                      "eslv_hi_m_s": est["hi"], "time_per_km_s": 1000.0 * T / D, "time_per_km_se_s": 1000.0 * se / D,
                      "t_star_bump_s": m.delays.t_star_bump, "t_star_ditch_s": m.delays.t_star_ditch})
-        if not quick:
-            bm = tv.simulate_map(design, m, 100.0, 10, rng=2024, traversability=trav, progress=False)
+        if not quick and map_replicates > 0:  # about 25 s per 100-m replicate on a 2-core machine
+            bm = tv.simulate_map(design, m, 100.0, map_replicates, rng=2024, traversability=trav, progress=False)
             em = bm.eslv()
             Tm, sem = bm.mean_time()
-            rows.append({"mode": "map Monte Carlo (10 x 100 m)", "limits": name, "eslv_m_s": em["eslv"], "eslv_lo_m_s": em["lo"],
+            rows.append({"mode": f"map Monte Carlo ({map_replicates} x 100 m)", "limits": name, "eslv_m_s": em["eslv"], "eslv_lo_m_s": em["lo"],
                          "eslv_hi_m_s": em["hi"], "time_per_km_s": 10.0 * Tm, "time_per_km_se_s": 10.0 * sem,
                          "t_star_bump_s": m.delays.t_star_bump, "t_star_ditch_s": m.delays.t_star_ditch})
         log(f"traverse with {name} limits: ESLV {ref['eslv']:.4f} m/s (closed form), {est['eslv']:.4f} m/s (thesis MC)")
     for r in rows:
         base = next(x for x in rows if x["mode"] == r["mode"] and x["limits"] == "analytic")
-        r["time_ratio_vs_analytic"] = r["time_per_km_s"] / base["time_per_km_s"]
+        key = "mission_time_s" if "mission_time_s" in r else "time_per_km_s"
+        r["time_ratio_vs_analytic"] = r[key] / base[key]
+    return rows
+
+
+def _mission_time_comparison(design, cases, quick, log) -> list:
+    """Completion time of the 12-robot coring mission (Table 4.3 design, makespan plan) with each set of limits.
+
+    The plan is made once from the analytic ESLV and kept, so the difference is the
+    traversal alone (rovsim.run.simulate_plan, thesis-mode terrain, serial executor).
+    """
+    try:
+        from rovsim.parallel import ExecutorOptions
+        from rovsim.run import plan_team, simulate_plan
+    except ImportError:  # pragma: no cover - the executor is part of the package now
+        log("rovsim.run not available: no mission-time comparison")
+        return []
+    from rovsim.evaluation import evaluate
+
+    team = 12
+    mission0 = cases[0][2]
+    plan, _ = plan_team(mission0, team, evaluate(design, mission0, team).eslv)
+    n = 4 if quick else 40
+    rows = []
+    for name, trav, m in cases:
+        T, _ = simulate_plan(m, design, plan, replicates=n, seed=2024, traversability=trav,
+                             executor=ExecutorOptions(executor="serial", progress=False), progress=False)
+        rows.append({"mode": f"mission, {team} robots, makespan plan ({n} replicates, thesis terrain)", "limits": name,
+                     "mission_time_s": float(T.mean()), "mission_time_se_s": float(T.std(ddof=1) / np.sqrt(n)),
+                     "t_star_bump_s": m.delays.t_star_bump, "t_star_ditch_s": m.delays.t_star_ditch})
+        log(f"mission with {name} limits: {T.mean() / 3600:.3f} h (SE {T.std(ddof=1) / np.sqrt(n) / 3600:.4f} h)")
     return rows
 
 
@@ -475,9 +519,13 @@ def main(argv=None) -> int:
     p.add_argument("--teams", default="4,8,12,16", help="team sizes of the optimized designs (default 4,8,12,16)")
     p.add_argument("--starts", type=int, default=8, help="optimizer starts per team size (default 8)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--map-replicates", type=int, default=10,
+                   help="map-mode replicates (100 m each, about 25 s apiece per case) in the traverse comparison; 0 skips map mode (default 10)")
     a = p.parse_args(argv)
+    if a.map_replicates < 0:
+        p.error(f"--map-replicates {a.map_replicates}: expected an integer >= 0")
     teams = tuple(int(t) for t in a.teams.split(",") if t.strip())
-    run(a.outdir, quick=a.quick, teams=teams, starts=a.starts, quiet=a.quiet)
+    run(a.outdir, quick=a.quick, teams=teams, starts=a.starts, quiet=a.quiet, map_replicates=a.map_replicates)
     return 0
 
 

@@ -44,11 +44,13 @@ def add_arguments(p) -> None:
     p.add_argument("--cache", default=None, metavar="DIR", help="on-disk cache directory for the limits")
     p.add_argument("--calibrate-delays", action="store_true", help="measure delays vs size and print the t* --set values")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (none is drawn when stderr is not a terminal)")
 
 
 def run(args) -> int:
     import math
 
+    from ..progress import progress_bar
     from ..robot import named_design
     from ..sim import limits as lm
     from ..sim.physics import PhysicsSettings
@@ -68,13 +70,18 @@ def run(args) -> int:
         kw["dt"] = args.dt
     settings = PhysicsSettings.from_kwargs(**kw)
     shapes = _SHAPES if args.shape == "all" else (args.shape,)
-    limits = {sh: lm.crossing_limit(design, mission, sh, tol=args.tol, settings=settings, cache_dir=args.cache) for sh in shapes}
-    ref = app_b_limits(design, mission)
-    cal = None
-    if args.calibrate_delays:
-        from ..sim.delays import calibrate_delays
+    from ..sim.delays import DEFAULT_FRACTIONS, calibrate_delays
 
-        cal = calibrate_delays(design, mission, settings=settings)
+    n_cal = 2 * len(DEFAULT_FRACTIONS) if args.calibrate_delays else 0
+    with progress_bar(len(shapes) + n_cal, desc="physics", unit="step", quiet=args.quiet) as bar:
+        limits = {}
+        for sh in shapes:
+            limits[sh] = lm.crossing_limit(design, mission, sh, tol=args.tol, settings=settings, cache_dir=args.cache)
+            bar.update(1)
+        cal = None
+        if args.calibrate_delays:
+            cal = calibrate_delays(design, mission, settings=settings, fractions=DEFAULT_FRACTIONS, progress=lambda: bar.update(1))
+    ref = app_b_limits(design, mission)
     if args.json:
         out = {
             "schema": "rovsim.physics/1",

@@ -729,7 +729,11 @@ def simulate_crossing(model: RoverModel, obstacle: Obstacle, settings: PhysicsSe
     mark_x, mark_step = chassis.position.x, 0
     f_roll = model.f
     resistance = model.resistance
-    v_eps = 0.1 * min(v, CREEP_SPEED)  # rolling-direction smoothing speed [m/s]
+    # Rolling-direction smoothing: below v_eps of rolling speed the resistances fade
+    # linearly to zero (a wheel at rest gets none).  The band lies well inside what the
+    # stall test calls a stall (a fifth of its speed threshold), so a wheel held back by
+    # its torque cap cannot shed its resistance and crawl on below the quasi-static limit.
+    v_eps = 0.2 * float(s.stall_fraction) * min(v, CREEP_SPEED)  # [m/s]
     tip = float(s.tip_pitch)
     at_contact = s.resistance_at == "contact"
     max_pitch = 0.0

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -44,6 +45,24 @@ def test_bracket_contains_the_switch_and_a_rerun_is_identical(mission, table43):
     assert again == res  # same evaluations, same floats, same key
 
 
+def test_scan_finds_the_first_failure_of_a_non_monotone_switch(mission, table43):
+    # At its nominal 1.435 m/s the Table 4.3 rover hops over round rocks, and
+    # whether it lands on its wheels or its body is not monotone in the rock's
+    # size.  Truth: an independent grid (6 mm, not a multiple of the scan's
+    # d_w/40 = 10.8 mm step) from 6 mm up to the scanned limit: every rock on it
+    # is crossed, so the limit is a size below which the rover never failed.
+    tol = 4e-3
+    res = lm.crossing_limit(table43, mission, "rock", tol=tol)
+    assert res.bounded and res.scan_step == pytest.approx(table43.d_w / 40, rel=1e-12)
+    m = rover_model(table43, mission)
+    for y in np.arange(0.006, res.lo, 0.006):
+        assert simulate_crossing(m, Obstacle("rock", float(y))).outcome == "success", y
+    assert simulate_crossing(m, Obstacle("rock", res.hi)).outcome == res.hi_outcome != "success"
+    # the plain bracket growth (assumes a single switch) can only report the same or a larger size
+    plain = lm.crossing_limit(table43, mission, "rock", tol=tol, scan_step=None)
+    assert plain.scan_step is None and plain.limit >= res.limit - tol
+
+
 def test_cache_memory_and_disk(mission, table43, tmp_path, monkeypatch):
     tol = 8e-3
     first = lm.crossing_limit(table43, mission, "ditch", tol=tol, cache_dir=tmp_path)
@@ -73,6 +92,23 @@ def test_physics_traversability(mission, table43):
     assert trav.ditch_limit == lm.crossing_limit(table43, mission, "ditch", tol=tol).limit
 
 
+def test_physics_traversability_second_call_is_free(mission, table43, monkeypatch):
+    # the traversal engine calls this once per run or replicate: a repeated call
+    # must neither simulate nor even rebuild the rover model
+    tol = 8e-3
+    first = lm.physics_traversability(table43, mission, tol=tol)
+
+    def boom(*a, **k):
+        raise AssertionError("recomputed although memoised")
+
+    monkeypatch.setattr(lm, "simulate_crossing", boom)
+    monkeypatch.setattr(lm, "rover_model", boom)
+    assert lm.physics_traversability(table43, mission, tol=tol) is first
+    # other settings are another entry, and need the model again
+    with pytest.raises(AssertionError, match="memoised"):
+        lm.physics_traversability(table43, mission, tol=tol, obstacle_friction=0.4)
+
+
 def test_limit_input_errors(mission, table43):
     with pytest.raises(MissionError, match="shape"):
         lm.crossing_limit(table43, mission, "flat")
@@ -80,6 +116,8 @@ def test_limit_input_errors(mission, table43):
         lm.crossing_limit(table43, mission, "bump", tol=-1.0)
     with pytest.raises(MissionError, match="lo/hi"):
         lm.crossing_limit(table43, mission, "bump", lo=0.2, hi=0.1)
+    with pytest.raises(MissionError, match="scan_step"):
+        lm.crossing_limit(table43, mission, "bump", scan_step=-0.01)
 
 
 # ----------------------------------------------------------------------------
@@ -123,3 +161,20 @@ def test_creep_speed_limits_agree_with_the_static_force_balance(mission, table43
     assert simulate_crossing(m, Obstacle(shape, ref.limit - delta), s).outcome == "success"
     assert simulate_crossing(m, Obstacle(shape, ref.limit + delta), s).outcome != "success"
     assert math.isfinite(ref.limit)
+
+
+@pytest.mark.parametrize("cap_fraction", [0.35, 0.75])
+def test_torque_capped_creep_limit_agrees_with_the_static_force_balance(mission, table43, cap_fraction):
+    # With a motor torque cap below what the climb needs, the LP's torque rows
+    # |F| r <= tau bind.  The pymunk rover must then stall just above the LP
+    # limit and cross just below it: a wheel held back by its cap may not
+    # shed its rolling resistance and crawl on (the resistance's smoothing band
+    # lies inside what the stall test calls a stall).  Tolerance 3 mm as in the
+    # uncapped test above.
+    m = rover_model(table43, mission)
+    cap = cap_fraction * m.r * m.weight / 2.0  # [N m] per axle, a fraction of r W / 2
+    ref = static_limit(m, "bump", torque_cap=cap, tol=1e-5)
+    assert 0.01 < ref.limit < static_limit(m, "bump", tol=1e-5).limit  # the cap binds
+    s = PhysicsSettings(speed="creep", dt=1.0 / 120.0, torque_cap=cap)
+    assert simulate_crossing(m, Obstacle("bump", ref.limit - 3e-3), s).outcome == "success"
+    assert simulate_crossing(m, Obstacle("bump", ref.limit + 3e-3), s).outcome == "stall"
