@@ -6,7 +6,10 @@
 
 Every number is measured in this run; speed-ups are ratios against the serial
 baseline measured in the same run (best of ``--repeats``, which is the least
-noisy estimate on a shared machine).  Reported:
+noisy estimate on a shared machine; in the sweeps serial and the executors
+take turns round by round, so a change of load hits them alike).  The
+machine's load average at start and end is reported with the numbers.
+Reported:
 
 * the cost of one replicate of the work unit [s];
 * the fixed start-up overhead of each executor: the wall time of a run of
@@ -18,6 +21,9 @@ noisy estimate on a shared machine).  Reported:
 * the sweep: wall time serial / process pool / Dask, the end-to-end speed-up
   (start-up included) and the steady-state speed-up and parallel efficiency
   (start-up excluded); goal >= 1.7x on 2 cores;
+* the machine's own ceiling: the speed-up of ``workers`` independent
+  pure-Python processes over running them serially, timed in the same
+  rounds (``workers``x on an idle machine; less when other jobs compete);
 * the same for a sweep of tiny replicates with one replicate per task versus
   automatic chunks, to show what chunking buys.
 
@@ -36,6 +42,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
@@ -71,6 +78,44 @@ def _timed(fn, repeats: int):
         out = fn()
         best = min(best, time.perf_counter() - t0)
     return best, out
+
+
+def _spin(n: int) -> int:
+    """Pure-Python busy work of ``n`` iterations (no numpy, no rovsim): the machine's own parallel ceiling."""
+    x = 0
+    for i in range(n):
+        x = (x * 1103515245 + i) & 0xFFFFFFFF
+    return x
+
+
+def _ceiling_contenders(workers: int, seconds: float):
+    """(serial, parallel, pool): ``workers`` spins of about ``seconds`` each, serially and in a running pool.
+
+    Their ratio is the speed-up the machine offers right now to ``workers``
+    processes that share nothing: with other jobs competing it falls below
+    ``workers``, and the executors cannot do better than it.
+    """
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    t0 = time.perf_counter()
+    _spin(200_000)
+    n = max(10_000, int(200_000 * seconds / max(time.perf_counter() - t0, 1e-6)))
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"))
+    list(pool.map(_spin, [1000] * workers))  # workers started before any timing
+    return (lambda: [_spin(n) for _ in range(workers)]), (lambda: list(pool.map(_spin, [n] * workers))), pool
+
+
+def _interleaved(fns: dict, repeats: int):
+    """Best wall time [s] and last output of each of ``fns``, timed round-robin ``repeats`` times."""
+    best = {k: np.inf for k in fns}
+    outputs = {}
+    for _ in range(repeats):
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            outputs[k] = fn()
+            best[k] = min(best[k], time.perf_counter() - t0)
+    return best, outputs
 
 
 def main(argv=None) -> int:
@@ -117,7 +162,8 @@ def main(argv=None) -> int:
             use_dask = False
     executors = ["process"] + (["dask"] if use_dask else [])
     out = {"work": work, "rovsim_version": __version__, "python": platform.python_version(), "numpy": np.__version__,
-           "cpus": _cpus(), "workers": w, "replicates": n, "distance_m": args.distance, "repeats": rep}
+           "cpus": _cpus(), "workers": w, "replicates": n, "distance_m": args.distance, "repeats": rep,
+           "load_average_start": _load()}
 
     def run(executor, p, k, chunk=None, seed=1, fn=synthetic_traverse):
         return run_replicates(fn, p, seed, k, executor=executor, workers=None if executor == "serial" else w,
@@ -139,7 +185,7 @@ def main(argv=None) -> int:
         import distributed
 
         cluster = distributed.LocalCluster(n_workers=w, threads_per_worker=1, processes=True, dashboard_address=":0",
-                                           silence_logs=logging.ERROR)
+                                           silence_logs=logging.CRITICAL)
         client = distributed.Client(cluster, set_as_default=False)
 
     def run_on_cluster(p, k, chunk=None, fn=synthetic_traverse):
@@ -156,15 +202,28 @@ def main(argv=None) -> int:
         per_task["dask"] = t * w / n_tasks
     out["per_task_overhead_s"] = per_task
 
-    # -- the fixed sweep --
-    t_serial, ref = _timed(lambda: run("serial", params, n, fn=sweep_fn), rep)
+    # -- the fixed sweep: the executors take turns, round after round, so that a change of the machine's
+    # load during the benchmark hits the baseline and the executors alike --
+    contenders = {"serial": lambda: run("serial", params, n, fn=sweep_fn)}
+    for ex in executors:
+        contenders[ex] = lambda ex=ex: run(ex, params, n, fn=sweep_fn)
+    if use_dask:
+        contenders["dask_steady"] = lambda: run_on_cluster(params, n, fn=sweep_fn)
+    spin_serial, spin_parallel, spin_pool = _ceiling_contenders(w, 0.05 if args.quick else 1.0)
+    contenders["ceiling_serial"], contenders["ceiling_parallel"] = spin_serial, spin_parallel
+    try:
+        best, outputs = _interleaved(contenders, rep)
+    finally:
+        spin_pool.shutdown()
+    out["machine_ceiling_speedup"] = best["ceiling_serial"] / best["ceiling_parallel"]
+    t_serial, ref = best["serial"], outputs["serial"]
     per_rep = t_serial / n
     out["seconds_per_replicate"] = per_rep
     sweep = {"serial_s": t_serial}
     for ex in executors:
-        t, res = _timed(lambda ex=ex: run(ex, params, n, fn=sweep_fn), rep)
+        t, res = best[ex], outputs[ex]
         if ex == "dask":
-            t_steady, res2 = _timed(lambda: run_on_cluster(params, n, fn=sweep_fn), rep)
+            t_steady, res2 = best["dask_steady"], outputs["dask_steady"]
         else:
             t_steady, res2 = max(t - startup[ex], 1e-12), res
         if res != ref or res2 != ref:
@@ -188,9 +247,10 @@ def main(argv=None) -> int:
     # -- tiny replicates: one per task versus automatic chunks (process pool) --
     tiny = synthetic_params(mission, distance=2_000.0)
     n_tiny = 100 if args.quick else 4000
-    t_tiny_serial, tiny_ref = _timed(lambda: run("serial", tiny, n_tiny), rep)
-    t_one, r_one = _timed(lambda: run("process", tiny, n_tiny, chunk=1), rep)
-    t_auto, r_auto = _timed(lambda: run("process", tiny, n_tiny), rep)
+    best, outputs = _interleaved({"serial": lambda: run("serial", tiny, n_tiny),
+                                  "one": lambda: run("process", tiny, n_tiny, chunk=1),
+                                  "auto": lambda: run("process", tiny, n_tiny)}, rep)
+    (t_tiny_serial, tiny_ref), (t_one, r_one), (t_auto, r_auto) = ((best[k], outputs[k]) for k in ("serial", "one", "auto"))
     if r_one != tiny_ref or r_auto != tiny_ref:
         raise SystemExit("process results differ from serial on the tiny sweep")
     out["tiny_sweep"] = {"replicates": n_tiny, "seconds_per_replicate": t_tiny_serial / n_tiny, "serial_s": t_tiny_serial,
@@ -198,6 +258,7 @@ def main(argv=None) -> int:
                          "speedup_chunk1": t_tiny_serial / t_one, "speedup_auto": t_tiny_serial / t_auto,
                          "auto_chunk_size": auto_chunk_size(t_tiny_serial / n_tiny, n_tiny, w, TARGET_CHUNK_SECONDS["process"])}
 
+    out["load_average_end"] = _load()
     _report(out, executors)
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
@@ -210,6 +271,14 @@ def _cpus() -> int:
     from rovsim.parallel import default_workers
 
     return default_workers()
+
+
+def _load():
+    """1-minute load average of the machine (None where the platform has none): other work competing for the CPUs."""
+    try:
+        return round(os.getloadavg()[0], 2)
+    except (AttributeError, OSError):  # pragma: no cover - Windows
+        return None
 
 
 def _report(out: dict, executors) -> None:
@@ -229,6 +298,13 @@ def _report(out: dict, executors) -> None:
               f"(efficiency {e['efficiency']:.0%}); auto chunk {e['auto_chunk_size']} -> task overhead {e['task_overhead_fraction']:.2%}; "
               "results identical to serial")
     t = out["tiny_sweep"]
+    print(f"  machine ceiling: {out['workers']} independent pure-Python processes run {out['machine_ceiling_speedup']:.2f}x "
+          f"faster than serially right now (timed in the same rounds as the sweep; {out['workers']}x on an idle machine)")
+    la, lb = out["load_average_start"], out["load_average_end"]
+    if la is not None:
+        busy = max(la, lb) > 0.25 * out["cpus"]
+        print(f"  load average at start/end: {la:.2f}/{lb:.2f} on {out['cpus']} CPUs"
+              + (" -- other work was competing for the CPUs: timings are noisy" if busy else ""))
     print(f"  tiny replicates ({t['replicates']} x {t['seconds_per_replicate'] * 1e3:.2f} ms), process pool: "
           f"one per task {t['speedup_chunk1']:.2f}x, automatic chunks of {t['auto_chunk_size']} {t['speedup_auto']:.2f}x")
 

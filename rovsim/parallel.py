@@ -17,7 +17,8 @@ duration sets the chunk size so that a chunk lasts about
 load stays balanced).  Every chunk's replicates are written to the results
 store the moment the chunk comes back (:mod:`rovsim.store`); an interrupted
 run loses at most the chunks in flight, which last about a tenth of a second
-each, or one replicate each when replicates are slower than that.
+(pool) or half a second (Dask) each, or one replicate each when replicates
+are slower than that.
 
 Executors
 ---------
@@ -41,6 +42,8 @@ the App. D detour cascade) used by the tests and the scaling benchmark.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import dataclasses
 import logging
 import math
 import multiprocessing
@@ -69,6 +72,7 @@ __all__ = [
     "ExecutorOptions",
     "add_executor_arguments",
     "executor_options_from_args",
+    "executor_session",
     "run_replicates",
     "replicate_seed",
     "auto_chunk_size",
@@ -80,9 +84,10 @@ __all__ = [
 ]
 
 EXECUTORS = ("serial", "process", "dask")
-#: Wanted duration of one chunk [s]: 20x the per-task cost measured by benchmarks/scaling.py
-#: (about 0.3 ms for the process pool and 2 ms for a local Dask cluster), i.e. overhead < 5 %.
-TARGET_CHUNK_SECONDS = {"serial": 0.1, "process": 0.1, "dask": 0.25}
+#: Wanted duration of one chunk [s]: at least 20x the per-task cost measured by benchmarks/scaling.py
+#: on a busy 2-core machine (process pool 0.24-0.50 ms; 2-worker Dask LocalCluster 11-21 ms), so the
+#: scheduling overhead stays under 5 % (docs/scaling.md has the numbers).
+TARGET_CHUNK_SECONDS = {"serial": 0.1, "process": 0.1, "dask": 0.5}
 _IN_FLIGHT_PER_WORKER = 2
 _MAX_POOL_RESTARTS = 3
 _DASK_INSTALL = 'pip install "rovsim[dask]"'
@@ -233,6 +238,41 @@ def executor_options_from_args(args) -> ExecutorOptions:
         resume=bool(getattr(args, "resume", False)),
         progress=not getattr(args, "quiet", False),
     )
+
+
+@contextlib.contextmanager
+def executor_session(options: ExecutorOptions):
+    """Share one executor among several :func:`run_replicates` calls (e.g. one per team size).
+
+    With ``executor="dask"`` and no ``scheduler``, every call would start (and
+    stop) a LocalCluster of its own, which costs seconds each
+    (benchmarks/scaling.py reports it).  Inside this context one LocalCluster
+    of ``options.workers`` single-threaded workers serves every call: the
+    yielded options point at it.  Any other options are yielded unchanged (a
+    process pool starts in a fraction of a second; a given scheduler is
+    already running).  Results do not depend on it, bit for bit.
+
+    Usage::
+
+        with executor_session(opts) as session_opts:
+            for team in teams:
+                run_replicates(work_fn, params[team], seed, n, **session_opts.run_kwargs())
+
+    Raises
+    ------
+    ParallelError
+        ``options`` is not an :class:`ExecutorOptions`, or dask.distributed is missing.
+    """
+    if not isinstance(options, ExecutorOptions):
+        raise ParallelError(f"executor_session needs ExecutorOptions, not {type(options).__name__}")
+    if options.executor != "dask" or options.scheduler is not None:
+        yield options
+        return
+    backend = _DaskBackend(options.workers or default_workers(), None)
+    try:
+        yield dataclasses.replace(options, scheduler=backend.client, workers=None)
+    finally:
+        backend.close(cancel=True)
 
 
 # ----------------------------------------------------------------------------
@@ -424,6 +464,27 @@ class _ProcessBackend:
         pool.shutdown(wait=True, cancel_futures=cancel)
 
 
+@contextlib.contextmanager
+def _environ_kept():
+    """Undo the changes a LocalCluster makes to this process's environment when it starts.
+
+    Its nannies set OMP/MKL/OPENBLAS_NUM_THREADS=1, PYTHONHASHSEED and others in
+    ``os.environ`` for their worker processes (distributed 2026.11; a nanny
+    that restarts a lost worker later may set them again).  Left there, they
+    leak into every later subprocess of the caller: pool workers, or a
+    command run with ``subprocess``, whose BLAS would then use one thread.
+    """
+    saved = dict(os.environ)
+    try:
+        yield
+    finally:
+        for k in [k for k in os.environ if k not in saved]:
+            del os.environ[k]
+        for k, v in saved.items():
+            if os.environ.get(k) != v:
+                os.environ[k] = v
+
+
 class _DaskBackend:
     kind = "dask"
     in_flight = 2 * _IN_FLIGHT_PER_WORKER  # a scheduler round trip is slower than a pool's: keep more queued
@@ -450,8 +511,12 @@ class _DaskBackend:
 
     def _connect(self, distributed, workers, scheduler):
         if scheduler is None:
-            self.cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                                    dashboard_address=":0", silence_logs=logging.ERROR)
+            # Our own cluster's logs stay quiet: a failing task or a lost worker reaches the caller as
+            # ReplicateError / ParallelError (or is rerun), while the workers' own ERROR lines are mostly
+            # heartbeats that raced the shutdown on a busy machine.
+            with _environ_kept():
+                self.cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                                        dashboard_address=":0", silence_logs=logging.CRITICAL)
             self.client = distributed.Client(self.cluster, set_as_default=False)
         elif isinstance(scheduler, distributed.Client):
             self.client, self._own_client = scheduler, False

@@ -8,6 +8,8 @@ import time; tqdm itself is imported only when a bar is actually shown.
 
 from __future__ import annotations
 
+import io
+import os
 import sys
 
 __all__ = ["NullProgress", "progress_enabled", "progress_bar"]
@@ -81,5 +83,17 @@ def progress_bar(total: int, *, desc: str = "", unit: str = "replicate", initial
         return NullProgress(total, initial)
     from tqdm import tqdm
 
-    return tqdm(total=total, initial=initial, desc=desc, unit=unit, file=sys.stderr if file is None else file,
-                dynamic_ncols=True, smoothing=0.1, mininterval=0.2)
+    stream = sys.stderr if file is None else file
+    # A terminal that reports no size (a bare pty, some CI consoles) would get a bar of width 0,
+    # i.e. nothing at all: give it 80 columns instead of following the (zero) window size.
+    sized = _columns(stream) > 0
+    return tqdm(total=total, initial=initial, desc=desc, unit=unit, file=stream, dynamic_ncols=sized,
+                ncols=None if sized else 80, smoothing=0.1, mininterval=0.2)
+
+
+def _columns(stream) -> int:
+    """Width of the terminal behind ``stream`` [characters]; 0 when it reports none or is not a real file."""
+    try:
+        return os.get_terminal_size(stream.fileno()).columns
+    except (AttributeError, ValueError, OSError, io.UnsupportedOperation):
+        return 0

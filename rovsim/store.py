@@ -15,8 +15,10 @@ A results directory holds three files:
     lines is written with one ``os.write`` on an ``O_APPEND`` descriptor and
     then ``fsync``-ed.  Reopening drops a torn last line (a write cut short by
     a crash) and refuses a file corrupted anywhere else.  Floats are written
-    with ``repr`` so they read back bit for bit; ``pandas.read_csv`` and
-    ``numpy.genfromtxt(..., delimiter=",", names=True)`` read it directly.
+    with ``repr`` so they read back bit for bit; ``pandas.read_csv(path)`` and
+    ``numpy.genfromtxt(path, delimiter=",", names=True, deletechars="", dtype=None)``
+    read it directly (``deletechars=""`` keeps dotted names like ``delay_s.usc``,
+    which numpy's default would turn into ``delay_susc``).
 ``.lock``
     An advisory ``flock`` held while a run writes, so two runs never append to
     the same directory at once.  The lock goes away with its process, even
@@ -246,6 +248,29 @@ def _diff(stored, new, path: str, out: list) -> None:
         out.append(f"{path}: stored {_short(stored)}, requested {_short(new)}")
 
 
+_CAUSE_FIELDS = ("seed", "work_fn", "rovsim_version")
+_DERIVED_FIELDS = ("missions_sha256", "params_sha256")
+
+
+def _cause_first(line: str) -> int:
+    """Rank of a difference line: what the user changed first, what follows from it last.
+
+    A different seed or ``--set`` also changes the optimised design and the plan
+    (dozens of lines), so the root cause must not be hidden behind them:
+    0 = seed, work function, rovsim version; 1 = a mission field; 2 = other
+    parameters; 3 = the hashes.
+    """
+    field = line.split(":", 1)[0]
+    top = re.split(r"[.\[]", field, maxsplit=1)[0]
+    if top in _CAUSE_FIELDS:
+        return 0
+    if top in _DERIVED_FIELDS:
+        return 3
+    if re.search(r"(^|\.)mission(\.|$)", field):
+        return 1
+    return 2
+
+
 def _short(v) -> str:
     text = json.dumps(v, sort_keys=True)
     return text if len(text) <= 80 else text[:77] + "..."
@@ -464,6 +489,7 @@ class ResultsStore:
                              "pass --resume (resume=True) to continue it, or choose a new directory")
         diffs: list = []
         _diff(manifest.get("inputs"), inputs, "", diffs)
+        diffs.sort(key=_cause_first)  # stable: alphabetical within a rank
         if diffs:
             raise StoreMismatchError(d, diffs)
         return manifest

@@ -37,6 +37,7 @@ from rovsim.parallel import (
     add_executor_arguments,
     auto_chunk_size,
     executor_options_from_args,
+    executor_session,
     replicate_seed,
     run_replicates,
     synthetic_params,
@@ -135,8 +136,11 @@ def test_first_replicates_do_not_depend_on_n():
 @pytest.fixture(scope="module")
 def dask_cluster():
     distributed = pytest.importorskip("distributed")
+    environ = dict(os.environ)
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
                                        silence_logs=logging.CRITICAL)
+    os.environ.clear()
+    os.environ.update(environ)  # the nannies set OPENBLAS_NUM_THREADS=1 etc.: keep them out of later tests
     client = distributed.Client(cluster, set_as_default=False)
     yield cluster, client
     client.close()
@@ -156,6 +160,26 @@ def test_dask_without_scheduler_starts_a_local_cluster():
     pytest.importorskip("distributed")
     ref = reference(synthetic_traverse, PARAMS, 3, 8)
     assert run_replicates(synthetic_traverse, PARAMS, 3, 8, executor="dask", workers=2, progress=False) == ref
+
+
+def test_executor_session_shares_one_local_cluster():
+    pytest.importorskip("distributed")
+    opts = ExecutorOptions(executor="dask", workers=2, progress=False)
+    other = dict(PARAMS, distance=300.0)
+    with executor_session(opts) as session:
+        client = session.scheduler
+        assert session.executor == "dask" and session.workers is None
+        assert sum(client.nthreads().values()) == 2  # the LocalCluster has the requested workers
+        assert run_replicates(synthetic_traverse, PARAMS, 3, 8, **session.run_kwargs()) == reference(synthetic_traverse, PARAMS, 3, 8)
+        assert client.status == "running"  # a call does not close the shared cluster
+        assert run_replicates(synthetic_traverse, other, 4, 6, **session.run_kwargs()) == reference(synthetic_traverse, other, 4, 6)
+    assert client.status == "closed"
+    serial = ExecutorOptions(executor="serial")
+    with executor_session(serial) as same:  # nothing to share: unchanged
+        assert same is serial
+    with pytest.raises(ParallelError, match="executor_session needs ExecutorOptions"):
+        with executor_session({"executor": "dask"}):
+            pass
 
 
 def test_dask_not_installed_gives_install_hint(monkeypatch):
@@ -345,6 +369,24 @@ def test_progress_shows_rate_and_eta_on_a_tty():
     assert "<" in text  # elapsed<remaining: the ETA
 
 
+def test_progress_on_a_terminal_without_a_size_still_draws_a_bar():
+    # A bare pty reports 0 x 0; tqdm's dynamic width would then draw a bar of width 0, i.e. nothing.
+    import pty
+
+    master, slave = pty.openpty()
+    try:
+        with open(slave, "w", closefd=False) as term:
+            assert os.get_terminal_size(slave).columns == 0 and progress_enabled(file=term)
+            with progress_bar(5, desc="sweep", file=term) as bar:
+                bar.update(5)
+            term.flush()
+        text = os.read(master, 65536).decode("utf-8", "replace")
+    finally:
+        os.close(slave)
+        os.close(master)
+    assert "sweep" in text and "5/5" in text and "replicate/s" in text
+
+
 # ----------------------------------------------------------------------------
 # The scaling benchmark (smoke test on its tiny configuration)
 # ----------------------------------------------------------------------------
@@ -372,3 +414,13 @@ def test_scaling_benchmark_smoke_with_dask(tmp_path):
     pytest.importorskip("distributed")
     data = _run_benchmark(tmp_path)
     assert data["sweep"]["dask"]["identical_to_serial"] and data["startup_s"]["dask"] > 0
+
+
+def test_local_cluster_leaves_the_environment_alone():
+    # distributed's nannies put OMP/MKL/OPENBLAS_NUM_THREADS=1 (and more) into os.environ; every later
+    # subprocess of the caller would inherit them. Truth: the environment before the call.
+    pytest.importorskip("distributed")
+    before = dict(os.environ)
+    assert run_replicates(synthetic_traverse, PARAMS, 2, 2, executor="dask", workers=1, progress=False) \
+        == reference(synthetic_traverse, PARAMS, 2, 2)
+    assert dict(os.environ) == before

@@ -349,3 +349,40 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, sig):
     assert after.replicates == tuple(range(n)) and list(after.records) == ref
     assert len((tmp_path / "results" / TABLE_NAME).read_text().splitlines()) == n + 1  # no duplicate lines
     assert len(after.manifest["sessions"]) == 2
+
+
+def test_dotted_column_names_are_read_by_numpy_and_pandas(tmp_path):
+    # The mission replicate's columns are named like ``delay_s.usc`` (rovsim.sim.executor.record_columns).
+    inputs, missions = _inputs()
+    recs = [(0, {"delay_s.usc": 1.25, "count.usc": 3}), (1, {"delay_s.usc": 0.1, "count.usc": 2**60 + 1})]
+    with ResultsStore.open(tmp_path, inputs, missions=missions) as store:
+        store.append(recs)
+    table = tmp_path / TABLE_NAME
+    # numpy keeps the names with deletechars="" (its default deletes '.'), and the int types with dtype=None.
+    arr = np.genfromtxt(table, delimiter=",", names=True, deletechars="", dtype=None)
+    assert arr.dtype.names == ("replicate", "delay_s.usc", "count.usc")
+    assert arr["delay_s.usc"].tolist() == [1.25, 0.1] and arr["count.usc"].tolist() == [3, 2**60 + 1]
+    assert arr["count.usc"].dtype.kind == "i"  # 2**60 + 1 is not a double: it survived as an integer
+    pd = pytest.importorskip("pandas")
+    df = pd.read_csv(table)
+    assert list(df.columns) == ["replicate", "delay_s.usc", "count.usc"]
+    assert df["delay_s.usc"].tolist() == [1.25, 0.1] and df["count.usc"].tolist() == [3, 2**60 + 1]
+
+
+def test_mismatch_lists_the_changed_input_before_what_follows_from_it(tmp_path):
+    # A different seed or mission also changes the optimised design and plan (derived, many lines);
+    # the message must start with what the user changed.
+    derived = {f"x{i:02d}": float(i) for i in range(20)}  # sorts before "mission" and outnumbers the line limit
+    params = {"design": derived, "mission": MISSION}
+    run_replicates(synthetic_traverse, dict(PARAMS, **params), 1, 0, executor="serial", store=tmp_path)
+    other = load_mission(MISSION_FILE, overrides=["terrain.slope_sigma=20 deg"])
+    changed = {"design": {k: v + 1.0 for k, v in derived.items()}, "mission": other}
+    with pytest.raises(StoreMismatchError) as info:
+        run_replicates(synthetic_traverse, dict(PARAMS, **changed), 2, 0, executor="serial", store=tmp_path, resume=True)
+    lines = [x for x in str(info.value).splitlines() if x.startswith("  - ")]
+    assert lines[0] == "  - seed.entropy: stored 1, requested 2"
+    assert lines[1].startswith("  - params.mission.terrain.slope_sigma: stored ")
+    assert lines[2].startswith("  - params.design.x00: stored 0.0, requested 1.0")
+    diffs = info.value.differences  # seed, the mission field, 20 design fields, then the two hashes
+    assert len(diffs) == 1 + 1 + 20 + 2 and lines[-1] == f"  - ... and {len(diffs) - 12} more"
+    assert [d.split(":")[0] for d in diffs[-2:]] == ["missions_sha256[0]", "params_sha256"]
