@@ -18,7 +18,7 @@ Along a stretch of ground of length ``x`` a robot with path width
   Eq. 2.1 with Δ = B), each with a Gaussian angle (§2.2.2);
 * bumps and ditches as a Poisson stream of rate
   λ = ∫(c + y) n(y) dy = L (c + 1/s) (Eq. 2.5), sizes distributed as
-  (c + y) s e^{-sy} / (s c + 1).  That size law is a mixture of Exp(s)
+  (c + y) s² e^{-sy} / (s c + 1).  That size law is a mixture of Exp(s)
   (weight s c/(s c + 1)) and Gamma(2, s) (weight 1/(s c + 1)), so the stream is
   exactly the superposition of two independent Poisson streams: rate ``L c``
   with Exp(s) sizes and rate ``L/s`` with Gamma(2, s) sizes.  Sampling the two
@@ -53,9 +53,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..eslv import CLASSES
+from ..mission import RovsimError
 from .contact import point_segment_distance
 
 __all__ = [
+    "SamplingError",
     "root_seed_sequence",
     "replicate_seeds",
     "RenewalTerrain",
@@ -81,6 +83,10 @@ CHUNK = 1 << 16
 # ----------------------------------------------------------------------------
 # Seeds
 # ----------------------------------------------------------------------------
+class SamplingError(RovsimError, TypeError, ValueError):
+    """Bad seed or replicate arguments (also a TypeError/ValueError, for callers that catch those)."""
+
+
 def root_seed_sequence(rng) -> np.random.SeedSequence:
     """The root ``SeedSequence`` behind ``rng`` (normalised with ``default_rng``).
 
@@ -93,9 +99,9 @@ def root_seed_sequence(rng) -> np.random.SeedSequence:
     if isinstance(rng, np.random.SeedSequence):
         return rng
     if isinstance(rng, (bool, np.bool_)) or not (rng is None or isinstance(rng, (int, np.integer, np.random.Generator))):
-        raise TypeError(f"rng must be an int seed, a numpy SeedSequence, a numpy Generator or None, not {type(rng).__name__}")
+        raise SamplingError(f"rng must be an int seed, a numpy SeedSequence, a numpy Generator or None, not {type(rng).__name__}")
     if isinstance(rng, (int, np.integer)) and rng < 0:
-        raise ValueError(f"rng seed {rng} must be >= 0")
+        raise SamplingError(f"rng seed {rng} must be >= 0")
     gen = np.random.default_rng(rng)
     return gen.bit_generator.seed_seq
 
@@ -111,9 +117,9 @@ def replicate_seeds(rng, n: int, start: int = 0) -> list[np.random.SeedSequence]
     generator give fresh streams, as a generator user expects.
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-        raise ValueError(f"number of replicates {n!r} must be an integer >= 0")
+        raise SamplingError(f"number of replicates {n!r} must be an integer >= 0")
     if isinstance(start, bool) or not isinstance(start, (int, np.integer)) or start < 0:
-        raise ValueError(f"first replicate index {start!r} must be an integer >= 0")
+        raise SamplingError(f"first replicate index {start!r} must be an integer >= 0")
     root = root_seed_sequence(rng)
     if isinstance(rng, np.random.Generator):
         return root.spawn(int(n))

@@ -807,7 +807,7 @@ def _to_path(pieces) -> ct.Path2D:
                      pieces["cy"], pieces["r"], pieces["a0"], pieces["a1"], pieces["owner"].astype(np.int64))
 
 
-def detour_envelope(t, d, R, lo=None, hi=None, side=0):
+def detour_envelope(t, d, R, lo=None, hi=None, side=0, detour="hug", step_angle=math.radians(6.0)):
     """Detour round one group of blocked discs (leg frame), for inspection and tests.
 
     Parameters
@@ -818,6 +818,10 @@ def detour_envelope(t, d, R, lo=None, hi=None, side=0):
         Where the robot leaves and rejoins its line [m]; default the group's extent.
     side : int
         +1 left (upper envelope), -1 right, 0 the shorter.
+    detour : {"hug", "taut"}
+        "hug": the group's outline; "taut": the taut string over it, as the
+        map agent drives it (arcs as tangent polygons with ``step_angle``
+        [rad] corners).
 
     Returns
     -------
@@ -833,6 +837,10 @@ def detour_envelope(t, d, R, lo=None, hi=None, side=0):
     best = None
     for s in ((1, -1) if side == 0 else (side,)):
         pcs, length = _upper_envelope(g, t, s * d, R, np.array([lo]), np.array([hi]))
+        if detour == "taut":
+            pcs, length = _taut(pcs, 1, np.array([lo]), np.array([hi]), step_angle)
+        elif detour != "hug":
+            raise TraverseError(f"detour = {detour!r}: allowed 'hug' or 'taut'")
         if s < 0:
             pcs = _reflect(pcs)
         if best is None or length[0] < best[1]:
@@ -1366,7 +1374,7 @@ class _MapLeg:
 
 def traverse_leg(design, mission, start_xy, end_xy, terrain_map: TerrainMap, traversability=None, rng=None,
                  record_track: bool = False, *, chunk_length: float = 256.0, lookahead: float = 16.0, band: float = 3.0,
-                 max_band: float = 256.0, max_rounds: int = 2000, detour: str = "taut") -> TraverseResult:
+                 max_band: float = 32.0, max_rounds: int = 2000, detour: str = "taut") -> TraverseResult:
     """Drive one leg A -> B across a :class:`TerrainMap` (map mode).
 
     Parameters
@@ -1388,7 +1396,12 @@ def traverse_leg(design, mission, start_xy, end_xy, terrain_map: TerrainMap, tra
     chunk_length, lookahead, band, max_band : float
         Processing window along the leg, look-ahead beyond it, initial
         half-width of the obstacle band loaded around the line, and the
-        half-width beyond which a leg is declared "blocked" [m].
+        half-width beyond which a leg is declared "blocked" [m].  The default
+        32 m: above about L = 3.5 m^-2 (Table 4.3 design) the blocked discs and
+        cells come close to percolating and the groups to drive round grow
+        without bound; each doubling of the band costs ~4x more time (a
+        256 m band took 350 s to declare a 30 m leg at L = 4 m^-2 blocked,
+        32 m takes ~6 s at the Viking Lander 1 density).
     max_rounds : int
         Rounds of group growth per chunk before declaring the leg "blocked".
     detour : {"taut", "hug"}
