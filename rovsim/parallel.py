@@ -189,13 +189,9 @@ class ExecutorOptions:
 
 
 def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{v} is not allowed: it must be >= 1")
-    return v
+    from .commands._common import int_at_least
+
+    return int_at_least(1)(text)
 
 
 def add_executor_arguments(parser) -> None:

@@ -66,13 +66,9 @@ def _teams(text):
 
 
 def _positive(text):
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{v} is not allowed: it must be >= 1")
-    return v
+    from rovsim.commands._common import int_at_least
+
+    return int_at_least(1)(text)
 
 
 def parse_args(argv=None):

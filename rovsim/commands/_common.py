@@ -9,6 +9,24 @@ import sys
 import numpy as np
 
 
+def int_at_least(lo: int):
+    """An argparse ``type`` accepting an integer >= ``lo``; the error names the value and the bound."""
+
+    def parse(text: str) -> int:
+        import argparse
+
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if v < lo:
+            raise argparse.ArgumentTypeError(f"{v} is not allowed: it must be >= {lo}")
+        return v
+
+    parse.__name__ = f"integer >= {lo}"
+    return parse
+
+
 def add_mission_arguments(parser) -> None:
     """MISSION positional argument and repeatable ``--set KEY=VALUE``."""
     parser.add_argument("mission", metavar="MISSION", help="mission TOML file (or a name in missions/, e.g. mars_viking1)")

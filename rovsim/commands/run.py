@@ -34,24 +34,15 @@ def _teams(text: str):
 
 
 def _nonneg(text: str) -> int:
-    import argparse
+    from ._common import int_at_least
 
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"{v} is not allowed: it must be >= 0")
-    return v
+    return int_at_least(0)(text)
 
 
 def _positive(text: str) -> int:
-    import argparse
+    from ._common import int_at_least
 
-    v = _nonneg(text)
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{v} is not allowed: it must be >= 1")
-    return v
+    return int_at_least(1)(text)
 
 
 def add_arguments(p) -> None:

@@ -35,15 +35,9 @@ def _distance(text: str) -> float:
 
 
 def _count(text: str, lo: int) -> int:
-    import argparse
+    from ._common import int_at_least
 
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < lo:
-        raise argparse.ArgumentTypeError(f"{v} is not allowed: it must be >= {lo}")
-    return v
+    return int_at_least(lo)(text)
 
 
 def add_arguments(p) -> None:

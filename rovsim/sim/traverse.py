@@ -780,7 +780,7 @@ def _circle_intersections(x1, y1, r1, x2, y2, r2):
     dx = x2 - x1
     dy = y2 - y1
     dd = np.hypot(dx, dy)
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):  # near-concentric pairs: a -> inf, h2 -> -inf, not ok
         a = (r1 * r1 - r2 * r2 + dd * dd) / (2.0 * dd)
         h2 = r1 * r1 - a * a
         ok = (dd > 0) & (h2 >= 0)
