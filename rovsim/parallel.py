@@ -589,6 +589,13 @@ def _check_work_fn(work_fn, params, executor: str) -> None:
     if executor == "process" and getattr(work_fn, "__module__", None) == "__main__" and not os.path.isfile(getattr(main, "__file__", None) or ""):
         raise ParallelError(f"work_fn {qual!r} is defined in an interactive session, which pool workers cannot import; "
                             "define it in a module (or a script file), or use executor='serial' or 'dask'")
+    main_file = getattr(main, "__file__", None)
+    if executor == "process" and main_file is not None and not os.path.isfile(main_file):
+        # Python's multiprocessing re-runs the main module's file in every new worker
+        # (spawn/forkserver); a script read from standard input has none to re-run.
+        raise ParallelError(f"the process pool cannot start from a main script with no file ({main_file!r}, e.g. "
+                            "a script piped to python's standard input); save the script to a file, or use "
+                            "executor='serial' or 'dask'")
     for what, obj in (("work_fn", work_fn), ("params", params)):
         try:
             pickle.dumps(obj)

@@ -424,3 +424,20 @@ def test_local_cluster_leaves_the_environment_alone():
     assert run_replicates(synthetic_traverse, PARAMS, 2, 2, executor="dask", workers=1, progress=False) \
         == reference(synthetic_traverse, PARAMS, 2, 2)
     assert dict(os.environ) == before
+
+
+def test_pool_from_a_script_on_standard_input_is_a_clear_error():
+    # multiprocessing re-runs the main module's file in each new worker; a script
+    # piped to python has none ('<stdin>'), so the pool is refused up front with
+    # a message, instead of every worker dying.
+    script = (
+        "import rovsim\n"
+        "from rovsim.parallel import run_replicates, synthetic_params, synthetic_traverse\n"
+        "p = synthetic_params(rovsim.load_mission('mars_viking1'), distance=10.0)\n"
+        "try:\n"
+        "    run_replicates(synthetic_traverse, p, 0, 2, executor='process', workers=2, progress=False)\n"
+        "except rovsim.RovsimError as e:\n"
+        "    print('REFUSED', e)\n"
+    )
+    out = subprocess.run([sys.executable, "-"], input=script, capture_output=True, text=True, timeout=120)
+    assert "REFUSED" in out.stdout and "<stdin>" in out.stdout and "executor='serial'" in out.stdout, out.stdout + out.stderr
