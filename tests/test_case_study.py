@@ -8,11 +8,11 @@ of issue 3, and carry the same numbers in its JSON as the model gives
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
+from _script_loader import load_module
 
 from rovsim import evaluate
 
@@ -20,10 +20,7 @@ SCRIPT = Path(__file__).resolve().parents[1] / "validation" / "case_study.py"
 
 
 def _load():
-    spec = importlib.util.spec_from_file_location("case_study", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_module(SCRIPT)
 
 
 def test_case_study_quick(tmp_path, mission, table43):

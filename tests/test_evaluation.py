@@ -11,7 +11,6 @@ Truths used:
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 from dataclasses import replace
@@ -19,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _script_loader import load_module
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -79,9 +79,7 @@ def test_clearance_reading_makes_table43_unstable(mission, table43):
 
 def test_table43_readings_file_is_current():
     """Golden file: regenerate with ``python tests/data/make_table43_readings.py``."""
-    spec = importlib.util.spec_from_file_location("make_table43_readings", DATA / "make_table43_readings.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_module(DATA / "make_table43_readings.py")
     text = mod.build()
     stored = (DATA / "table43_readings.md").read_text(encoding="utf-8")
     assert text == stored, "tests/data/table43_readings.md is stale: run python tests/data/make_table43_readings.py"

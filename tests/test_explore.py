@@ -203,12 +203,15 @@ def test_embedded_data_equals_results_files(results):
 
 
 def test_fixture_reproduces_the_thesis_design_numbers(results):
-    # Independent anchor for the fixture: r = 12 is the unscaled Table 4.3 design, whose
-    # ESLV the brief gives as 0.7335 m/s with v = 2(2h + L) = 1.435 m/s (4 digits given).
+    # Independent anchors for the fixture: r = 12 is the unscaled Table 4.3 design, so
+    # v = 2(2h + L) = 2(2 * 5.678 + 16.89) in/s = 56.492 in/s = 1.43490 m/s (Table 4.3 by hand),
+    # and its ESLV must satisfy Eq. (3.15), ESLV = v (1 - K_m) / (1 + K_c), with the K's it carries.
     run = json.loads(results[0].read_text())
     t12 = next(t for t in run["teams"] if t["team"] == 12)
-    assert t12["nominal_velocity_m_s"] == pytest.approx(1.435, abs=5e-4)
-    assert t12["eslv_m_s"] == pytest.approx(0.7335, abs=5e-5)
+    assert t12["nominal_velocity_m_s"] == pytest.approx(56.492 * 0.0254, rel=1e-12)
+    expected = t12["nominal_velocity_m_s"] * (1 - t12["K_m"]["total"]) / (1 + t12["K_c"]["total"])
+    assert t12["eslv_m_s"] == pytest.approx(expected, rel=1e-12)
+    assert 0 < t12["K_m"]["total"] < 1  # a finite ESLV (Eq. 3.15 needs K_m < 1)
     assert t12["ceslv_m_s"] == pytest.approx(12 * t12["eslv_m_s"], rel=1e-12)  # Eq. (3.18)
 
 

@@ -14,13 +14,13 @@ Missing either, the tests SKIP locally and FAIL when the CI variable is set.
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import re
 from pathlib import Path
 
 import pytest
+from _script_loader import load_module
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
@@ -30,10 +30,7 @@ DISPLAY_RTOL = 5e-4  # 4 significant digits shown: half a unit in the 4th digit 
 
 def _helpers():
     """tests/test_explore.py's fixture builders (loaded by path: tests/ is not a package)."""
-    spec = importlib.util.spec_from_file_location("_rovsim_explore_test_helpers", Path(__file__).with_name("test_explore.py"))
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_module(Path(__file__).with_name("test_explore.py"), "_rovsim_explore_test_helpers")
 
 
 def _require_browser():

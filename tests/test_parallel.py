@@ -380,7 +380,14 @@ def test_progress_on_a_terminal_without_a_size_still_draws_a_bar():
             with progress_bar(5, desc="sweep", file=term) as bar:
                 bar.update(5)
             term.flush()
-        text = os.read(master, 65536).decode("utf-8", "replace")
+        # One read returns only what the pty has delivered so far (often just the
+        # first refresh); read until it has been quiet for a moment.
+        import select
+
+        chunks = []
+        while select.select([master], [], [], 0.5)[0]:
+            chunks.append(os.read(master, 65536))
+        text = b"".join(chunks).decode("utf-8", "replace")
     finally:
         os.close(slave)
         os.close(master)

@@ -9,21 +9,18 @@ difference and its CI recomputed from the two rows' means and SEs).
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import math
 from pathlib import Path
 
 import pytest
+from _script_loader import load_module
 
 SCRIPT = Path(__file__).resolve().parents[1] / "validation" / "team_size_study.py"
 
 
 def _load():
-    spec = importlib.util.spec_from_file_location("team_size_study", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_module(SCRIPT)
 
 
 def test_quick_run(tmp_path, capsys):
