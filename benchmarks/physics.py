@@ -17,7 +17,7 @@ given as a ratio against baselines measured in the same run:
   is log2(bracket / tol) + 2 ~ 11 at 1 mm);
 * the same bisection without the upward scan (``scan_step=None``, bracket
   growth x1.5, assumes a single switch): the price of the scan;
-* the quasi-static LP limit (rovsim.sim.statics) of the same shape, which
+* the quasi-static LP limit (rovsim.physics.statics) of the same shape, which
   costs no simulation at all.
 """
 
@@ -78,11 +78,11 @@ def main(argv=None) -> int:
 
     import pymunk
 
-    from rovsim.mission import load_mission
-    from rovsim.robot import named_design
-    from rovsim.sim import limits as lm
-    from rovsim.sim.physics import Obstacle, PhysicsSettings, rover_model, simulate_crossing
-    from rovsim.sim.statics import static_limit
+    from rovsim.io.mission import load_mission
+    from rovsim.model.robot import named_design
+    from rovsim.physics import limits as lm
+    from rovsim.physics.physics import Obstacle, PhysicsSettings, rover_model, simulate_crossing
+    from rovsim.physics.statics import static_limit
 
     mission = load_mission("mars_viking1")
     design = named_design("thesis-table-4.3")

@@ -31,7 +31,7 @@ The work unit of the fixed sweep is a real thesis-mode traverse
 (:func:`rovsim.sim.traverse.thesis_replicate`, ``--work thesis``, the
 default when the simulator is installed): the Table 4.3 design on the
 canonical Mars mission, 500 replicates of a 100 km straight leg.  ``--work
-synthetic`` uses :func:`rovsim.parallel.synthetic_traverse` instead (a
+synthetic`` uses :func:`rovsim.runtime.parallel.synthetic_traverse` instead (a
 bump-only thesis-mode traverse with the App. D cascade; 1000 replicates of
 100 km).  The near-empty tasks and the tiny-replicate sweep always use the
 synthetic unit.  Results of every executor are checked to be bit-for-bit
@@ -51,7 +51,7 @@ import numpy as np
 
 
 def thesis_work(child, params) -> dict:
-    """One thesis-mode traverse as a :func:`rovsim.parallel.run_replicates` work unit.
+    """One thesis-mode traverse as a :func:`rovsim.runtime.parallel.run_replicates` work unit.
 
     ``params``: ``design`` (RobotDesign), ``mission`` (Mission), ``distance`` [m].
     Returns the travel time [s], the distance driven [m], the status and the
@@ -140,8 +140,8 @@ def main(argv=None) -> int:
         args.replicates, args.distance, args.repeats = 40, 1_000.0, 1
 
     from rovsim import __version__, load_mission
-    from rovsim.mission import MISSIONS_DIR
-    from rovsim.parallel import TARGET_CHUNK_SECONDS, auto_chunk_size, run_replicates, synthetic_params, synthetic_traverse
+    from rovsim.io.mission import MISSIONS_DIR
+    from rovsim.runtime.parallel import TARGET_CHUNK_SECONDS, auto_chunk_size, run_replicates, synthetic_params, synthetic_traverse
 
     from rovsim import named_design
 
@@ -268,7 +268,7 @@ def main(argv=None) -> int:
 
 
 def _cpus() -> int:
-    from rovsim.parallel import default_workers
+    from rovsim.runtime.parallel import default_workers
 
     return default_workers()
 

@@ -11,12 +11,12 @@ constraints per second.  Every number is measured in this run:
 * ``scalar``: :func:`rovsim.evaluate` called once per design (objective and
   all 24 margins of one design, with its masses and ESLV terms); the
   baseline of every ratio below;
-* ``batched, 11 rows``: :func:`rovsim.evaluation.evaluate_batch` on the
+* ``batched, 11 rows``: :func:`rovsim.model.evaluation.evaluate_batch` on the
   optimizer's finite-difference stencil (a centre and its ten
   perturbations);
 * ``batched, 2000 rows``: the same on one large batch (the ceiling of the
   vectorised model);
-* ``tradespace``: :func:`rovsim.tradespace.run_tradespace` on the Mars
+* ``tradespace``: :func:`rovsim.optimize.tradespace.run_tradespace` on the Mars
   mission, wall time and designs evaluated per second of wall time (the
   lock-step engine batches the requests of all starts of a group, see
   docs/optimizer.md).
@@ -47,11 +47,11 @@ def _best(fn, repeats):
 def main(argv=None) -> int:
     import numpy as np
 
-    from rovsim import design as ds
-    from rovsim import evaluation as ev
-    from rovsim.mission import MISSIONS_DIR, load_mission
-    from rovsim.robot import RobotDesign
-    from rovsim.tradespace import run_tradespace
+    from rovsim.optimize import design as ds
+    from rovsim.model import evaluation as ev
+    from rovsim.io.mission import MISSIONS_DIR, load_mission
+    from rovsim.model.robot import RobotDesign
+    from rovsim.optimize.tradespace import run_tradespace
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--mission", default=str(MISSIONS_DIR / "mars_viking1.toml"))

@@ -162,7 +162,7 @@ def main(argv=None) -> int:
     import rovsim
     from rovsim.sim.traversability import Traversability
 
-    mission = rovsim.load_mission(rovsim.mission.MISSIONS_DIR / "mars_viking1.toml")
+    mission = rovsim.load_mission(rovsim.io.mission.MISSIONS_DIR / "mars_viking1.toml")
     design = rovsim.named_design("thesis-table-4.3")
     out = {}
     ceil = exp_ceiling(0.5 if a.quick else 1.5)

@@ -1,7 +1,7 @@
 """rovsim: design cost-effective teams of planetary rovers and check them by simulation.
 
 Unit convention: everything inside rovsim is SI (m, kg, N, s, rad, W, Pa).
-Imperial values of the thesis are converted once, in :mod:`rovsim.units` and
+Imperial values of the thesis are converted once, in :mod:`rovsim.io.units` and
 the mission/design loaders.
 
 Main entry points: :func:`rovsim.load_mission`, :func:`rovsim.evaluate`,
@@ -10,8 +10,8 @@ Main entry points: :func:`rovsim.load_mission`, :func:`rovsim.evaluate`,
 
 __version__ = "0.1.0"
 
-from .evaluation import Evaluation, evaluate, evaluate_batch  # noqa: E402
-from .mission import Mission, MissionError, RovsimError, load_mission  # noqa: E402
-from .robot import RobotDesign, named_design  # noqa: E402
+from rovsim.model.evaluation import Evaluation, evaluate, evaluate_batch  # noqa: E402
+from rovsim.io.mission import Mission, MissionError, RovsimError, load_mission  # noqa: E402
+from rovsim.model.robot import RobotDesign, named_design  # noqa: E402
 
 __all__ = ["Evaluation", "evaluate", "evaluate_batch", "Mission", "MissionError", "RovsimError", "load_mission", "RobotDesign", "named_design", "__version__"]

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from hypothesis import strategies as st
 
-from rovsim.evaluation import evaluate
-from rovsim.mission import MISSIONS_DIR, load_mission
-from rovsim.robot import named_design
+from rovsim.model.evaluation import evaluate
+from rovsim.io.mission import MISSIONS_DIR, load_mission
+from rovsim.model.robot import named_design
 
 RTOL = 1e-12  # float64 round-off of a handful of additions
 

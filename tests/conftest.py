@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import pytest
 
-from rovsim.mission import MISSIONS_DIR, load_mission
-from rovsim.robot import named_design
+from rovsim.io.mission import MISSIONS_DIR, load_mission
+from rovsim.model.robot import named_design
 
 MARS_MISSION_PATH = MISSIONS_DIR / "mars_viking1.toml"
 

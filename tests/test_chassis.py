@@ -7,7 +7,7 @@ Truths used:
   axle: M_max = P a b / B (any strength-of-materials text);
 * the remaining terms are hand-evaluated from the printed equations (C.3-C.32,
   with the readings of docs/thesis-notes.md) for forces chosen here, not
-  computed by rovsim.mechanics.
+  computed by rovsim.model.mechanics.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ import math
 import numpy as np
 import pytest
 
-from rovsim import chassis as ch
-from rovsim.mechanics import AxleForces
+from rovsim.model import chassis as ch
+from rovsim.model.mechanics import AxleForces
 
 # Every expected value is a closed-form expression evaluated in double precision.
 RTOL = 1e-12

@@ -52,7 +52,7 @@ def test_evaluate_json_subprocess(mission_path, mission, table43):
     out = _strict(r.stdout)
     for key in REQUIRED:
         _get(out, key)  # KeyError names the missing key
-    for c in rovsim.evaluation.CONSTRAINTS:
+    for c in rovsim.model.evaluation.CONSTRAINTS:
         assert isinstance(out["margins"][c], float), c
     # the JSON carries the same numbers as the Python API (SI)
     ev = rovsim.evaluate(table43, mission, team=12)

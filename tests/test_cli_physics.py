@@ -15,10 +15,10 @@ import sys
 import pytest
 
 from rovsim.cli import main
-from rovsim.mission import load_mission
-from rovsim.sim import limits as lm
-from rovsim.sim.physics import PhysicsSettings
-from rovsim.sim.statics import app_b_limits
+from rovsim.io.mission import load_mission
+from rovsim.physics import limits as lm
+from rovsim.physics.physics import PhysicsSettings
+from rovsim.physics.statics import app_b_limits
 
 
 def _strict(text):

@@ -81,7 +81,7 @@ def test_validation_script_quick_smoke(tmp_path):
 
 
 def test_traverse_physics_traversability_uses_the_physics_limits(capsys, mission_path, mission, table43):
-    from rovsim.sim.limits import physics_traversability
+    from rovsim.physics.limits import physics_traversability
 
     out = _json(capsys, ["traverse", str(mission_path), "--design", "thesis-table-4.3", "--distance", "100 m",
                          "--replicates", "10", "--traversability", "physics", "--json"])

@@ -1,4 +1,4 @@
-"""The design optimizer (rovsim.design): known optima, feasibility, seeds, starts, infeasible inputs.
+"""The design optimizer (rovsim.optimize.design): known optima, feasibility, seeds, starts, infeasible inputs.
 
 Truths used here:
 
@@ -21,11 +21,11 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from rovsim import design as ds
-from rovsim import evaluation as ev
-from rovsim import mechanics as mech
-from rovsim.mission import MissionError, RovsimError
-from rovsim.robot import RobotDesign
+from rovsim.optimize import design as ds
+from rovsim.model import evaluation as ev
+from rovsim.model import mechanics as mech
+from rovsim.io.mission import MissionError, RovsimError
+from rovsim.model.robot import RobotDesign
 
 
 # ----------------------------------------------------------------------------

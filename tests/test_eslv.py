@@ -22,7 +22,7 @@ from scipy import integrate, stats
 from scipy.special import erf
 
 import rovsim
-from rovsim import eslv as es
+from rovsim.model import eslv as es
 
 QUAD = dict(epsabs=0.0, epsrel=1e-12, limit=200)
 # quad is good to ~1e-13 here; the closed forms subtract nearly equal terms

@@ -23,11 +23,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import rovsim
-from rovsim import chassis as ch
-from rovsim import evaluation as ev_mod
-from rovsim import mechanics as mech
-from rovsim import units as u
-from rovsim.soil import wheel_forces
+from rovsim.model import chassis as ch
+from rovsim.model import evaluation as ev_mod
+from rovsim.model import mechanics as mech
+from rovsim.io import units as u
+from rovsim.model.soil import wheel_forces
 
 DATA = Path(__file__).resolve().parent / "data"
 
@@ -136,7 +136,7 @@ def test_margins_recomposed_from_model_functions(mission, table43, reading):
     want["cog_backward_limit"] = -d.eps - d.B / 2
     want["min_wheel_width"] = k.min_wheel_width_ratio - d.b_w / d.d_w
     want["chassis_thickness_ratio"] = d.h_c / d.b_c - k.chassis_thickness_ratio
-    from rovsim.soil import sinkage
+    from rovsim.model.soil import sinkage
 
     want["sinkage_limit"] = sinkage(W / 4, d.d_w, d.b_w, m.soil.k_c, m.soil.k_phi, m.soil.n) - k.max_sinkage_ratio * d.d_w
     want["mass"] = ev.masses["robot"] - m.budget.mass_budget
@@ -253,7 +253,7 @@ def test_diverging_or_impossible_design_is_reported_not_crashed(mission, table43
     assert ev.masses["robot"] == math.inf and not ev.mass_converged
     assert "mass" in ev.violated
     assert ev.masses["payload"] == pytest.approx(mission.constants.payload_mass)
-    from rovsim.commands._common import dumps
+    from rovsim.cli._common import dumps
 
     json.loads(dumps(ev.to_dict()))  # the CLI's strict JSON turns inf into null
 
@@ -264,7 +264,7 @@ def test_analytic_layer_does_not_import_pymunk():
     import sys
 
     code = (
-        "import sys, rovsim; from rovsim.mission import load_mission; "
+        "import sys, rovsim; from rovsim.io.mission import load_mission; "
         "rovsim.evaluate(rovsim.named_design('thesis-table-4.3'), load_mission('mars_viking1')); "
         "print('pymunk' in sys.modules)"
     )

@@ -21,10 +21,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rovsim.eslv import CLASSES
-from rovsim.mission import RovsimError
-from rovsim.plan import RobotPlan, Stop, TeamPlan, make_plan, sites_from_tasks
-from rovsim.predict import plan_estimate
+from rovsim.model.eslv import CLASSES
+from rovsim.io.mission import RovsimError
+from rovsim.planning.plan import RobotPlan, Stop, TeamPlan, make_plan, sites_from_tasks
+from rovsim.planning.predict import plan_estimate
 from rovsim.sim.executor import (ExecutorError, MissionParams, mission_replicate, record_columns, replicate_map,
                                  route_legs, run_mission)
 from rovsim.sim.traverse import analytic_reference
@@ -262,7 +262,7 @@ def test_bad_parameters_are_named(table43):
     for kw, msg in cases:
         with pytest.raises(ExecutorError, match=msg.replace("(", r"\(").replace(")", r"\)")):
             MissionParams(plan, table43, m, **kw)
-    with pytest.raises(ExecutorError, match="plan must be a rovsim.plan.TeamPlan, not list"):
+    with pytest.raises(ExecutorError, match="plan must be a rovsim.planning.plan.TeamPlan, not list"):
         MissionParams([], table43, m)
     with pytest.raises(ExecutorError, match="mode 'map' needs terrain.slope_mean = 0"):
         MissionParams(plan, table43, m.replace(**{"terrain.slope_mean": 0.1}), mode="map")

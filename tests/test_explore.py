@@ -1,11 +1,11 @@
-"""Tests of the tradespace explorer page without a browser (rovsim.explore, ``rovsim explore``).
+"""Tests of the tradespace explorer page without a browser (rovsim.report.explore, ``rovsim explore``).
 
 The results directories used here are built from REAL evaluations
 (:func:`rovsim.evaluate` on the Table 4.3 design and scaled variants of it, on
 the canonical Mars mission), written in the agreed ``tradespace.json`` /
 ``run.json`` schema.  The truth for "the page shows the results" is the
 results file itself, parsed independently of the explorer's own reader (the
-stdlib HTML parser, not :func:`rovsim.explore.extract_page_data`).
+stdlib HTML parser, not :func:`rovsim.report.explore.extract_page_data`).
 
 The helpers at the top (:func:`write_results`, :func:`make_results_dirs`,
 :func:`embedded_data`) are reused by tests/test_explore_browser.py.
@@ -29,7 +29,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import rovsim
-from rovsim import explore as ex
+from rovsim.report import explore as ex
 from rovsim.cli import main
 
 LENGTH_VARS = ("B", "d_w", "b_w", "eps", "h_c", "b_c", "h", "L")
@@ -100,7 +100,7 @@ def write_results(out: Path, mission, teams, simulate: bool = False, seed: int =
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / ("run.json" if simulate else "tradespace.json")
-    from rovsim.commands._common import dumps
+    from rovsim.cli._common import dumps
 
     path.write_text(dumps(doc, indent=1), encoding="utf-8")
     return path
@@ -117,11 +117,11 @@ def make_results_dirs(root: Path):
 
 
 def write_optimizer_results(out: Path, teams=(11, 12, 30), starts: int = 2, seed: int = 0) -> Path:
-    """``out/tradespace.json`` from the real optimizer (:func:`rovsim.design.optimize_teams`, few starts),
+    """``out/tradespace.json`` from the real optimizer (:func:`rovsim.optimize.design.optimize_teams`, few starts),
     each entry :meth:`TeamDesign.to_dict` as agreed.  r = 30 cannot fit the mass budget (30 x 20.4 kg of
     fixed payload, electronics and thermal mass > 453.6 kg), so it is an infeasible entry."""
-    from rovsim import design
-    from rovsim.commands._common import dumps
+    from rovsim.optimize import design
+    from rovsim.cli._common import dumps
 
     mission = rovsim.load_mission("mars_viking1")
     res = design.optimize_teams(mission, teams, starts=starts, seed=seed)
@@ -226,7 +226,7 @@ def test_real_optimizer_output_is_embedded_verbatim(tmp_path):
 
 def test_real_tradespace_output(tmp_path):
     # rovsim/tradespace.py is being written in parallel; this runs once it exists.
-    ts = pytest.importorskip("rovsim.tradespace")
+    ts = pytest.importorskip("rovsim.optimize.tradespace")
     mission = rovsim.load_mission("mars_viking1")
     result = ts.run_tradespace(mission, teams=[11, 12], starts=2, seed=0)
     result.write(tmp_path / "ts")
@@ -239,9 +239,9 @@ def test_real_tradespace_output(tmp_path):
 
 
 def test_meta_names_follow_the_analytic_modules():
-    from rovsim import eslv as es
-    from rovsim import evaluation as ev
-    from rovsim.robot import DESIGN_VARIABLES
+    from rovsim.model import eslv as es
+    from rovsim.model import evaluation as ev
+    from rovsim.model.robot import DESIGN_VARIABLES
 
     meta = ex.page_data([])["meta"]
     assert [c["key"] for c in meta["constraints"]] == list(ev.CONSTRAINTS)
@@ -365,7 +365,7 @@ def test_any_text_round_trips_through_the_page(label, name, options):
     assert json.loads("".join(p.data))["runs"] == [run.to_dict()]
     assert [t for t, _ in p.tags].count("script") == 2
     # Every slot was filled from the assets, and nothing the data holds leaked into the code.
-    assets = resources.files("rovsim").joinpath("explorer_assets")
+    assets = resources.files("rovsim.report").joinpath("explorer_assets")
     assert [c.strip() for c in p.code] == [assets.joinpath(n).read_text(encoding="utf-8").strip() for n in ("explorer.css", "explorer.js")]
 
 

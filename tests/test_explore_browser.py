@@ -62,7 +62,7 @@ def browser():
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
     """Two results directories from real evaluations and the page built from them."""
-    from rovsim import explore as ex
+    from rovsim.report import explore as ex
 
     h = _helpers()
     root = tmp_path_factory.mktemp("explorer")
@@ -236,7 +236,7 @@ def test_inputs_show_each_runs_terrain_and_soil(tab, site):
 
 
 def test_real_optimizer_output_in_the_browser(browser, tmp_path):
-    from rovsim import explore as ex
+    from rovsim.report import explore as ex
 
     path = _helpers().write_optimizer_results(tmp_path / "optimizer")
     truth = json.loads(path.read_text(encoding="utf-8"))

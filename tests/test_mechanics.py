@@ -31,7 +31,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from rovsim import mechanics as mech
+from rovsim.model import mechanics as mech
 
 RTOL = 1e-9
 

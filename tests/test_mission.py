@@ -15,8 +15,8 @@ import tomllib
 import numpy as np
 import pytest
 
-from rovsim import units as u
-from rovsim.mission import Mission, MissionError, load_mission, mission_from_dict, parse_override, parse_team_sizes
+from rovsim.io import units as u
+from rovsim.io.mission import Mission, MissionError, load_mission, mission_from_dict, parse_override, parse_team_sizes
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Executors, reproducibility, chunking, faults and progress (rovsim.parallel, rovsim.progress).
+"""Executors, reproducibility, chunking, faults and progress (rovsim.runtime.parallel, rovsim.runtime.progress).
 
 Truths used here: numpy's own ``SeedSequence.spawn`` (child streams), direct
 serial calls of the work function (what every executor must reproduce bit for
@@ -29,8 +29,8 @@ from scipy.integrate import quad
 
 import _parallel_helpers as helpers
 from rovsim import load_mission
-from rovsim.mission import MISSIONS_DIR
-from rovsim.parallel import (
+from rovsim.io.mission import MISSIONS_DIR
+from rovsim.runtime.parallel import (
     ExecutorOptions,
     ParallelError,
     ReplicateError,
@@ -43,8 +43,8 @@ from rovsim.parallel import (
     synthetic_params,
     synthetic_traverse,
 )
-from rovsim.progress import NullProgress, progress_bar, progress_enabled
-from rovsim.store import normalise_record, read_results
+from rovsim.runtime.progress import NullProgress, progress_bar, progress_enabled
+from rovsim.runtime.store import normalise_record, read_results
 
 MISSION = load_mission(MISSIONS_DIR / "mars_viking1.toml")
 PARAMS = synthetic_params(MISSION, distance=500.0)  # about 0.2 ms per replicate
@@ -289,7 +289,7 @@ def test_other_bad_inputs():
 
 
 def test_work_fn_of_an_interactive_session_is_refused_for_the_pool():
-    code = ("from rovsim.parallel import run_replicates\n"
+    code = ("from rovsim.runtime.parallel import run_replicates\n"
             "def f(child, params):\n    return {'x': 1}\n"
             "run_replicates(f, None, 1, 2, executor='process', workers=2, progress=False)\n")
     proc = subprocess.run([sys.executable, "-"], input=code, capture_output=True, text=True, timeout=120)
@@ -439,7 +439,7 @@ def test_pool_from_a_script_on_standard_input_is_a_clear_error():
     # a message, instead of every worker dying.
     script = (
         "import rovsim\n"
-        "from rovsim.parallel import run_replicates, synthetic_params, synthetic_traverse\n"
+        "from rovsim.runtime.parallel import run_replicates, synthetic_params, synthetic_traverse\n"
         "p = synthetic_params(rovsim.load_mission('mars_viking1'), distance=10.0)\n"
         "try:\n"
         "    run_replicates(synthetic_traverse, p, 0, 2, executor='process', workers=2, progress=False)\n"

@@ -1,4 +1,4 @@
-"""Tests of rovsim.plan: sites, plans, the natural / makespan / explicit planners.
+"""Tests of rovsim.planning.plan: sites, plans, the natural / makespan / explicit planners.
 
 Expected values are hand calculations on the mission geometry (stated in the
 comments), limiting cases and invariants; none is copied from the code.
@@ -19,9 +19,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from _plan_helpers import MARS, R_OUT, RANDOM_TASKS, RTOL, V43, T, tiny
-from rovsim import plan as pl
+from rovsim.planning import plan as pl
 from rovsim.cli import main
-from rovsim.mission import MISSIONS_DIR, MissionError, load_mission, mission_from_dict
+from rovsim.io.mission import MISSIONS_DIR, MissionError, load_mission, mission_from_dict
 
 SEG = (T.sites_per_path - 1) * T.site_spacing  # first -> last site along a path [m]
 HALF = math.pi / T.n_paths  # half the angle between neighbouring paths [rad]

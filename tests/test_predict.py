@@ -1,4 +1,4 @@
-"""Tests of rovsim.predict: (a) the thesis's CESLV estimate, (b) the plan-aware estimate.
+"""Tests of rovsim.planning.predict: (a) the thesis's CESLV estimate, (b) the plan-aware estimate.
 
 Truths: hand calculations on small geometry, the Mars geometry in closed form
 (path length 400 m + 29 x 400 m = 12 km), and the invariant (b) >= (a) for a
@@ -16,8 +16,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from _plan_helpers import MARS, R_OUT, RANDOM_TASKS, RTOL, V43, T, tiny
-from rovsim import plan as pl
-from rovsim import predict as pr
+from rovsim.planning import plan as pl
+from rovsim.planning import predict as pr
 
 
 def test_tiny_mission_predictions_by_hand():

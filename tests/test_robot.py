@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 
 import rovsim
-from rovsim import mechanics as mech
-from rovsim import robot as rb
-from rovsim import terrain as tr
-from rovsim import units as u
-from rovsim.mission import MissionError
-from rovsim.soil import wheel_forces
+from rovsim.model import mechanics as mech
+from rovsim.model import robot as rb
+from rovsim.model import terrain as tr
+from rovsim.io import units as u
+from rovsim.io.mission import MissionError
+from rovsim.model.soil import wheel_forces
 
 
 def test_chassis_mass_eq_2_15_by_hand(mission, table43):

@@ -18,10 +18,10 @@ import pytest
 from scipy import stats
 
 from rovsim.cli import main
-from rovsim.explore import build_page, extract_page_data, load_results
-from rovsim.parallel import ExecutorOptions, replicate_seed
-from rovsim.report_run import fmt_hours
-from rovsim.run import (CompletionStats, RunError, RunOptions, map_illustration, run_study, simulate_plan,
+from rovsim.report.explore import build_page, extract_page_data, load_results
+from rovsim.runtime.parallel import ExecutorOptions, replicate_seed
+from rovsim.report.run import fmt_hours
+from rovsim.study.run import (CompletionStats, RunError, RunOptions, map_illustration, run_study, simulate_plan,
                         team_seed, team_traversability)
 from rovsim.sim.executor import MissionParams
 from rovsim.sim.traverse import analytic_reference
@@ -298,8 +298,8 @@ def _check_physics_run(res, out, doc, truth):
 def test_physics_traversability_plumbing(tmp_path, monkeypatch):
     # the pymunk bisection costs seconds to a minute per design (the real one is the slow test below); here
     # physics_traversability is replaced by limits 3x the design's own bump, 0.5x its ditch, a 2h rock, so the
-    # test checks what rovsim.run does with whatever the physics model returns
-    from rovsim.sim import limits
+    # test checks what rovsim.study.run does with whatever the physics model returns
+    from rovsim.physics import limits
     from rovsim.sim.traversability import Traversability
 
     made = {}
@@ -317,7 +317,7 @@ def test_physics_traversability_plumbing(tmp_path, monkeypatch):
 
 @pytest.mark.slow
 def test_physics_traversability_run(tmp_path):
-    from rovsim.sim.limits import physics_traversability
+    from rovsim.physics.limits import physics_traversability
 
     res, out, doc = _physics_run(tmp_path)
     truth = physics_traversability(res.teams[2].design.design, MISSION)

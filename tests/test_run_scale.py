@@ -41,7 +41,7 @@ from pathlib import Path
 import pytest
 
 from rovsim import load_mission
-from rovsim.store import MANIFEST_NAME, TABLE_NAME, read_results
+from rovsim.runtime.store import MANIFEST_NAME, TABLE_NAME, read_results
 
 REPLICATES = 60
 TEAMS = (2, 3)

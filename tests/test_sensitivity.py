@@ -1,4 +1,4 @@
-"""Sensitivity studies (rovsim.sensitivity): the Fig. 4.7 one-at-a-time study and the global Sobol study.
+"""Sensitivity studies (rovsim.optimize.sensitivity): the Fig. 4.7 one-at-a-time study and the global Sobol study.
 
 Truths: the perturbed values are nominal x (1 + step/100) (hand calculation);
 relaxing only the mass budget can only help every team size, because the
@@ -15,10 +15,10 @@ import json
 import numpy as np
 import pytest
 
-from rovsim import sensitivity as sa
+from rovsim.optimize import sensitivity as sa
 from rovsim.cli import main
-from rovsim.mission import MissionError
-from rovsim.tradespace import run_tradespace
+from rovsim.io.mission import MissionError
+from rovsim.optimize.tradespace import run_tradespace
 
 TEAMS = (11, 12)
 

@@ -22,8 +22,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import integrate
 
-from rovsim import soil as so
-from rovsim import units as u
+from rovsim.model import soil as so
+from rovsim.io import units as u
 
 # Hand values below are quoted to 6-7 significant figures; 1e-5 relative covers
 # their rounding while still catching any wrong factor or exponent.

@@ -18,7 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import integrate, stats
 
-from rovsim import terrain as tr
+from rovsim.model import terrain as tr
 
 # quad reaches ~1e-13 relative on these smooth integrands; 1e-9 leaves room for
 # cancellation in the closed forms' differences (e.g. g0(y0) - g0(y1)).

@@ -1,4 +1,4 @@
-"""The tradespace (rovsim.tradespace) and the ``rovsim tradespace`` command.
+"""The tradespace (rovsim.optimize.tradespace) and the ``rovsim tradespace`` command.
 
 Truths: re-evaluation with :func:`rovsim.evaluate` (the files carry what the
 model gives for the stored design), exact equality between two runs with the
@@ -13,11 +13,11 @@ import json
 import numpy as np
 import pytest
 
-from rovsim import evaluation as ev
+from rovsim.model import evaluation as ev
 from rovsim.cli import main
-from rovsim.design import fixed_mass
-from rovsim.mission import MissionError
-from rovsim.tradespace import CSV_COLUMNS, SCHEMA, load_tradespace, parse_teams, run_tradespace
+from rovsim.optimize.design import fixed_mass
+from rovsim.io.mission import MissionError
+from rovsim.optimize.tradespace import CSV_COLUMNS, SCHEMA, load_tradespace, parse_teams, run_tradespace
 
 
 def _strict(text):

@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from rovsim import units as u
+from rovsim.io import units as u
 
 EXACT = 1e-15  # products of exact decimal constants: only float rounding remains
 INCH, FOOT, LB, GN = 0.0254, 0.3048, 0.45359237, 9.80665

@@ -106,7 +106,7 @@ def _calibrate_table43(mission, design, target, team=12):
     import numpy as np
     from scipy.optimize import brentq
 
-    from rovsim.evaluation import evaluate
+    from rovsim.model.evaluation import evaluate
 
     def ceslv(k, t):
         return evaluate(design, _delay_mission(mission, k, t), team=team).ceslv
@@ -157,15 +157,15 @@ def _trend(ts):
 
 def run(argv=None) -> int:
     a = _parse(argv)
-    from rovsim import report_tradespace as rep
-    from rovsim import sensitivity as sa
-    from rovsim.commands._common import dumps
-    from rovsim.evaluation import evaluate
-    from rovsim.mission import MISSIONS_DIR, load_mission
-    from rovsim.progress import progress_bar
-    from rovsim.robot import NAMED_DESIGNS
-    from rovsim.tradespace import parse_teams, run_tradespace
-    from rovsim.units import LBM
+    from rovsim.report import tradespace as rep
+    from rovsim.optimize import sensitivity as sa
+    from rovsim.cli._common import dumps
+    from rovsim.model.evaluation import evaluate
+    from rovsim.io.mission import MISSIONS_DIR, load_mission
+    from rovsim.runtime.progress import progress_bar
+    from rovsim.model.robot import NAMED_DESIGNS
+    from rovsim.optimize.tradespace import parse_teams, run_tradespace
+    from rovsim.io.units import LBM
 
     out = Path(a.outdir)
     out.mkdir(parents=True, exist_ok=True)
@@ -218,7 +218,7 @@ def run(argv=None) -> int:
     c12 = t12.ceslv if t12 is not None and t12.feasible else None
     e43 = evaluate(t43, mission, team=12)
     # The optimum at r = 12 with Table 4.3 as an extra warm start (item 5 of the review).
-    from rovsim.design import optimize_team
+    from rovsim.optimize.design import optimize_team
 
     t12_warm = optimize_team(mission, 12, starts=0, warm_starts=[t43] + ([t12.design] if c12 is not None else []))
     trend = _trend(nominal)
@@ -262,7 +262,7 @@ def run(argv=None) -> int:
 
 
 def _markdown(doc, mission, nominal, oat, delay, gsa, e43, t12_warm) -> str:
-    from rovsim.units import DEG, INCH, LBM
+    from rovsim.io.units import DEG, INCH, LBM
 
     n, th = doc["nominal"], THESIS
     L = []

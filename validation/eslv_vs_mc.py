@@ -100,7 +100,7 @@ def run(outdir: Path, quick=False, seed=0, quiet=False, map_budget=60.0):
     import rovsim
     from rovsim.sim import traverse as tv
 
-    mission = rovsim.load_mission(rovsim.mission.MISSIONS_DIR / "mars_viking1.toml")
+    mission = rovsim.load_mission(rovsim.io.mission.MISSIONS_DIR / "mars_viking1.toml")
     design = rovsim.named_design("thesis-table-4.3")
     outdir.mkdir(parents=True, exist_ok=True)
     if quick:

@@ -5,13 +5,13 @@ Usage::
     python validation/physics_vs_quasistatic.py OUTDIR [--quick] [--starts N] [--teams 4,8,12,16] [--map-replicates N]
 
 For the Table 4.3 design and the optimized designs across team sizes
-(rovsim.design.optimize_teams; if the optimizer is not available, a family of
+(rovsim.optimize.design.optimize_teams; if the optimizer is not available, a family of
 Table 4.3 designs scaled in size), it writes to OUTDIR:
 
 * ``designs.csv``: per design, the quasi-static App. B h* and L* (Table 3.2
   margins at the design's own weight), the geometric limits (h <= d_w,
   L < d_w), the quasi-static limits of the physics model (LP force balance,
-  rovsim.sim.statics), and the pymunk limits at creep speed and at the
+  rovsim.physics.statics), and the pymunk limits at creep speed and at the
   nominal speed for a box bump, a round rock, an infinitely deep ditch and a
   ditch of finite depth (one wheel radius); the nominal-speed limits also
   without the upward scan (``*_single_switch_m``), which shows where the
@@ -26,7 +26,7 @@ Table 4.3 designs scaled in size), it writes to OUTDIR:
 * ``traverse.csv``: ESLV and travel time with the analytic limits and with the
   physics limits (closed form of Table 3.4 for the limits used, thesis-mode
   Monte Carlo, and, without ``--quick``, map mode), from rovsim.sim.traverse,
-  and the completion time of the 12-robot coring mission (rovsim.run).
+  and the completion time of the 12-robot coring mission (rovsim.study.run).
 * ``summary.json``: everything above, plus the settings.
 * Figures (PNG): ``limits_by_design.png``, ``sweeps.png``,
   ``convergence.png``, ``delays.png``, ``snapshot.png`` (a crossing's
@@ -83,14 +83,14 @@ def _save(fig, path):
 
 def _designs(mission, quick, teams, starts, log):
     """[(label, team or None, design)]: Table 4.3 plus optimized (or scaled) designs."""
-    from rovsim.robot import RobotDesign, named_design
+    from rovsim.model.robot import RobotDesign, named_design
 
     t43 = named_design("thesis-table-4.3")
     out = [("table-4.3", 12, t43)]
     if quick:
         return out, "table-4.3 only (--quick)"
     try:
-        from rovsim.design import optimize_teams
+        from rovsim.optimize.design import optimize_teams
     except ImportError:  # pragma: no cover - the optimizer is part of the package now
         optimize_teams = None
     if optimize_teams is not None:
@@ -100,7 +100,7 @@ def _designs(mission, quick, teams, starts, log):
             td = res[r]
             if td.feasible:
                 out.append((f"optimized r={r}", r, td.design))
-        return out, f"table-4.3 and rovsim.design.optimize_teams(teams={list(teams)}, starts={starts}, seed=0)"
+        return out, f"table-4.3 and rovsim.optimize.design.optimize_teams(teams={list(teams)}, starts={starts}, seed=0)"
     x = t43.to_array()  # pragma: no cover
     for f in (0.7, 1.4):  # pragma: no cover - documented fallback: every length scaled by f, angles kept
         y = x.copy()
@@ -112,7 +112,7 @@ def _designs(mission, quick, teams, starts, log):
 
 
 def _limit(design, mission, shape, settings, tol, lo=None, hi=None, model=None, scan_step="auto"):
-    from rovsim.sim.limits import crossing_limit
+    from rovsim.physics.limits import crossing_limit
 
     return crossing_limit(design, mission, shape, tol=tol, settings=settings, lo=lo, hi=hi, model=model, scan_step=scan_step)
 
@@ -123,12 +123,12 @@ def run(outdir: Path, quick: bool = False, teams=(4, 8, 12, 16), starts: int = 8
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from rovsim.evaluation import evaluate
-    from rovsim.mission import load_mission
-    from rovsim.progress import progress_bar
-    from rovsim.sim.delays import measure_delays
-    from rovsim.sim.physics import CREEP_SPEED, PhysicsSettings, rover_model, simulate_crossing, Obstacle
-    from rovsim.sim.statics import app_b_limits, static_limit
+    from rovsim.model.evaluation import evaluate
+    from rovsim.io.mission import load_mission
+    from rovsim.runtime.progress import progress_bar
+    from rovsim.physics.delays import measure_delays
+    from rovsim.physics.physics import CREEP_SPEED, PhysicsSettings, rover_model, simulate_crossing, Obstacle
+    from rovsim.physics.statics import app_b_limits, static_limit
 
     outdir.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
@@ -430,7 +430,7 @@ def run(outdir: Path, quick: bool = False, teams=(4, 8, 12, 16), starts: int = 8
         _save(fig, outdir / "traverse.png")
     summary["traverse"] = trav_rows
     summary["elapsed_s"] = time.perf_counter() - t_start
-    from rovsim.commands._common import dumps  # strict JSON: NaN and inf become null
+    from rovsim.cli._common import dumps  # strict JSON: NaN and inf become null
 
     (outdir / "summary.json").write_text(dumps(summary, indent=1) + "\n", encoding="utf-8")
     log(f"done: {outdir}")
@@ -444,8 +444,8 @@ def _traverse_comparison(design, mission, quick, log, map_replicates=10) -> list
     except ImportError:  # pragma: no cover - the traversal engine is part of the package now
         log("rovsim.sim.traverse not available: no simulator comparison")
         return []
-    from rovsim.sim.delays import calibrate_delays
-    from rovsim.sim.limits import physics_traversability
+    from rovsim.physics.delays import calibrate_delays
+    from rovsim.physics.limits import physics_traversability
 
     phys = physics_traversability(design, mission, tol=2e-2 if quick else 1e-3)
     cal = calibrate_delays(design, mission, fractions=(0.25, 0.5, 1.0) if quick else (0.2, 0.4, 0.6, 0.8, 1.0))
@@ -487,15 +487,15 @@ def _mission_time_comparison(design, cases, quick, log) -> list:
     """Completion time of the 12-robot coring mission (Table 4.3 design, makespan plan) with each set of limits.
 
     The plan is made once from the analytic ESLV and kept, so the difference is the
-    traversal alone (rovsim.run.simulate_plan, thesis-mode terrain, serial executor).
+    traversal alone (rovsim.study.run.simulate_plan, thesis-mode terrain, serial executor).
     """
     try:
-        from rovsim.parallel import ExecutorOptions
-        from rovsim.run import plan_team, simulate_plan
+        from rovsim.runtime.parallel import ExecutorOptions
+        from rovsim.study.run import plan_team, simulate_plan
     except ImportError:  # pragma: no cover - the executor is part of the package now
-        log("rovsim.run not available: no mission-time comparison")
+        log("rovsim.study.run not available: no mission-time comparison")
         return []
-    from rovsim.evaluation import evaluate
+    from rovsim.model.evaluation import evaluate
 
     team = 12
     mission0 = cases[0][2]

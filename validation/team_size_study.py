@@ -6,7 +6,7 @@ paths better (less crossover between paths, so a shorter longest route), and
 that short sampling times favour small teams, long ones large teams.  This
 script answers both with the mission simulator:
 
-1. the best design per team size (``rovsim.run.optimise``; the designs do not
+1. the best design per team size (``rovsim.study.run.optimise``; the designs do not
    depend on the tasks, so one tradespace serves every sampling time);
 2. for every sampling time (default 1, 5, 10, 30, 60 min per sample; the
    thesis's is 10) and both the thesis's natural plan and the makespan
@@ -57,7 +57,7 @@ def _floats(text):
 
 
 def _teams(text):
-    from rovsim.mission import parse_team_sizes
+    from rovsim.io.mission import parse_team_sizes
 
     try:
         return parse_team_sizes(text)
@@ -66,7 +66,7 @@ def _teams(text):
 
 
 def _positive(text):
-    from rovsim.commands._common import int_at_least
+    from rovsim.cli._common import int_at_least
 
     return int_at_least(1)(text)
 
@@ -102,10 +102,10 @@ def _difference(a, b):
 
 def study(cfg, seed=0, executor="process", workers=None, progress=True) -> dict:
     """Run the study; returns the JSON document (rows, verdicts, designs)."""
-    from rovsim.mission import MISSIONS_DIR, load_mission
-    from rovsim.parallel import ExecutorOptions
-    from rovsim.predict import predict
-    from rovsim.run import CompletionStats, optimise, plan_team, simulate_plan, team_seed
+    from rovsim.io.mission import MISSIONS_DIR, load_mission
+    from rovsim.runtime.parallel import ExecutorOptions
+    from rovsim.planning.predict import predict
+    from rovsim.study.run import CompletionStats, optimise, plan_team, simulate_plan, team_seed
 
     mission = load_mission(MISSIONS_DIR / "mars_viking1.toml")
     ex = ExecutorOptions(executor=executor, workers=workers, progress=progress)
@@ -171,7 +171,7 @@ def write_outputs(doc: dict, outdir: Path) -> None:
     """CSV, JSON, figure and summary.md of a :func:`study` document."""
     import csv
 
-    from rovsim.report_run import _figure
+    from rovsim.report.run import _figure
 
     outdir.mkdir(parents=True, exist_ok=True)
     (outdir / "team_size_study.json").write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n", encoding="utf-8")
@@ -249,8 +249,8 @@ def write_outputs(doc: dict, outdir: Path) -> None:
 
 
 def main(argv=None) -> int:
-    from rovsim.mission import RovsimError
-    from rovsim.progress import progress_enabled
+    from rovsim.io.mission import RovsimError
+    from rovsim.runtime.progress import progress_enabled
 
     args, cfg = parse_args(argv)
     show = progress_enabled(args.quiet)

@@ -1,6 +1,6 @@
 """The mission executor: a team plan driven through the traversal engine (issue 6, item 3).
 
-Every robot of a :class:`rovsim.plan.TeamPlan` starts at the start point at
+Every robot of a :class:`rovsim.planning.plan.TeamPlan` starts at the start point at
 time 0, drives its legs one after another and takes its samples at each stop
 (``samples x sample_time``).  Robots do not interact: they never wait for each
 other or collide (the thesis models none of this).  The mission's completion
@@ -41,7 +41,7 @@ Modes
 Random streams
 --------------
 A replicate is a pure function of its ``SeedSequence`` child (from
-:func:`rovsim.parallel.run_replicates`) and the parameters.  Sub-streams are
+:func:`rovsim.runtime.parallel.run_replicates`) and the parameters.  Sub-streams are
 derived without spawning (which would mutate the child), by extending the
 child's spawn key:
 
@@ -59,13 +59,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..eslv import CLASSES
-from ..mission import Mission, RovsimError
-from ..plan import Leg, TeamPlan
-from ..robot import RobotDesign
-from .sampling import TerrainMap, _child
-from .traversability import Traversability
-from .traverse import thesis_replicate, traverse_leg
+from rovsim.model.eslv import CLASSES
+from rovsim.io.mission import Mission, RovsimError
+from rovsim.planning.plan import Leg, TeamPlan
+from rovsim.model.robot import RobotDesign
+from rovsim.sim.sampling import TerrainMap, _child
+from rovsim.sim.traversability import Traversability
+from rovsim.sim.traverse import thesis_replicate, traverse_leg
 
 __all__ = [
     "MODES",
@@ -105,7 +105,7 @@ class MissionParams:
     Attributes
     ----------
     plan : TeamPlan
-        Who drives where and samples what (:mod:`rovsim.plan`).
+        Who drives where and samples what (:mod:`rovsim.planning.plan`).
     design : RobotDesign
         The design of every robot of the (homogeneous) team.
     mission : Mission
@@ -137,7 +137,7 @@ class MissionParams:
     def __post_init__(self):
         problems = []
         if not isinstance(self.plan, TeamPlan):
-            problems.append(f"plan must be a rovsim.plan.TeamPlan, not {type(self.plan).__name__}")
+            problems.append(f"plan must be a rovsim.planning.plan.TeamPlan, not {type(self.plan).__name__}")
         if not isinstance(self.design, RobotDesign):
             problems.append(f"design must be a rovsim.RobotDesign, not {type(self.design).__name__}")
         elif not np.all(np.isfinite(self.design.to_array())) or self.design.to_array().ndim != 1:
@@ -460,7 +460,7 @@ def run_mission(params: MissionParams, child, *, record_tracks: bool = False) ->
     ----------
     params : MissionParams
     child : numpy.random.SeedSequence or int
-        The replicate's stream (``rovsim.parallel.replicate_seed(seed, i)``
+        The replicate's stream (``rovsim.runtime.parallel.replicate_seed(seed, i)``
         for replicate i of a run); an int seed is wrapped in a SeedSequence.
         It is never spawned from (its state is not changed).
     record_tracks : bool
@@ -494,7 +494,7 @@ def run_mission(params: MissionParams, child, *, record_tracks: bool = False) ->
 
 
 def mission_replicate(child, params: MissionParams) -> dict:
-    """The work unit of :func:`rovsim.parallel.run_replicates`: one replicate's small scalars.
+    """The work unit of :func:`rovsim.runtime.parallel.run_replicates`: one replicate's small scalars.
 
     ``mission_replicate(child, params) == run_mission(params, child).to_record()``;
     the keys are :func:`record_columns` ``(params.team)``.

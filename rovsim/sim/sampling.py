@@ -52,9 +52,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..eslv import CLASSES
-from ..mission import RovsimError
-from .contact import point_segment_distance
+from rovsim.model.eslv import CLASSES
+from rovsim.io.mission import RovsimError
+from rovsim.sim.contact import point_segment_distance
 
 __all__ = [
     "SamplingError",
@@ -204,7 +204,7 @@ class RenewalTerrain:
         Returns
         -------
         counts : ndarray of int64, shape (8,)
-            Encounters per class, in :data:`rovsim.eslv.CLASSES` order.
+            Encounters per class, in :data:`rovsim.model.eslv.CLASSES` order.
         sums : ndarray of float, shape (8,)
             Size sums per class: Σθ [rad] for ``usc`` (0 <= θ <= θ_up),
             Σy [m] for the bump and ditch classes, 0 for the other slope classes.
@@ -323,7 +323,7 @@ class TerrainMap:
 
     def __init__(self, mission, seed=None, *, tile_size: float = 8.0, slope_cell: float | None = None,
                  size_tail: float = 1e-12, cache_tiles: int = 4096):
-        from ..mission import MissionError
+        from rovsim.io.mission import MissionError
 
         t = mission.terrain
         problems = []

@@ -2,7 +2,7 @@
 
 The analytic limits are the design's own decision variables (θ_up, θ_dn, h, L:
 Table 3.1, enforced by the Table 3.2 constraints).  The pymunk side-view model
-(:mod:`rovsim.sim.physics`) can supply physics-based limits instead
+(:mod:`rovsim.physics.physics`) can supply physics-based limits instead
 (``--traversability physics``).
 """
 

@@ -53,11 +53,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import eslv as es
-from ..mission import RovsimError
-from . import contact as ct
-from .sampling import BUMP, DITCH, CLASS_INDEX, RenewalTerrain, TerrainMap, replicate_seeds
-from .traversability import Traversability
+from rovsim.model import eslv as es
+from rovsim.io.mission import RovsimError
+from rovsim.sim import contact as ct
+from rovsim.sim.sampling import BUMP, DITCH, CLASS_INDEX, RenewalTerrain, TerrainMap, replicate_seeds
+from rovsim.sim.traversability import Traversability
 
 __all__ = [
     "TraverseResult",
@@ -97,7 +97,7 @@ class TraverseResult:
     straight_distance : float
         Straight-line distance A -> B [m].
     counts : dict
-        Encounters per Table 3.3 class (``rovsim.eslv.CLASSES``) [-].
+        Encounters per Table 3.3 class (``rovsim.model.eslv.CLASSES``) [-].
     delays : dict
         Time lost per class [s]; for the avoided classes this is the extra
         distance of the detours divided by v.
@@ -1452,7 +1452,7 @@ def map_replicate(design, mission, distance, seed, traversability=None, *, headi
     (uniform on [0, 2π) unless given [rad]) uses child (1,).  The leg starts
     at the origin.
     """
-    from .sampling import _child, root_seed_sequence
+    from rovsim.sim.sampling import _child, root_seed_sequence
 
     D = _check_distance(distance)
     ss = root_seed_sequence(seed)

@@ -48,8 +48,8 @@ def _row(label, ev, lbm):
 def build() -> str:
     """The markdown text (deterministic: no dates, no paths)."""
     import rovsim
-    from rovsim.mission import MISSIONS_DIR, load_mission
-    from rovsim.units import LBM
+    from rovsim.io.mission import MISSIONS_DIR, load_mission
+    from rovsim.io.units import LBM
 
     mission = load_mission(MISSIONS_DIR / "mars_viking1.toml")
     design = rovsim.named_design("thesis-table-4.3")

@@ -1,7 +1,7 @@
-"""Tests of the limit bisection and cache (rovsim.sim.limits) and of the quasi-static references (rovsim.sim.statics).
+"""Tests of the limit bisection and cache (rovsim.physics.limits) and of the quasi-static references (rovsim.physics.statics).
 
 Truths used: re-simulation of the final bracket; the thesis's closed-form
-App. B balances (rovsim.mechanics) for the LP; the LP force balance (no
+App. B balances (rovsim.model.mechanics) for the LP; the LP force balance (no
 pymunk) for the pymunk limits at creep speed.
 """
 
@@ -14,10 +14,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rovsim.mission import MissionError
-from rovsim.sim import limits as lm
-from rovsim.sim.physics import Obstacle, PhysicsSettings, rover_model, simulate_crossing
-from rovsim.sim.statics import app_b_limits, static_limit, threshold_limit, threshold_margin
+from rovsim.io.mission import MissionError
+from rovsim.physics import limits as lm
+from rovsim.physics.physics import Obstacle, PhysicsSettings, rover_model, simulate_crossing
+from rovsim.physics.statics import app_b_limits, static_limit, threshold_limit, threshold_margin
 from rovsim.sim.traversability import Traversability
 
 
@@ -147,7 +147,7 @@ def test_lp_margin_changes_sign_at_its_limit(mission, table43, mu):
 
 @pytest.mark.parametrize("shape,delta", [("bump", 3e-3), ("rock", 3e-3), ("ditch", 4e-3)])
 def test_creep_speed_limits_agree_with_the_static_force_balance(mission, table43, shape, delta):
-    # The LP (rovsim.sim.statics, no pymunk) solves the static balance of the
+    # The LP (rovsim.physics.statics, no pymunk) solves the static balance of the
     # same rover at App. B's threshold point.  At the creep speed (1 cm/s) the
     # pymunk rover crosses just below that limit and fails just above it.
     # Tolerance: the kinetic energy at 1 cm/s is worth v^2/2g = 0.01 mm of

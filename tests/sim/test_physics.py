@@ -1,8 +1,8 @@
-"""Tests of the pymunk side-view model (rovsim.sim.physics) and the measured delays (rovsim.sim.delays).
+"""Tests of the pymunk side-view model (rovsim.physics.physics) and the measured delays (rovsim.physics.delays).
 
 Truths used: the closed-form flat-ground time D/v; the lever rule for the
 static axle loads; the closed-form torque a wheel needs against its soil
-resistance; the LP force balance of rovsim.sim.statics (a static solution,
+resistance; the LP force balance of rovsim.physics.statics (a static solution,
 independent of pymunk) for "far below the limit"; plain geometry (a ditch
 wider than the wheel, a bump twice the wheel diameter) for "far above".
 """
@@ -18,11 +18,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rovsim.evaluation import evaluate
-from rovsim.mission import MissionError, load_mission
-from rovsim.sim import delays as dl
-from rovsim.sim.physics import CREEP_SPEED, Obstacle, PhysicsSettings, crossing, rover_model, simulate_crossing
-from rovsim.sim.statics import static_limit
+from rovsim.model.evaluation import evaluate
+from rovsim.io.mission import MissionError, load_mission
+from rovsim.physics import delays as dl
+from rovsim.physics.physics import CREEP_SPEED, Obstacle, PhysicsSettings, crossing, rover_model, simulate_crossing
+from rovsim.physics.statics import static_limit
 
 
 @pytest.fixture(scope="module")
@@ -161,7 +161,7 @@ def test_bad_obstacle_and_unknown_setting(mission, table43):
 
 def test_analytic_modules_do_not_import_pymunk():
     code = (
-        "import sys, rovsim, rovsim.evaluation, rovsim.mechanics, rovsim.soil, rovsim.sim.statics, rovsim.sim.traversability; "
+        "import sys, rovsim, rovsim.model.evaluation, rovsim.model.mechanics, rovsim.model.soil, rovsim.physics.statics, rovsim.sim.traversability; "
         "sys.exit(1 if 'pymunk' in sys.modules else 0)"
     )
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
@@ -190,7 +190,7 @@ def test_delays_and_calibration_round_trip(mission, table43, model):
 
 
 def test_delay_input_errors(mission, table43):
-    from rovsim.mission import RovsimError
+    from rovsim.io.mission import RovsimError
 
     with pytest.raises(RovsimError, match="sizes"):
         dl.measure_delays(table43, mission, "bump", sizes=[0.1, -1.0])

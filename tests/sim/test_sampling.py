@@ -14,7 +14,7 @@ import pytest
 from scipy import integrate
 from scipy.stats import norm
 
-from rovsim.mission import MissionError, RovsimError
+from rovsim.io.mission import MissionError, RovsimError
 from rovsim.sim.sampling import BUMP, DITCH, CLASS_INDEX, RenewalTerrain, SamplingError, TerrainMap, replicate_seeds
 
 

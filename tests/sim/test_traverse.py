@@ -1,7 +1,7 @@
 """The traversal engine: thesis mode against the closed form, map-mode invariants.
 
 Truths: the closed-form ESLV (Eq. 3.15 / D.12) and Table 3.4 per-class N, T̂
-(rovsim.eslv, itself checked against quad in tests/test_eslv.py); Poisson
+(rovsim.model.eslv, itself checked against quad in tests/test_eslv.py); Poisson
 moments; hand calculations of detour geometry (a semicircle round a disc
 centred on the line adds (π-2)R, Eq. 3.3 with y = 2R); D/v on empty ground.
 Statistical tests are seeded and assert |estimate - truth| < 4 SE.
@@ -16,7 +16,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rovsim.mission import RovsimError
+from rovsim.io.mission import RovsimError
 from rovsim.sim import traverse as tv
 from rovsim.sim.contact import point_arc_distance, point_segment_distance, ARC
 from rovsim.sim.sampling import TerrainMap, replicate_seeds

@@ -1,0 +1,125 @@
+"""The main job: optimise the tradespace, plan every feasible team, simulate its mission
+and compare the simulated completion times with the thesis's CESLV estimate (a) and
+the plan-aware estimate (b).
+
+Writes into --out DIR: summary.md (the tables), run.json (the tradespace JSON with a
+"simulation" block per team; `rovsim explore DIR` reads it), run.csv, tradespace.json,
+sim/team_XX/ (every replicate, resumable with --resume), completion_vs_team.png,
+gantt_team_XX.png/.csv (one replicate of the best team) and map_team_XX.png/.json
+(a map-mode replicate of the first --map-window metres of every route).
+
+Defaults (all team sizes of the mission, 16 starts, 100 thesis-mode replicates per
+team, local process pool) finish in a few minutes on 2 cores; see
+docs/mission-simulator.md.  Map mode's cost grows much faster than the distance
+driven (seconds for a few metres at the Viking Lander 1 density, minutes for
+20 m), so the full Mars mission is out of its reach: shrink the mission
+(e.g. --set tasks.sites_per_path=2 --set tasks.site_spacing="5 m"
+--set tasks.first_site_distance="5 m") before using --mode map.
+"""
+
+from __future__ import annotations
+
+HELP = "the main job: tradespace -> plans -> simulated missions -> predictions vs simulation (summary, JSON, CSV, figures)"
+
+
+def _teams(text: str):
+    import argparse
+
+    from rovsim.io.mission import parse_team_sizes
+
+    try:
+        return parse_team_sizes(text)
+    except (ValueError, TypeError) as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: {exc}; write team sizes like '8,11,12,16' or '1-20'") from None
+
+
+def _nonneg(text: str) -> int:
+    from rovsim.cli._common import int_at_least
+
+    return int_at_least(0)(text)
+
+
+def _positive(text: str) -> int:
+    from rovsim.cli._common import int_at_least
+
+    return int_at_least(1)(text)
+
+
+def add_arguments(p) -> None:
+    from rovsim.runtime.parallel import add_executor_arguments
+    from rovsim.study.run import DEFAULT_REPLICATES, RUN_PLANNERS, TRAVERSABILITY_SOURCES
+    from rovsim.cli._common import add_mission_arguments
+
+    add_mission_arguments(p)
+    p.add_argument("--teams", type=_teams, default=None, metavar="SIZES",
+                   help="team sizes, e.g. 8,11,12,16 or 1-20 (default: the mission's budget.team_sizes)")
+    p.add_argument("--replicates", type=_positive, default=DEFAULT_REPLICATES, metavar="N",
+                   help=f"simulated missions per team (default {DEFAULT_REPLICATES})")
+    p.add_argument("--mode", choices=("thesis", "map"), default="thesis",
+                   help="thesis: the renewal process of the thesis (fast); map: robots drive a shared terrain map (slow)")
+    p.add_argument("--route", choices=("whole", "legs"), default="whole",
+                   help="thesis mode: one traverse per robot route (default, fast; same distribution) or one per leg")
+    p.add_argument("--planner", choices=RUN_PLANNERS, default="makespan",
+                   help="the plan that is simulated (default makespan); the natural plan is always reported too")
+    p.add_argument("--out", metavar="DIR", default=None, help="output directory (default: run_<mission name>)")
+    p.add_argument("--seed", type=_nonneg, default=0, help="root seed of optimizer starts, planner and simulation (default 0)")
+    p.add_argument("--starts", type=_positive, default=16, metavar="N", help="optimizer starts per team size (default 16)")
+    p.add_argument("--traversability", choices=TRAVERSABILITY_SOURCES, default="analytic",
+                   help="crossing limits simulated: analytic (the design's own h, L, θ_up, θ_dn; the thesis's) or "
+                        "physics (pymunk side-view bump/rock/ditch limits per design, seconds per design, cached in "
+                        "DIR/physics_limits)")
+    p.add_argument("--map-window", type=float, default=2.0, metavar="M",
+                   help="metres of every route driven in the map figure (default 2; map mode costs grow steeply with it)")
+    p.add_argument("--map-seconds", type=float, default=30.0, metavar="S",
+                   help="time budget of the map figure's replicate; it is left out with a note when exceeded (default 30)")
+    p.add_argument("--no-figures", action="store_true", help="tables and JSON/CSV only")
+    add_executor_arguments(p)
+
+
+def _map_warning(mission, options) -> None:
+    import sys
+
+    if options.mode != "map":
+        return
+    t = mission.tasks
+    km = t.n_paths * (t.first_site_distance + (t.sites_per_path - 1) * t.site_spacing) / 1000.0
+    print(f"note: map mode drives at least {km:.3g} km per replicate; its cost grows much faster than the distance "
+          "(minutes for 20 m at the Viking Lander 1 density, docs/mission-simulator.md), so this may take very long",
+          file=sys.stderr)
+
+
+def run(args) -> int:
+    import math
+    from pathlib import Path
+
+    from rovsim.runtime.parallel import executor_options_from_args
+    from rovsim.study.run import RunError, RunOptions, run_study
+    from rovsim.cli._common import load_mission_from_args
+
+    mission = load_mission_from_args(args)
+    opts = executor_options_from_args(args)
+    if not (math.isfinite(args.map_window) and args.map_window > 0):
+        raise RunError(f"--map-window {args.map_window!r} is not allowed: it must be a finite length > 0 [m]")
+    if not (math.isfinite(args.map_seconds) and args.map_seconds > 0):
+        raise RunError(f"--map-seconds {args.map_seconds!r} is not allowed: it must be a finite time > 0 [s]")
+    options = RunOptions(teams=args.teams, replicates=args.replicates, mode=args.mode, planner=args.planner, seed=args.seed,
+                         starts=args.starts, route=args.route, figures=not args.no_figures, map_window=args.map_window,
+                         traversability=args.traversability, map_seconds=args.map_seconds)
+    out = Path(args.out) if args.out else Path(f"run_{mission.name}")
+    _map_warning(mission, options)
+    result = run_study(mission, options, out=out, executor=opts, progress=not args.quiet)
+    print(f"rovsim run {mission.name}: {len(result.teams)} team(s) simulated, {options.replicates} {options.mode}-mode "
+          f"replicates each, {options.traversability} crossing limits; results in {out}/ (summary.md, run.json, run.csv)")
+    skipped = [r for r in sorted(result.tradespace.teams) if r not in result.teams]
+    if skipped:
+        print(f"  not simulated (no feasible design): team(s) {', '.join(map(str, skipped))}")
+    print(f"  {'r':>3}  {'CESLV m/s':>9}  {'(a) h':>7}  {'(b) h':>7}  {'sim mean h':>10}  {'95% CI h':>15}")
+    for r in sorted(result.teams):
+        t = result.teams[r]
+        s = t.stats
+        print(f"  {r:3d}  {t.ceslv:9.3f}  {t.predictions.ceslv_paths.time / 3600:7.2f}  {t.predictions.plan.time / 3600:7.2f}  "
+              f"{s.mean / 3600:10.3f}  {s.ci95_low / 3600:7.3f}-{s.ci95_high / 3600:7.3f}")
+    print(f"  lowest simulated mean completion time: team {result.best_team}")
+    for n in result.notes:
+        print(f"  note: {n}")
+    return 0

@@ -1,0 +1,127 @@
+"""Monte Carlo traverses of one design on a mission's terrain, compared with ESLV.
+
+Each replicate drives a straight leg of --distance, either through the thesis's
+renewal process (--mode thesis: exactly the assumptions of Table 3.4 and App. D)
+or across its own sampled terrain map (--mode map: real geometry, see
+docs/simulator.md).  The summary gives the simulated ESLV (straight distance /
+mean time) with its 95 % confidence interval next to the closed form
+(Eq. 3.15), and per obstacle class (Table 3.3) the simulated encounters per
+metre driven and delay per encounter next to Table 3.4.  ``--json`` prints one
+object (``"schema": "rovsim.traverse_cli/1"``); values are SI.
+
+With --traversability physics the cross/avoid limits are the pymunk side-view
+limits (rovsim.physics.limits.physics_traversability, about 1 s per design, cached
+with --cache) instead of the design's own h and L.
+"""
+
+from __future__ import annotations
+
+HELP = "Monte Carlo traverses of a design (thesis or map mode): simulated vs analytic ESLV and per-class delays"
+
+
+def _distance(text: str) -> float:
+    import argparse
+    import math
+
+    from rovsim.io.units import LENGTH, UnitError, to_si
+
+    try:
+        v = to_si(text, LENGTH)
+    except UnitError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: {exc}; write a length with its unit, e.g. 12km or '500 m'") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"{text!r}: the distance must be finite and > 0")
+    return v
+
+
+def _count(text: str, lo: int) -> int:
+    from rovsim.cli._common import int_at_least
+
+    return int_at_least(lo)(text)
+
+
+def add_arguments(p) -> None:
+    from rovsim.cli._common import add_mission_arguments
+
+    add_mission_arguments(p)
+    p.add_argument("--design", required=True, metavar="FILE_OR_NAME", help="design TOML file, or a named design (thesis-table-4.3)")
+    p.add_argument("--distance", type=_distance, default=12000.0, metavar="LENGTH",
+                   help="straight-line length of each leg, with unit (default 12km)")
+    p.add_argument("--replicates", type=lambda s: _count(s, 1), default=100, metavar="N", help="number of replicates (default 100)")
+    p.add_argument("--mode", choices=("thesis", "map"), default="thesis",
+                   help="thesis: renewal process of the thesis (fast); map: sampled 2D terrain map, real detours (slower)")
+    p.add_argument("--traversability", choices=("analytic", "physics"), default="analytic",
+                   help="cross/avoid limits: the design's own h, L (analytic, default) or the pymunk side-view limits (physics)")
+    p.add_argument("--cache", default=None, metavar="DIR", help="on-disk cache for the physics limits")
+    p.add_argument("--seed", type=lambda s: _count(s, 0), default=0, help="root seed; replicate i uses SeedSequence(seed).spawn child i (default 0)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+
+
+def summarize(batch, ref) -> dict:
+    """The comparison printed by the command, as a dict (also the --json body)."""
+    import math
+
+    from rovsim.model.eslv import CLASSES
+
+    est = batch.eslv()
+    pc = batch.per_class()
+    classes = {}
+    for c in CLASSES:
+        N, N_se = pc[c]["N"]
+        T, T_se = pc[c]["T_hat"]
+        classes[c] = {
+            "N_per_m": N, "N_se": N_se, "N_table_3_4": ref["N"][c],
+            "N_z": (N - ref["N"][c]) / N_se if N_se and math.isfinite(N_se) and N_se > 0 else None,
+            "T_hat_s": T, "T_hat_se": T_se, "T_hat_table_3_4": ref["T_hat"][c],
+            "T_hat_z": (T - ref["T_hat"][c]) / T_se if T_se and math.isfinite(T_se) and T_se > 0 else None,
+            "count_mean": pc[c]["count_mean"],
+        }
+    se = est["se"]
+    z = (est["eslv"] - ref["eslv"]) / se if se and math.isfinite(se) and se > 0 else None
+    return {
+        "eslv_sim_m_s": est["eslv"], "eslv_ci95_m_s": [est["lo"], est["hi"]], "eslv_se_m_s": se,
+        "eslv_analytic_m_s": ref["eslv"], "eslv_z": z, "n_ok": est["n"], "n_not_ok": est["n_not_ok"],
+        "K_c": ref["K_c"], "K_m": ref["K_m"], "analytic_finite": ref["finite"], "classes": classes,
+    }
+
+
+def run(args) -> int:
+    from rovsim.model.robot import named_design
+    from rovsim.sim import traverse as tv
+    from rovsim.sim.traversability import Traversability
+    from rovsim.cli._common import load_mission_from_args, print_json
+
+    mission = load_mission_from_args(args)
+    design = named_design(args.design)
+    if args.traversability == "physics":
+        from rovsim.physics.limits import physics_traversability
+
+        trav = physics_traversability(design, mission, cache_dir=args.cache)
+    else:
+        trav = Traversability.analytic(design)
+    progress = False if (args.quiet or args.json) else None
+    sim = tv.simulate_thesis if args.mode == "thesis" else tv.simulate_map
+    batch = sim(design, mission, args.distance, args.replicates, rng=args.seed, traversability=trav, progress=progress)
+    ref = tv.analytic_reference(design, mission, trav)
+    s = summarize(batch, ref)
+    if args.json:
+        out = {"schema": "rovsim.traverse_cli/1", "mission": mission.name, "design": design.to_dict(), "mode": args.mode,
+               "seed": args.seed, "distance_m": args.distance, "replicates": args.replicates,
+               "traversability": trav.to_dict(), "comparison": s, "batch": batch.to_dict()}
+        print_json(out)
+        return 0
+    print(f"mission {mission.name}  design {args.design}  mode {args.mode}  traversability {trav.source}")
+    print(f"  {args.replicates} replicates of a {args.distance:g} m leg, seed {args.seed}"
+          + (f"  ({s['n_not_ok']} not finished: excluded)" if s["n_not_ok"] else ""))
+    print(f"  limits: theta_up {trav.theta_up:.4f} rad, theta_dn {trav.theta_dn:.4f} rad, bump {trav.rock_or_bump_limit:.4f} m,"
+          f" ditch {trav.ditch_limit:.4f} m;  v = {batch.nominal_velocity:.4f} m/s")
+    lo, hi = s["eslv_ci95_m_s"]
+    zs = "" if s["eslv_z"] is None else f"   (sim - analytic) / SE = {s['eslv_z']:+.2f}"
+    print(f"  ESLV simulated {s['eslv_sim_m_s']:.5f} m/s  95% CI [{lo:.5f}, {hi:.5f}]   analytic {s['eslv_analytic_m_s']:.5f} m/s{zs}")
+    print(f"  K_c {s['K_c']:.4f}   K_m {s['K_m']:.4f}" + ("" if s["analytic_finite"] else "   (K_m >= 1: no finite analytic ESLV)"))
+    print("  class   N sim [1/m]  +- SE       Table 3.4   | T_hat sim [s]  +- SE       Table 3.4   | mean count")
+    for c, e in s["classes"].items():
+        print(f"  {c:5s} {e['N_per_m']:11.5g} {e['N_se']:10.2g} {e['N_table_3_4']:11.5g}   | {e['T_hat_s']:11.5g} {e['T_hat_se']:10.2g}"
+              f" {e['T_hat_table_3_4']:11.5g}   | {e['count_mean']:.4g}")
+    return 0

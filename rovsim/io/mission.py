@@ -1,0 +1,733 @@
+"""Mission files: the frozen :class:`Mission` and its validating TOML loader.
+
+A mission file (``missions/*.toml``) holds the soil (Table 4.1), the terrain
+statistics (Table 4.2), the design constants (Table E.1), the mass budget, the
+two delay parameters the thesis never gives (k and t*), the model readings
+(``[model]``) and the mission's tasks.  Every dimensional value carries its
+unit, either as a string (``cohesion = "0.3 psi"``) or under a unit-suffixed
+key (``cohesion_psi = 0.3``).  The loader converts to SI once and reports
+*every* problem in one :class:`MissionError` naming file, field, value and what
+is allowed.
+
+``load_mission(path, overrides={"terrain.slope_sigma": "20 deg"})`` applies
+``--set`` style overrides to the raw file before validation.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any, Callable
+
+from rovsim.io import units as u
+
+__all__ = [
+    "Soil",
+    "Terrain",
+    "Constants",
+    "Budget",
+    "Delays",
+    "ModelOptions",
+    "Tasks",
+    "Mission",
+    "MissionError",
+    "load_mission",
+    "mission_from_dict",
+    "parse_team_sizes",
+    "parse_override",
+    "MISSIONS_DIR",
+]
+
+#: The repository's ``missions/`` folder (present in a source checkout).
+MISSIONS_DIR = Path(__file__).resolve().parents[1] / "_missions"  # the top-level missions/, shipped as package data
+
+
+class RovsimError(Exception):
+    """Base class for errors that the CLI reports without a traceback."""
+
+
+class MissionError(RovsimError):
+    """One or more problems in a mission (or design) file.
+
+    ``problems`` is a list of ``(field, message)`` pairs; ``str()`` lists all.
+    """
+
+    def __init__(self, source: str, problems: list[tuple[str, str]]):
+        self.source = source
+        self.problems = list(problems)
+        lines = [f"{source}: {len(self.problems)} problem(s):"]
+        lines += [f"  - {f}: {m}" for f, m in self.problems]
+        super().__init__("\n".join(lines))
+
+
+# ----------------------------------------------------------------------------
+# Field specifications
+# ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Spec:
+    kind: str  # "q" (quantity), "num", "int", "bool", "choice", "str", "teams", "qlist"
+    dim: Any = None  # units.Dim, or callable(raw_section_values)->Dim
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple = ()
+    default: Any = None  # if not None the field is optional
+    doc: str = ""
+
+    def allowed(self) -> str:
+        if self.kind == "choice":
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "teams":
+            return "team sizes like '1-20' or '8,11,12,16' (integers >= 1)"
+        parts = []
+        if self.lo is not None:
+            parts.append(f"{'>' if self.lo_open else '>='} {self.lo:g}")
+        if self.hi is not None:
+            parts.append(f"{'<' if self.hi_open else '<='} {self.hi:g}")
+        rng = " and ".join(parts) if parts else "any finite value"
+        if self.kind == "q":
+            return f"a finite quantity {rng} (in SI) with unit of dimension {self._dimstr()}"
+        if self.kind == "int":
+            return f"an integer {rng}"
+        return f"a finite number {rng}"
+
+    def _dimstr(self):
+        return "see docs" if callable(self.dim) else str(self.dim)
+
+
+def Q(dim, lo=None, hi=None, lo_open=False, hi_open=False, default=None, doc=""):
+    return _Spec("q", dim, lo, hi, lo_open, hi_open, default=default, doc=doc)
+
+
+def NUM(lo=None, hi=None, lo_open=False, hi_open=False, default=None, doc=""):
+    return _Spec("num", None, lo, hi, lo_open, hi_open, default=default, doc=doc)
+
+
+def INT(lo=None, hi=None, default=None, doc=""):
+    return _Spec("int", None, lo, hi, default=default, doc=doc)
+
+
+def CHOICE(*choices, default=None, doc=""):
+    return _Spec("choice", choices=tuple(choices), default=default, doc=doc)
+
+
+def BOOL(default=None, doc=""):
+    return _Spec("bool", default=default, doc=doc)
+
+
+def _kc_dim(vals):  # k_c in force / length^(n+1)
+    n = vals.get("n", 0.0)
+    return u.FORCE * u.LENGTH ** (-(n + 1.0))
+
+
+def _kphi_dim(vals):  # k_phi in force / length^(n+2)
+    n = vals.get("n", 0.0)
+    return u.FORCE * u.LENGTH ** (-(n + 2.0))
+
+
+# ----------------------------------------------------------------------------
+# Sections (frozen dataclasses, SI floats)
+# ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Soil:
+    """Bekker/Terzaghi soil parameters, SI (Table 4.1 for the Mars case)."""
+
+    cohesion: float  #: c [Pa]
+    friction_angle: float  #: phi [rad]
+    k_c: float  #: cohesive modulus [N/m^(n+1)]
+    k_phi: float  #: frictional modulus [N/m^(n+2)]
+    n: float  #: sinkage exponent [-]
+    shear_modulus_K: float  #: shear deformation modulus K [m]
+    unit_weight: float  #: gamma_s [N/m^3]
+    bearing_Nc: float  #: Terzaghi bearing capacity factor N_c [-]
+    bearing_Ngamma: float  #: Terzaghi bearing capacity factor N_gamma [-]
+
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """Terrain statistics (Table 4.2): Gaussian slopes, exponential obstacles."""
+
+    slope_mean: float  #: mean slope [rad] (the model assumes 0)
+    slope_sigma: float  #: slope standard deviation [rad]
+    bump_s: float  #: bump size-distribution parameter s [1/m]
+    bump_L: float  #: bump areal density L [1/m^2]
+    ditch_s: float  #: ditch size-distribution parameter s [1/m]
+    ditch_L: float  #: ditch areal density L [1/m^2]
+
+
+@dataclass(frozen=True)
+class Constants:
+    """Design constants and relationships (Table E.1), SI."""
+
+    gravity: float  #: [m/s^2]
+    payload_mass: float  #: [kg]
+    electronics_mass: float  #: [kg]
+    thermal_mass: float  #: [kg]
+    wheel_slip: float  #: nominal wheel slip s [-]
+    grouser_height_ratio: float  #: grouser height / d_w [-]
+    rolling_friction: float  #: f [-]
+    obstacle_friction: float  #: mu [-]
+    yield_strength: float  #: sigma_yield [Pa]
+    chassis_density: float  #: rho [kg/m^3]
+    velocity_factor: float  #: v = velocity_factor*(2h+L) [1/s]
+    electrical_power: float  #: electronics power [W]
+    battery_specific_energy: float  #: c_batt [J/kg]
+    battery_backup_time: float  #: T_backup [s]
+    solar_irradiance: float  #: I [W/m^2]
+    solar_efficiency: float  #: eta [-]
+    solar_oversizing: float  #: oversizing factor [-]
+    solar_density: float  #: rho_solar [kg/m^2]
+    power_management_coefficient: float  #: k_P [kg/W]
+    motor_a: float  #: motor fit coefficient a [kg]
+    motor_b: float  #: motor fit exponent b [-]
+    motor_power_ref: float  #: power unit of the motor fit [W]
+    min_wheel_separation: float  #: s_w [m]
+    body_height: float  #: robot body height [m]
+    min_wheel_width_ratio: float  #: r_w [-]
+    chassis_thickness_ratio: float  #: r_t [-]
+    max_sinkage_ratio: float  #: r_s [-]
+
+
+@dataclass(frozen=True)
+class Budget:
+    mass_budget: float  #: team mass budget [kg]
+    team_sizes: tuple[int, ...]  #: team sizes to study
+
+
+@dataclass(frozen=True)
+class Delays:
+    """The two delay parameters the thesis never gives (see docs/thesis-notes.md)."""
+
+    k_slope: float  #: dimensionless slope-delay constant k of Eq. (3.5)
+    t_star_bump: float  #: delay t* for the largest traversable bump, Eq. (3.2) [s]
+    t_star_ditch: float  #: delay t* for the largest traversable ditch, Eq. (3.2) [s]
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """Named readings of ambiguous places in the thesis (docs/thesis-notes.md)."""
+
+    cog_height: str = "axle"  #: "axle" or "clearance" (erratum 17)
+    bulldozing: bool = False  #: include R_b of Eq. (A.9) in drawbar pull
+    grouser_surcharge: str = "contact_pressure"  #: "contact_pressure" or "none" (erratum 8)
+    solar_oversizing: str = "one_plus"  #: "one_plus": area x (1+s); "literal": x s (Eq. 2.19)
+    ditch_moment_c32: str = "cos"  #: "cos" (erratum 20) or "sin" (as printed)
+    bump_stability: str = "both"  #: "both": tip-over over either axle; "front": B.9 as printed
+
+
+@dataclass(frozen=True)
+class Tasks:
+    """The radial-path sampling mission of Ch. 4 (Fig. 4.1)."""
+
+    layout: str  #: "radial_paths"
+    start_x: float  #: [m]
+    start_y: float  #: [m]
+    n_paths: int
+    first_heading: float  #: heading of path 0 [rad], counter-clockwise from +x
+    sites_per_path: int
+    site_spacing: float  #: [m]
+    first_site_distance: float  #: [m]
+    samples_per_site: int
+    sample_time: float  #: time per sample [s]
+
+    @property
+    def path_angle(self) -> float:
+        """Angle between neighbouring paths [rad]."""
+        return 2.0 * math.pi / self.n_paths
+
+    def site_positions(self):
+        """Array (n_paths, sites_per_path, 2) of site coordinates [m]."""
+        import numpy as np
+
+        k = np.arange(self.n_paths)
+        head = self.first_heading + k * self.path_angle
+        dist = self.first_site_distance + self.site_spacing * np.arange(self.sites_per_path)
+        x = self.start_x + np.cos(head)[:, None] * dist[None, :]
+        y = self.start_y + np.sin(head)[:, None] * dist[None, :]
+        return np.stack([x, y], axis=-1)
+
+    @property
+    def total_sampling_time(self) -> float:
+        """Sum of all sampling times [s]."""
+        return self.n_paths * self.sites_per_path * self.samples_per_site * self.sample_time
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A validated mission, all values SI.  Build it with :func:`load_mission`."""
+
+    name: str
+    source: str
+    soil: Soil
+    terrain: Terrain
+    constants: Constants
+    budget: Budget
+    delays: Delays
+    model: ModelOptions
+    tasks: Tasks
+    path: str = ""  #: file it was read from
+    overrides: tuple = ()  #: the --set overrides applied, as (key, value) pairs
+    plans: tuple = ()  #: explicit team plans from ``[[plans]]`` (:class:`ExplicitPlan`; docs/planning.md)
+
+    def replace(self, **changes) -> "Mission":
+        """Return a copy with top-level fields, or ``"section.field"`` values, replaced.
+
+        ``m.replace(**{"terrain.slope_sigma": 0.3})`` takes SI values.
+        """
+        import dataclasses
+
+        top = {k: v for k, v in changes.items() if "." not in k}
+        out = dataclasses.replace(self, **top)
+        for key, val in changes.items():
+            if "." not in key:
+                continue
+            sec, name = key.split(".", 1)
+            section = getattr(out, sec)
+            out = dataclasses.replace(out, **{sec: dataclasses.replace(section, **{name: val})})
+        return out
+
+    def to_dict(self) -> dict:
+        """Every value, SI, as plain JSON-able data (units in the README schema)."""
+        d = asdict(self)
+        d["budget"]["team_sizes"] = list(self.budget.team_sizes)
+        d["overrides"] = [list(p) for p in self.overrides]
+        return d
+
+
+_SPECS: dict[str, tuple[type, dict[str, _Spec]]] = {
+    "soil": (
+        Soil,
+        {
+            "cohesion": Q(u.PRESSURE, lo=0),
+            "friction_angle": Q(u.ANGLE, lo=0, hi=math.pi / 2, lo_open=True, hi_open=True),
+            "n": NUM(lo=0, hi=3, lo_open=True, hi_open=True),
+            "k_c": Q(_kc_dim, lo=0),
+            "k_phi": Q(_kphi_dim, lo=0),
+            "shear_modulus_K": Q(u.LENGTH, lo=0, lo_open=True),
+            "unit_weight": Q(u.UNIT_WEIGHT, lo=0),
+            "bearing_Nc": NUM(lo=0, lo_open=True),
+            "bearing_Ngamma": NUM(lo=0, lo_open=True),
+        },
+    ),
+    "terrain": (
+        Terrain,
+        {
+            "slope_mean": Q(u.ANGLE, lo=-math.pi / 2, hi=math.pi / 2, lo_open=True, hi_open=True),
+            "slope_sigma": Q(u.ANGLE, lo=0, hi=math.pi / 2, lo_open=True, hi_open=True),
+            "bump_s": Q(u.LINEAR_DENSITY, lo=0, lo_open=True),
+            "bump_L": Q(u.AREAL_DENSITY, lo=0),
+            "ditch_s": Q(u.LINEAR_DENSITY, lo=0, lo_open=True),
+            "ditch_L": Q(u.AREAL_DENSITY, lo=0),
+        },
+    ),
+    "constants": (
+        Constants,
+        {
+            "gravity": Q(u.ACCEL, lo=0, lo_open=True),
+            "payload_mass": Q(u.MASS, lo=0),
+            "electronics_mass": Q(u.MASS, lo=0),
+            "thermal_mass": Q(u.MASS, lo=0),
+            "wheel_slip": NUM(lo=0, hi=1, lo_open=True, hi_open=True),
+            "grouser_height_ratio": NUM(lo=0, hi=0.5),
+            "rolling_friction": NUM(lo=0, hi=1),
+            "obstacle_friction": NUM(lo=0, lo_open=True, hi=5),
+            "yield_strength": Q(u.PRESSURE, lo=0, lo_open=True),
+            "chassis_density": Q(u.DENSITY, lo=0, lo_open=True),
+            "velocity_factor": Q(u.FREQ, lo=0, lo_open=True),
+            "electrical_power": Q(u.POWER, lo=0),
+            "battery_specific_energy": Q(u.SPECIFIC_ENERGY, lo=0, lo_open=True),
+            "battery_backup_time": Q(u.TIME, lo=0),
+            "solar_irradiance": Q(u.IRRADIANCE, lo=0, lo_open=True),
+            "solar_efficiency": NUM(lo=0, hi=1, lo_open=True),
+            "solar_oversizing": NUM(lo=0),
+            "solar_density": Q(u.MASS_PER_AREA, lo=0),
+            "power_management_coefficient": Q(u.MASS_PER_POWER, lo=0),
+            "motor_a": Q(u.MASS, lo=0),
+            "motor_b": NUM(lo=0, lo_open=True, hi=3),
+            "motor_power_ref": Q(u.POWER, lo=0, lo_open=True),
+            "min_wheel_separation": Q(u.LENGTH, lo=0),
+            "body_height": Q(u.LENGTH, lo=0, lo_open=True),
+            "min_wheel_width_ratio": NUM(lo=0),
+            "chassis_thickness_ratio": NUM(lo=0, lo_open=True),
+            "max_sinkage_ratio": NUM(lo=0, hi=0.5, lo_open=True),
+        },
+    ),
+    "budget": (
+        Budget,
+        {
+            "mass_budget": Q(u.MASS, lo=0, lo_open=True),
+            "team_sizes": _Spec("teams"),
+        },
+    ),
+    "delays": (
+        Delays,
+        {
+            "k_slope": NUM(lo=0),
+            "t_star_bump": Q(u.TIME, lo=0),
+            "t_star_ditch": Q(u.TIME, lo=0),
+        },
+    ),
+    "model": (
+        ModelOptions,
+        {
+            "cog_height": CHOICE("axle", "clearance", default="axle"),
+            "bulldozing": BOOL(default=False),
+            "grouser_surcharge": CHOICE("contact_pressure", "none", default="contact_pressure"),
+            "solar_oversizing": CHOICE("one_plus", "literal", default="one_plus"),
+            "ditch_moment_c32": CHOICE("cos", "sin", default="cos"),
+            "bump_stability": CHOICE("both", "front", default="both"),
+        },
+    ),
+    "tasks": (
+        Tasks,
+        {
+            "layout": CHOICE("radial_paths"),
+            "start_x": Q(u.LENGTH, default="0 m"),
+            "start_y": Q(u.LENGTH, default="0 m"),
+            "n_paths": INT(lo=1, hi=64),
+            "first_heading": Q(u.ANGLE, default="0 deg"),
+            "sites_per_path": INT(lo=1, hi=10000),
+            "site_spacing": Q(u.LENGTH, lo=0, lo_open=True),
+            "first_site_distance": Q(u.LENGTH, lo=0, lo_open=True),
+            "samples_per_site": INT(lo=1, hi=100),
+            "sample_time": Q(u.TIME, lo=0),
+        },
+    ),
+}
+_TOP_KEYS = {"name": str, "source": str}
+
+
+def parse_team_sizes(text) -> tuple[int, ...]:
+    """Parse ``"1-20"``, ``"8,11,12,16"``, ``"1-5,8"`` or a list of ints."""
+    if isinstance(text, (list, tuple)):
+        items = [str(t) for t in text]
+    elif isinstance(text, int) and not isinstance(text, bool):
+        items = [str(text)]
+    elif isinstance(text, str):
+        items = [p.strip() for p in text.split(",") if p.strip()]
+    else:
+        raise ValueError(f"cannot read team sizes from {text!r}")
+    out: list[int] = []
+    for item in items:
+        if "-" in item:
+            a, b = item.split("-", 1)
+            lo, hi = int(a), int(b)
+            if hi < lo:
+                raise ValueError(f"empty range {item!r}")
+            out.extend(range(lo, hi + 1))
+        else:
+            out.append(int(item))
+    if not out or min(out) < 1:
+        raise ValueError(f"team sizes must be integers >= 1, got {text!r}")
+    return tuple(sorted(set(out)))
+
+
+def _check_range(spec: _Spec, v: float) -> bool:
+    if not math.isfinite(v):
+        return False
+    if spec.lo is not None and (v < spec.lo or (spec.lo_open and v == spec.lo)):
+        return False
+    if spec.hi is not None and (v > spec.hi or (spec.hi_open and v == spec.hi)):
+        return False
+    return True
+
+
+def _unit_suffix_key(key: str, names) -> tuple[str, str] | None:
+    """``cohesion_psi`` -> ("cohesion", "psi") when ``cohesion`` is a field."""
+    for name in names:
+        if key.startswith(name + "_"):
+            suffix = key[len(name) + 1 :]
+            try:
+                u.parse_unit(suffix)
+            except u.UnitError:
+                continue
+            return name, suffix
+    return None
+
+
+def _read_section(sec: str, raw: Any, problems: list) -> dict | None:
+    cls, specs = _SPECS[sec]
+    if raw is None:
+        raw = {}
+        if any(s.default is None for s in specs.values()):
+            problems.append((sec, "missing section [" + sec + "]"))
+            return None
+    if not isinstance(raw, dict):
+        problems.append((sec, f"expected a table [{sec}], got {raw!r}"))
+        return None
+    # Resolve unit-suffixed keys.
+    vals: dict[str, Any] = {}
+    for key, value in raw.items():
+        if key in specs:
+            if key in vals:
+                problems.append((f"{sec}.{key}", "given twice (plain and unit-suffixed key)"))
+            vals[key] = value
+            continue
+        hit = _unit_suffix_key(key, specs)
+        if hit and specs[hit[0]].kind == "q" and isinstance(value, (int, float)) and not isinstance(value, bool):
+            name, suffix = hit
+            if name in vals:
+                problems.append((f"{sec}.{key}", f"given twice (also as {sec}.{name})"))
+            vals[name] = f"{value!r} {suffix}"
+            continue
+        problems.append((f"{sec}.{key}", f"unknown key {key!r} (allowed: {', '.join(specs)})"))
+    # Dimensionless first (k_c's unit depends on n).
+    out: dict[str, Any] = {}
+    order = sorted(specs, key=lambda k: specs[k].kind == "q")
+    for name in order:
+        spec = specs[name]
+        fname = f"{sec}.{name}"
+        if name not in vals:
+            if spec.default is None:
+                problems.append((fname, f"missing; must be {spec.allowed()}"))
+                continue
+            value = spec.default
+        else:
+            value = vals[name]
+        if spec.kind == "q":
+            if callable(spec.dim) and "n" not in out:
+                continue  # unit depends on n, which is itself invalid (reported)
+            dim = spec.dim(out) if callable(spec.dim) else spec.dim
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                problems.append(
+                    (fname, f"{value!r} has no unit; write it as a string with a unit of dimension {dim}, e.g. \"{value} <unit>\"")
+                )
+                continue
+            try:
+                v = u.to_si(value, dim)
+            except u.UnitError as exc:
+                problems.append((fname, f"{value!r}: {exc}"))
+                continue
+            if not _check_range(spec, v):
+                problems.append((fname, f"{value!r} (= {v:g} SI) is out of range; must be {spec.allowed()}"))
+                continue
+            out[name] = v
+        elif spec.kind in ("num", "int"):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                problems.append((fname, f"{value!r} is not a number; must be {spec.allowed()}"))
+                continue
+            if spec.kind == "int" and (not isinstance(value, int)):
+                problems.append((fname, f"{value!r} is not an integer; must be {spec.allowed()}"))
+                continue
+            if not _check_range(spec, float(value)):
+                problems.append((fname, f"{value!r} is out of range; must be {spec.allowed()}"))
+                continue
+            out[name] = int(value) if spec.kind == "int" else float(value)
+        elif spec.kind == "bool":
+            if not isinstance(value, bool):
+                problems.append((fname, f"{value!r} is not a boolean; must be {spec.allowed()}"))
+                continue
+            out[name] = value
+        elif spec.kind == "choice":
+            if value not in spec.choices:
+                problems.append((fname, f"{value!r} is not allowed; must be {spec.allowed()}"))
+                continue
+            out[name] = value
+        elif spec.kind == "teams":
+            try:
+                out[name] = parse_team_sizes(value)
+            except (ValueError, TypeError) as exc:
+                problems.append((fname, f"{value!r}: {exc}; must be {spec.allowed()}"))
+    if len(out) != len(specs):
+        return None
+    return out
+
+
+def mission_from_dict(raw: dict, source: str = "<mission>", overrides=()) -> Mission:
+    """Validate a raw (TOML-decoded) mission dict and build a :class:`Mission`."""
+    problems: list[tuple[str, str]] = []
+    if not isinstance(raw, dict):
+        raise MissionError(source, [("<file>", "top level must be a table")])
+    for key in raw:
+        if key not in _SPECS and key not in _TOP_KEYS and key not in _EXTRA_KEYS:
+            problems.append((key, f"unknown key or section {key!r} (allowed: {', '.join([*_TOP_KEYS, *_SPECS, *_EXTRA_KEYS])})"))
+    tops = {}
+    for key in _TOP_KEYS:
+        val = raw.get(key, "")
+        if not isinstance(val, str):
+            problems.append((key, f"{val!r} must be a string"))
+            val = ""
+        tops[key] = val
+    sections = {}
+    for sec in _SPECS:
+        sections[sec] = _read_section(sec, raw.get(sec), problems)
+    # Cross-field checks.
+    c = sections.get("constants")
+    if c and c["max_sinkage_ratio"] >= 1:
+        problems.append(("constants.max_sinkage_ratio", "must be < 1"))
+    plans = _read_plans(raw.get("plans"), sections.get("tasks"), problems)
+    if problems:
+        raise MissionError(source, problems)
+    built = {sec: _SPECS[sec][0](**vals) for sec, vals in sections.items()}
+    return Mission(
+        name=tops["name"] or Path(source).stem,
+        source=tops["source"],
+        path=source,
+        overrides=tuple(overrides),
+        plans=plans,
+        **built,
+    )
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parse ``KEY=VALUE`` from ``--set``.  VALUE is read as a TOML value when it
+    parses as one (``0.8``, ``true``, ``"20 deg"``), otherwise as a string."""
+    if "=" not in text:
+        raise MissionError("--set", [(text, "expected KEY=VALUE, e.g. terrain.slope_sigma=\"20 deg\"")])
+    key, _, value = text.partition("=")
+    key, value = key.strip(), value.strip()
+    try:
+        parsed = tomllib.loads(f"v = {value}")["v"]
+    except tomllib.TOMLDecodeError:
+        parsed = value
+    return key, parsed
+
+
+def _apply_overrides(raw: dict, overrides, source: str) -> dict:
+    import copy
+
+    raw = copy.deepcopy(raw)
+    problems = []
+    for key, value in overrides:
+        parts = key.split(".")
+        if len(parts) == 1 and key in _TOP_KEYS:
+            raw[key] = value
+            continue
+        if len(parts) != 2 or parts[0] not in _SPECS:
+            problems.append((f"--set {key}", f"must be SECTION.FIELD with SECTION one of {', '.join(_SPECS)}"))
+            continue
+        sec, name = parts
+        specs = _SPECS[sec][1]
+        target = raw.setdefault(sec, {})
+        hit = None if name in specs else _unit_suffix_key(name, specs)
+        if name not in specs and not hit:
+            problems.append((f"--set {key}", f"unknown field (allowed: {', '.join(specs)})"))
+            continue
+        base = hit[0] if hit else name
+        # Remove any other spelling of the same field.
+        for k in list(target):
+            if k == base or (_unit_suffix_key(k, [base]) is not None):
+                del target[k]
+        target[name] = value
+    if problems:
+        raise MissionError(source, problems)
+    return raw
+
+
+def load_mission(path: str | Path, overrides=()) -> Mission:
+    """Read, override and validate a mission file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A TOML file, or the name of a file in the repository's ``missions/``
+        (``"mars_viking1"``).
+    overrides : iterable of (key, value) or "KEY=VALUE" strings
+        Applied to the raw file before validation, e.g. ``("terrain.slope_sigma", "20 deg")``.
+    """
+    p = Path(path)
+    if not p.exists() and not p.suffix and (MISSIONS_DIR / f"{p}.toml").exists():
+        p = MISSIONS_DIR / f"{p}.toml"
+    source = str(path)
+    if not p.exists():
+        raise MissionError(source, [("<file>", "no such mission file")])
+    try:
+        raw = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise MissionError(source, [("<file>", f"not valid TOML: {exc}")]) from None
+    ovr = [parse_override(o) if isinstance(o, str) else tuple(o) for o in overrides]
+    raw = _apply_overrides(raw, ovr, source)
+    return mission_from_dict(raw, source=source, overrides=ovr)
+
+
+# ----------------------------------------------------------------------------
+# Explicit team plans ([[plans]], optional).  Semantics: rovsim.planning.plan, docs/planning.md.
+# ----------------------------------------------------------------------------
+#: Optional top-level keys besides the sections and the strings in _TOP_KEYS.
+_EXTRA_KEYS = ("plans",)
+
+
+@dataclass(frozen=True)
+class ExplicitPlan:
+    """A team plan written in the mission file (``[[plans]]``), 0-based indices.
+
+    ``robots[i]`` is robot i's ordered stops as ``(path, site, samples)``
+    tuples.  The file writes a stop as ``"path:site[:samples]"`` or a run of
+    sites as ``"path:first-last[:samples]"`` (descending runs go inward);
+    samples default to every sample the site requires.
+    """
+
+    team: int  #: team size r the plan is for
+    robots: tuple  #: per robot, a tuple of (path, site, samples)
+    name: str = ""
+
+
+def _read_plans(raw, tasks: dict | None, problems: list) -> tuple:
+    """Validate ``[[plans]]`` against the (already read) tasks; every sample exactly once."""
+    import re
+
+    if raw is None:
+        return ()
+    if not isinstance(raw, list) or not all(isinstance(p, dict) for p in raw):
+        problems.append(("plans", "must be an array of tables, written [[plans]] with team = R and robots = [[...], ...]"))
+        return ()
+    stop_re = re.compile(r"^\s*(\d+)\s*:\s*(\d+)(?:\s*-\s*(\d+))?(?:\s*:\s*(\d+))?\s*$")
+    out, seen = [], {}
+    for k, plan in enumerate(raw):
+        where = f"plans[{k}]"
+        bad = len(problems)
+        for key in plan:
+            if key not in ("team", "name", "robots"):
+                problems.append((f"{where}.{key}", f"unknown key {key!r} (allowed: team, name, robots)"))
+        team, name, robots = plan.get("team"), plan.get("name", ""), plan.get("robots")
+        if isinstance(team, bool) or not isinstance(team, int) or team < 1:
+            problems.append((f"{where}.team", f"{team!r}: must be an integer >= 1"))
+        elif team in seen:
+            problems.append((f"{where}.team", f"{team} already has a plan (plans[{seen[team]}])"))
+        else:
+            seen[team] = k
+        if not isinstance(name, str):
+            problems.append((f"{where}.name", f"{name!r} must be a string"))
+        if not isinstance(robots, list) or not all(isinstance(r, list) for r in robots):
+            problems.append((f"{where}.robots", 'must be a list with one list of stops per robot, e.g. [["0:0-29"], ["1:0-29"]]'))
+            continue
+        if isinstance(team, int) and len(robots) != team:
+            problems.append((f"{where}.robots", f"has {len(robots)} robot(s) but team = {team!r}"))
+        if tasks is None:
+            continue  # the [tasks] section is itself invalid (reported)
+        n_p, n_s, n_q = tasks["n_paths"], tasks["sites_per_path"], tasks["samples_per_site"]
+        taken: dict[tuple[int, int], int] = {}
+        parsed = []
+        for i, stops in enumerate(robots):
+            mine = []
+            for j, text in enumerate(stops):
+                fld = f"{where}.robots[{i}][{j}]"
+                m = stop_re.match(text) if isinstance(text, str) else None
+                if not m:
+                    problems.append((fld, f"{text!r}: expected \"path:site[:samples]\" or \"path:first-last[:samples]\" (0-based integers)"))
+                    continue
+                path, a = int(m[1]), int(m[2])
+                b = int(m[3]) if m[3] is not None else a
+                q = int(m[4]) if m[4] is not None else n_q
+                if not (path < n_p and a < n_s and b < n_s and 1 <= q <= n_q):
+                    problems.append((fld, f"{text!r}: path must be 0..{n_p - 1}, site 0..{n_s - 1}, samples 1..{n_q}"))
+                    continue
+                for site in range(a, b + 1) if b >= a else range(a, b - 1, -1):
+                    mine.append((path, site, q))
+                    taken[(path, site)] = taken.get((path, site), 0) + q
+            parsed.append(tuple(mine))
+        if len(problems) > bad:
+            continue
+        wrong = [(p, s, taken.get((p, s), 0)) for p in range(n_p) for s in range(n_s) if taken.get((p, s), 0) != n_q]
+        if wrong:
+            listed = ", ".join(f"{p}:{s} has {t}" for p, s, t in wrong[:6]) + (" ..." if len(wrong) > 6 else "")
+            problems.append((f"{where}.robots", f"every site needs exactly {n_q} sample(s) in total; {len(wrong)} site(s) do not: {listed}"))
+            continue
+        out.append(ExplicitPlan(team=team, robots=tuple(parsed), name=name))
+    return tuple(out)

@@ -1,0 +1,1 @@
+"""The analytic model: terrain statistics, wheel-soil mechanics, obstacle traversal, chassis stress, power and mass, ESLV and CESLV (thesis Ch. 2-3, App. A-E). Pure numpy/scipy; never imports pymunk."""

@@ -1,0 +1,1 @@
+"""Mission tasks, team plans (natural, makespan, explicit) and their completion-time predictions."""

@@ -1,0 +1,1 @@
+"""Tables, figures and the offline explorer page written from tradespace and run results."""

@@ -1,0 +1,1 @@
+"""Running replicates: executors (serial, process pool, Dask), the resumable results store, progress bars."""

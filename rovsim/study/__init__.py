@@ -1,0 +1,1 @@
+"""The main job: tradespace, plans, simulated missions and the report, end to end."""
