@@ -4,7 +4,7 @@
     python benchmarks/physics.py --json out.json # also write the numbers as JSON
     python benchmarks/physics.py --quick         # fewer repeats
 
-Targets (issue 5): one crossing simulation at most 50 ms; one limit bisected
+Targets: one crossing simulation at most 50 ms; one limit bisected
 to 1 mm at most 1 s.  Every number is measured in this run, as the best of
 ``--repeats`` (the least noisy estimate on a shared machine), and is also
 given as a ratio against baselines measured in the same run:

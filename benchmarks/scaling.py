@@ -31,7 +31,7 @@ The work unit of the fixed sweep is a real thesis-mode traverse
 (:func:`rovsim.sim.traverse.thesis_replicate`, ``--work thesis``, the
 default when the simulator is installed): the Table 4.3 design on the
 canonical Mars mission, 500 replicates of a 100 km straight leg.  ``--work
-synthetic`` uses :func:`rovsim.runtime.parallel.synthetic_traverse` instead (a
+synthetic`` uses :func:`tests/_workloads.synthetic_traverse` instead (a
 bump-only thesis-mode traverse with the App. D cascade; 1000 replicates of
 100 km).  The near-empty tasks and the tiny-replicate sweep always use the
 synthetic unit.  Results of every executor are checked to be bit-for-bit
@@ -46,6 +46,7 @@ import os
 import platform
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -141,7 +142,10 @@ def main(argv=None) -> int:
 
     from rovsim import __version__, load_mission
     from rovsim.io.mission import MISSIONS_DIR
-    from rovsim.runtime.parallel import TARGET_CHUNK_SECONDS, auto_chunk_size, run_replicates, synthetic_params, synthetic_traverse
+    from rovsim.runtime.parallel import TARGET_CHUNK_SECONDS, auto_chunk_size, run_replicates
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))  # the test-only work unit
+    from _workloads import synthetic_params, synthetic_traverse
 
     from rovsim import named_design
 

@@ -4,7 +4,7 @@
     python benchmarks/tradespace.py --json out.json  # also write the numbers as JSON
     python benchmarks/tradespace.py --quick          # r = 11..12, 8 starts (a smoke run)
 
-Goals (issue 3): the full tradespace in at most 60 s on a 2-core machine with
+Goals: the full tradespace in at most 60 s on a 2-core machine with
 at least 16 starts per team size; at least 20,000 evaluations of objective +
 constraints per second.  Every number is measured in this run:
 

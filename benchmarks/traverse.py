@@ -31,6 +31,7 @@ import math
 import random
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -123,7 +124,10 @@ def contact_cost():
     import pymunk  # noqa: F401  (imports outside the timed regions)
     from scipy.spatial import cKDTree  # noqa: F401
 
-    from rovsim.sim.contact import DiscIndex, Path2D, PymunkDiscScene, discs_touching_path
+    from rovsim.sim.contact import DiscIndex, Path2D, discs_touching_path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "sim"))  # pymunk's reference scene
+    from _pymunk_scene import PymunkDiscScene
 
     rng = np.random.default_rng(0)
     n = 5000

@@ -1,7 +1,7 @@
 """Work functions for tests/test_parallel.py and tests/test_store.py.
 
 They live in a plain module (no pytest import) so that pool and Dask worker
-processes can import them by name.  Each wraps :func:`rovsim.runtime.parallel.synthetic_traverse`,
+processes can import them by name.  Each wraps :func:`_workloads.synthetic_traverse`,
 so its results equal an undisturbed serial run of that function.
 """
 
@@ -11,7 +11,7 @@ import os
 import signal
 import time
 
-from rovsim.runtime.parallel import synthetic_traverse
+from _workloads import synthetic_traverse
 
 
 def _index(child) -> int:

@@ -2,7 +2,7 @@
 
 The full run stays outside CI (docs/optimizer.md gives its numbers).  Here the
 script must finish, write every file it promises, cover every comparison point
-of issue 3, and carry the same numbers in its JSON as the model gives
+of the optimizer, and carry the same numbers in its JSON as the model gives
 (the Table 4.3 CESLV, re-evaluated independently).
 """
 

@@ -1,4 +1,4 @@
-"""``rovsim evaluate``: strict JSON with the keys of issue 2, errors without tracebacks.
+"""``rovsim evaluate``: strict JSON with the documented keys (README), errors without tracebacks.
 
 The subprocess tests run ``python -m rovsim`` exactly as a user would; the rest
 call :func:`rovsim.cli.main` in-process (faster).

@@ -253,7 +253,7 @@ def test_diverging_or_impossible_design_is_reported_not_crashed(mission, table43
     assert ev.masses["robot"] == math.inf and not ev.mass_converged
     assert "mass" in ev.violated
     assert ev.masses["payload"] == pytest.approx(mission.constants.payload_mass)
-    from rovsim.cli._common import dumps
+    from rovsim.io.jsonout import dumps
 
     json.loads(dumps(ev.to_dict()))  # the CLI's strict JSON turns inf into null
 

@@ -1,4 +1,4 @@
-"""The mission executor (rovsim/sim/executor.py; issue 6, item 3).
+"""The mission executor (rovsim/sim/executor.py).
 
 Truths used here:
 

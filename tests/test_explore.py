@@ -100,7 +100,7 @@ def write_results(out: Path, mission, teams, simulate: bool = False, seed: int =
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / ("run.json" if simulate else "tradespace.json")
-    from rovsim.cli._common import dumps
+    from rovsim.io.jsonout import dumps
 
     path.write_text(dumps(doc, indent=1), encoding="utf-8")
     return path
@@ -121,7 +121,7 @@ def write_optimizer_results(out: Path, teams=(11, 12, 30), starts: int = 2, seed
     each entry :meth:`TeamDesign.to_dict` as agreed.  r = 30 cannot fit the mass budget (30 x 20.4 kg of
     fixed payload, electronics and thermal mass > 453.6 kg), so it is an infeasible entry."""
     from rovsim.optimize import design
-    from rovsim.cli._common import dumps
+    from rovsim.io.jsonout import dumps
 
     mission = rovsim.load_mission("mars_viking1")
     res = design.optimize_teams(mission, teams, starts=starts, seed=seed)

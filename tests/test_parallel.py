@@ -34,15 +34,13 @@ from rovsim.runtime.parallel import (
     ExecutorOptions,
     ParallelError,
     ReplicateError,
-    add_executor_arguments,
     auto_chunk_size,
-    executor_options_from_args,
     executor_session,
     replicate_seed,
     run_replicates,
-    synthetic_params,
-    synthetic_traverse,
 )
+from rovsim.cli._common import add_executor_arguments, executor_options_from_args
+from _workloads import synthetic_params, synthetic_traverse
 from rovsim.runtime.progress import NullProgress, progress_bar, progress_enabled
 from rovsim.runtime.store import normalise_record, read_results
 
@@ -438,8 +436,9 @@ def test_pool_from_a_script_on_standard_input_is_a_clear_error():
     # piped to python has none ('<stdin>'), so the pool is refused up front with
     # a message, instead of every worker dying.
     script = (
+        f"import sys\nsys.path.insert(0, {str(Path(__file__).parent)!r})\n"
         "import rovsim\n"
-        "from rovsim.runtime.parallel import run_replicates, synthetic_params, synthetic_traverse\n"
+        "from rovsim.runtime.parallel import run_replicates\nfrom _workloads import synthetic_params, synthetic_traverse\n"
         "p = synthetic_params(rovsim.load_mission('mars_viking1'), distance=10.0)\n"
         "try:\n"
         "    run_replicates(synthetic_traverse, p, 0, 2, executor='process', workers=2, progress=False)\n"

@@ -1,4 +1,4 @@
-"""The main job (rovsim/run.py, rovsim/report_run.py, rovsim/commands/run.py; issue 6, item 5).
+"""The main job (rovsim/study/run.py, rovsim/report/run.py, rovsim/cli/run.py).
 
 One small run (two 1.2-km paths, teams 1, 2 and an infeasible 30) is made
 once per module and checked against independent truths: the statistics

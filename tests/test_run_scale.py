@@ -1,4 +1,4 @@
-"""Issue 7 end to end through the command line: ``python -m rovsim run`` on a tiny mission.
+"""Scale end to end through the command line: ``python -m rovsim run`` on a tiny mission.
 
 (a) serial and a 2-process pool (and, slow, a 2-worker Dask LocalCluster) give
     the same run, bit for bit; (b) a run SIGKILLed (slow: or Ctrl-C'd, SIGINT
@@ -52,7 +52,7 @@ TIMEOUT = 300  # [s] generous: a command takes ~7 s alone, more on a loaded 2-co
 
 # The environment as it was when the tests were collected, before any test started a Dask LocalCluster
 # in this process: a LocalCluster sets OPENBLAS_NUM_THREADS=1 and more in os.environ, and the optimizer's
-# designs depend on the BLAS thread count in their last digits (reported in issue 7's closing note), so
+# designs depend on the BLAS thread count in their last digits (see docs/scaling.md), so
 # every command must get the same environment for the runs to be comparable.
 _ENVIRON = {k: v for k, v in os.environ.items() if k != "COLUMNS"}
 

@@ -27,7 +27,8 @@ from hypothesis import strategies as st
 import _parallel_helpers as helpers
 from rovsim import __version__, load_mission
 from rovsim.io.mission import MISSIONS_DIR
-from rovsim.runtime.parallel import run_replicates, synthetic_params, synthetic_traverse
+from rovsim.runtime.parallel import run_replicates
+from _workloads import synthetic_params, synthetic_traverse
 from rovsim.runtime.store import (
     MANIFEST_NAME,
     TABLE_NAME,
@@ -196,7 +197,7 @@ def test_manifest_records_mission_seed_options_and_version(tmp_path):
     man = json.loads((tmp_path / MANIFEST_NAME).read_text())
     assert man["inputs"]["seed"] == {"entropy": 42, "spawn_key": [], "pool_size": 4}
     assert man["inputs"]["rovsim_version"] == __version__
-    assert man["inputs"]["work_fn"] == "rovsim.runtime.parallel:synthetic_traverse"
+    assert man["inputs"]["work_fn"] == "_workloads:synthetic_traverse"
     (m,) = man["missions"]
     assert m["sha256"] == content_hash(MISSION) == man["inputs"]["missions_sha256"][0]
     assert m["to_dict"]["terrain"]["bump_L"] == MISSION.terrain.bump_L
@@ -241,7 +242,7 @@ def test_different_mission_is_refused_naming_the_field(tmp_path):
     ({"seed": 2}, "seed.entropy: stored 1, requested 2"),
     ({"params": dict(PARAMS, distance=501.0)}, "params.distance: stored 500.0, requested 501.0"),
     ({"params": dict(PARAMS, extra=1)}, "params.extra: stored (absent), requested 1"),
-    ({"work_fn": helpers.sleepy_traverse}, "work_fn: stored \"rovsim.runtime.parallel:synthetic_traverse\""),
+    ({"work_fn": helpers.sleepy_traverse}, "work_fn: stored \"_workloads:synthetic_traverse\""),
 ])
 def test_different_inputs_are_refused(tmp_path, change, field):
     run_replicates(synthetic_traverse, PARAMS, 1, 2, executor="serial", store=tmp_path, progress=False)

@@ -159,7 +159,7 @@ def run(argv=None) -> int:
     a = _parse(argv)
     from rovsim.report import tradespace as rep
     from rovsim.optimize import sensitivity as sa
-    from rovsim.cli._common import dumps
+    from rovsim.io.jsonout import dumps
     from rovsim.model.evaluation import evaluate
     from rovsim.io.mission import MISSIONS_DIR, load_mission
     from rovsim.runtime.progress import progress_bar
@@ -200,7 +200,7 @@ def run(argv=None) -> int:
         for label, k, t in a.delay_variants:
             m = _delay_mission(mission, k, t)
             tag = label.replace(" ", "").replace("*", "star").replace("=", "_")
-            ts = sa._cached_tradespace(m, teams, a.variant_starts, a.seed, cache / "delays" / tag, bar, warm)
+            ts = sa.cached_tradespace(m, teams, a.variant_starts, a.seed, cache / "delays" / tag, bar, warm)
             delay.append((label, k, t, ts))
 
         # 4. global sensitivity
@@ -217,7 +217,7 @@ def run(argv=None) -> int:
     c11 = t11.ceslv if t11 is not None and t11.feasible else None
     c12 = t12.ceslv if t12 is not None and t12.feasible else None
     e43 = evaluate(t43, mission, team=12)
-    # The optimum at r = 12 with Table 4.3 as an extra warm start (item 5 of the review).
+    # The optimum at r = 12 with Table 4.3 as an extra warm start.
     from rovsim.optimize.design import optimize_team
 
     t12_warm = optimize_team(mission, 12, starts=0, warm_starts=[t43] + ([t12.design] if c12 is not None else []))

@@ -430,7 +430,7 @@ def run(outdir: Path, quick: bool = False, teams=(4, 8, 12, 16), starts: int = 8
         _save(fig, outdir / "traverse.png")
     summary["traverse"] = trav_rows
     summary["elapsed_s"] = time.perf_counter() - t_start
-    from rovsim.cli._common import dumps  # strict JSON: NaN and inf become null
+    from rovsim.io.jsonout import dumps  # strict JSON: NaN and inf become null
 
     (outdir / "summary.json").write_text(dumps(summary, indent=1) + "\n", encoding="utf-8")
     log(f"done: {outdir}")

@@ -8,6 +8,9 @@ import sys
 
 import numpy as np
 
+from rovsim.io.jsonout import dumps
+from rovsim.runtime.parallel import DASK_INSTALL, EXECUTORS, ExecutorOptions, ParallelError
+
 
 def int_at_least(lo: int):
     """An argparse ``type`` accepting an integer >= ``lo``; the error names the value and the bound."""
@@ -42,36 +45,51 @@ def load_mission_from_args(args):
     return load_mission(args.mission, overrides=args.overrides)
 
 
-def json_default(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, tuple):
-        return list(obj)
-    raise TypeError(f"not JSON serialisable: {type(obj)}")
-
-
-def _clean(obj):
-    """Replace non-finite floats by None so the output is strict JSON."""
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        f = float(obj)
-        return f if math.isfinite(f) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
-
-
-def dumps(obj, **kw) -> str:
-    """Strict JSON (NaN/inf become null)."""
-    return json.dumps(_clean(obj), default=json_default, allow_nan=False, **kw)
-
-
 def print_json(obj) -> None:
     sys.stdout.write(dumps(obj, indent=2) + "\n")
+
+
+def _positive_int(text: str) -> int:
+    return int_at_least(1)(text)
+
+
+def add_executor_arguments(parser) -> None:
+    """Add ``--executor``, ``--workers``, ``--scheduler``, ``--chunk-size``, ``--resume``, ``--quiet``."""
+    g = parser.add_argument_group("execution")
+    g.add_argument("--executor", choices=EXECUTORS, default=None,
+                   help="where replicates run: serial, process (a local process pool, the default) or dask "
+                        f"(a local Dask cluster, or the one at --scheduler; needs {DASK_INSTALL})")
+    g.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                   help="worker processes for the process pool or local Dask cluster (default: one per CPU)")
+    g.add_argument("--scheduler", default=None, metavar="ADDR",
+                   help="address of a running Dask scheduler, e.g. tcp://host:8786 (implies --executor dask)")
+    g.add_argument("--chunk-size", type=_positive_int, default=None, metavar="K",
+                   help="replicates per task (default: chosen from a timing of the first tasks)")
+    g.add_argument("--resume", action="store_true",
+                   help="continue the interrupted run in the results directory; finished replicates are not redone")
+    g.add_argument("--quiet", action="store_true", help="no progress bar (it is also off when stderr is not a terminal)")
+
+
+def executor_options_from_args(args) -> ExecutorOptions:
+    """Build :class:`ExecutorOptions` from arguments added by :func:`add_executor_arguments`.
+
+    Raises
+    ------
+    ParallelError
+        For contradictory options (``--scheduler`` with ``--executor serial/process``,
+        or with ``--workers``).
+    """
+    executor = getattr(args, "executor", None)
+    scheduler = getattr(args, "scheduler", None)
+    if scheduler is not None and executor not in (None, "dask"):
+        raise ParallelError(f"--scheduler {scheduler} needs --executor dask (got --executor {executor})")
+    if scheduler is not None and getattr(args, "workers", None) is not None:
+        raise ParallelError("--workers cannot be combined with --scheduler: the cluster decides how many workers it has")
+    return ExecutorOptions(
+        executor=executor or ("dask" if scheduler else "process"),
+        workers=getattr(args, "workers", None),
+        scheduler=scheduler,
+        chunk_size=getattr(args, "chunk_size", None),
+        resume=bool(getattr(args, "resume", False)),
+        progress=not getattr(args, "quiet", False),
+    )

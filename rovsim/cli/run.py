@@ -46,7 +46,7 @@ def _positive(text: str) -> int:
 
 
 def add_arguments(p) -> None:
-    from rovsim.runtime.parallel import add_executor_arguments
+    from rovsim.cli._common import add_executor_arguments
     from rovsim.study.run import DEFAULT_REPLICATES, RUN_PLANNERS, TRAVERSABILITY_SOURCES
     from rovsim.cli._common import add_mission_arguments
 
@@ -92,7 +92,7 @@ def run(args) -> int:
     import math
     from pathlib import Path
 
-    from rovsim.runtime.parallel import executor_options_from_args
+    from rovsim.cli._common import executor_options_from_args
     from rovsim.study.run import RunError, RunOptions, run_study
     from rovsim.cli._common import load_mission_from_args
 

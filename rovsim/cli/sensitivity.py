@@ -23,7 +23,7 @@ def add_arguments(p) -> None:
 
     import re
 
-    # Let "--steps -25,-10,10,25" (as written in the issue) read the list as a value, not an option:
+    # Let "--steps -25,-10,10,25" read the list as a value, not an option:
     # argparse only treats strings matching this pattern as negative numbers.
     p._negative_number_matcher = re.compile(r"^-\d*\.?\d+(?:[eE][-+]?\d+)?(?:,\s*[-+]?\d*\.?\d+(?:[eE][-+]?\d+)?)*$")
     add_mission_arguments(p)

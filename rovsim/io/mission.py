@@ -38,6 +38,8 @@ __all__ = [
     "parse_team_sizes",
     "parse_override",
     "MISSIONS_DIR",
+    "FIELD_SPECS",
+    "check_range",
 ]
 
 #: The repository's ``missions/`` folder (present in a source checkout).
@@ -300,7 +302,7 @@ class Mission:
         return d
 
 
-_SPECS: dict[str, tuple[type, dict[str, _Spec]]] = {
+FIELD_SPECS: dict[str, tuple[type, dict[str, _Spec]]] = {
     "soil": (
         Soil,
         {
@@ -428,7 +430,7 @@ def parse_team_sizes(text) -> tuple[int, ...]:
     return tuple(sorted(set(out)))
 
 
-def _check_range(spec: _Spec, v: float) -> bool:
+def check_range(spec: _Spec, v: float) -> bool:
     if not math.isfinite(v):
         return False
     if spec.lo is not None and (v < spec.lo or (spec.lo_open and v == spec.lo)):
@@ -452,7 +454,7 @@ def _unit_suffix_key(key: str, names) -> tuple[str, str] | None:
 
 
 def _read_section(sec: str, raw: Any, problems: list) -> dict | None:
-    cls, specs = _SPECS[sec]
+    cls, specs = FIELD_SPECS[sec]
     if raw is None:
         raw = {}
         if any(s.default is None for s in specs.values()):
@@ -504,7 +506,7 @@ def _read_section(sec: str, raw: Any, problems: list) -> dict | None:
             except u.UnitError as exc:
                 problems.append((fname, f"{value!r}: {exc}"))
                 continue
-            if not _check_range(spec, v):
+            if not check_range(spec, v):
                 problems.append((fname, f"{value!r} (= {v:g} SI) is out of range; must be {spec.allowed()}"))
                 continue
             out[name] = v
@@ -515,7 +517,7 @@ def _read_section(sec: str, raw: Any, problems: list) -> dict | None:
             if spec.kind == "int" and (not isinstance(value, int)):
                 problems.append((fname, f"{value!r} is not an integer; must be {spec.allowed()}"))
                 continue
-            if not _check_range(spec, float(value)):
+            if not check_range(spec, float(value)):
                 problems.append((fname, f"{value!r} is out of range; must be {spec.allowed()}"))
                 continue
             out[name] = int(value) if spec.kind == "int" else float(value)
@@ -545,8 +547,8 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=()) -> Mis
     if not isinstance(raw, dict):
         raise MissionError(source, [("<file>", "top level must be a table")])
     for key in raw:
-        if key not in _SPECS and key not in _TOP_KEYS and key not in _EXTRA_KEYS:
-            problems.append((key, f"unknown key or section {key!r} (allowed: {', '.join([*_TOP_KEYS, *_SPECS, *_EXTRA_KEYS])})"))
+        if key not in FIELD_SPECS and key not in _TOP_KEYS and key not in _EXTRA_KEYS:
+            problems.append((key, f"unknown key or section {key!r} (allowed: {', '.join([*_TOP_KEYS, *FIELD_SPECS, *_EXTRA_KEYS])})"))
     tops = {}
     for key in _TOP_KEYS:
         val = raw.get(key, "")
@@ -555,7 +557,7 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=()) -> Mis
             val = ""
         tops[key] = val
     sections = {}
-    for sec in _SPECS:
+    for sec in FIELD_SPECS:
         sections[sec] = _read_section(sec, raw.get(sec), problems)
     # Cross-field checks.
     c = sections.get("constants")
@@ -564,7 +566,7 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=()) -> Mis
     plans = _read_plans(raw.get("plans"), sections.get("tasks"), problems)
     if problems:
         raise MissionError(source, problems)
-    built = {sec: _SPECS[sec][0](**vals) for sec, vals in sections.items()}
+    built = {sec: FIELD_SPECS[sec][0](**vals) for sec, vals in sections.items()}
     return Mission(
         name=tops["name"] or Path(source).stem,
         source=tops["source"],
@@ -599,11 +601,11 @@ def _apply_overrides(raw: dict, overrides, source: str) -> dict:
         if len(parts) == 1 and key in _TOP_KEYS:
             raw[key] = value
             continue
-        if len(parts) != 2 or parts[0] not in _SPECS:
-            problems.append((f"--set {key}", f"must be SECTION.FIELD with SECTION one of {', '.join(_SPECS)}"))
+        if len(parts) != 2 or parts[0] not in FIELD_SPECS:
+            problems.append((f"--set {key}", f"must be SECTION.FIELD with SECTION one of {', '.join(FIELD_SPECS)}"))
             continue
         sec, name = parts
-        specs = _SPECS[sec][1]
+        specs = FIELD_SPECS[sec][1]
         target = raw.setdefault(sec, {})
         hit = None if name in specs else _unit_suffix_key(name, specs)
         if name not in specs and not hit:

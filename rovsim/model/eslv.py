@@ -65,6 +65,7 @@ class ObstacleClasses:
 
 
 def obstacle_classes(
+    *,
     v,
     patch,
     width,

@@ -185,9 +185,10 @@ def _core(d: rb.RobotDesign, mission, max_iter: int = 100, rtol: float = 1e-12) 
 
     # --- ESLV (Table 3.4, Eq. 3.15) ---
     cls = es.obstacle_classes(
-        v, B, width, d.theta_up, d.theta_dn, terr.slope_sigma, d.h, d.L,
-        terr.bump_L, terr.bump_s, terr.ditch_L, terr.ditch_s,
-        mission.delays.k_slope, mission.delays.t_star_bump, mission.delays.t_star_ditch, terr.slope_mean,
+        v=v, patch=B, width=width, theta_up=d.theta_up, theta_dn=d.theta_dn, slope_sigma=terr.slope_sigma,
+        h=d.h, L=d.L, bump_L=terr.bump_L, bump_s=terr.bump_s, ditch_L=terr.ditch_L, ditch_s=terr.ditch_s,
+        k_slope=mission.delays.k_slope, t_star_bump=mission.delays.t_star_bump,
+        t_star_ditch=mission.delays.t_star_ditch, slope_mean=terr.slope_mean,
     )
     res = es.eslv(v, cls)
     masses = {

@@ -91,11 +91,11 @@ ABSOLUTE_SPREAD = {"terrain.slope_mean": 2.0 * math.pi / 180.0}
 
 def resolve_param(name: str) -> str:
     """A short name (``slope_sigma``) or a ``section.field`` key -> the mission key."""
-    from rovsim.io.mission import _SPECS
+    from rovsim.io.mission import FIELD_SPECS
 
     key = PARAMETERS.get(name, name)
     sec, _, fld = key.partition(".")
-    if sec not in _SPECS or fld not in _SPECS[sec][1] or _SPECS[sec][1][fld].kind not in ("q", "num"):
+    if sec not in FIELD_SPECS or fld not in FIELD_SPECS[sec][1] or FIELD_SPECS[sec][1][fld].kind not in ("q", "num"):
         raise MissionError("--param", [(name, f"not a numeric mission parameter; use one of {', '.join(PARAMETERS)} "
                                               "or SECTION.FIELD (e.g. soil.cohesion)")])
     return key
@@ -107,11 +107,11 @@ def _get(mission, key):
 
 
 def _check_value(key, value, what):
-    from rovsim.io.mission import _SPECS, _check_range
+    from rovsim.io.mission import FIELD_SPECS, check_range
 
     sec, fld = key.split(".")
-    spec = _SPECS[sec][1][fld]
-    if not _check_range(spec, float(value)):
+    spec = FIELD_SPECS[sec][1][fld]
+    if not check_range(spec, float(value)):
         raise MissionError(what, [(key, f"{value:g} (SI) is out of range; must be {spec.allowed()}")])
 
 
@@ -136,7 +136,7 @@ def perturb(mission, key: str, percent: float):
 
 
 def _hash(obj) -> str:
-    from rovsim.cli._common import dumps
+    from rovsim.io.jsonout import dumps
 
     return hashlib.sha256(dumps(obj, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -216,7 +216,7 @@ class OATStudy:
 def _write_table(out_dir, stem, doc, rows) -> dict:
     import csv
 
-    from rovsim.cli._common import dumps
+    from rovsim.io.jsonout import dumps
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -230,7 +230,7 @@ def _write_table(out_dir, stem, doc, rows) -> dict:
     return {"json": pj, "csv": pc}
 
 
-def _cached_tradespace(mission, teams, starts, seed, cache, bar, warm=None):
+def cached_tradespace(mission, teams, starts, seed, cache, bar, warm=None):
     """run_tradespace, or its copy in ``cache`` (a directory) when it was written for the same inputs."""
     if cache is not None:
         cache = Path(cache)
@@ -277,12 +277,12 @@ def one_at_a_time(mission, params=FIG_4_7_PARAMS, steps=FIG_4_7_STEPS, teams=Non
     cache = None if cache_dir is None else Path(cache_dir)
     try:
         if baseline is None:
-            baseline = _cached_tradespace(mission, teams, starts, seed, None if cache is None else cache / "nominal", bar)
+            baseline = cached_tradespace(mission, teams, starts, seed, None if cache is None else cache / "nominal", bar)
         warm = {r: [t.design] for r, t in baseline.teams.items() if t.feasible}
         out = []
         for p, k, s, m in variants_m:
             sub = None if cache is None else cache / f"{p}_{s:+g}"
-            ts = _cached_tradespace(m, teams, starts, seed, sub, bar, warm)
+            ts = cached_tradespace(m, teams, starts, seed, sub, bar, warm)
             out.append(Variant(p, k, s, _get(m, k), _get(mission, k), ts))
     finally:
         if own and bar is not None:

@@ -161,7 +161,7 @@ class Tradespace:
 
     def write(self, out_dir) -> dict:
         """Write ``tradespace.json`` and ``tradespace.csv`` into ``out_dir`` (created); returns their paths."""
-        from rovsim.cli._common import dumps
+        from rovsim.io.jsonout import dumps
 
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -252,7 +252,7 @@ def load_tradespace(path, mission) -> Tradespace:
         raise MissionError(str(p), [("<file>", f"cannot read a tradespace: {exc}")]) from None
     if data.get("schema") != SCHEMA:
         raise MissionError(str(p), [("schema", f"{data.get('schema')!r}; expected {SCHEMA!r}")])
-    from rovsim.cli._common import dumps
+    from rovsim.io.jsonout import dumps
 
     if json.loads(dumps(mission.to_dict())) != data.get("mission"):
         raise MissionError(str(p), [("mission", "the file was written for a different mission (values differ)")])

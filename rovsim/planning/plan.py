@@ -35,6 +35,8 @@ from rovsim.io.mission import RovsimError
 
 __all__ = [
     "PLANNERS",
+    "check_team",
+    "team_speeds",
     "NATURAL_VARIANTS",
     "PlanError",
     "Site",
@@ -268,7 +270,7 @@ class TeamPlan:
 
     def finish_times(self, eslv) -> np.ndarray:
         """Planned finish of each robot, D_i / v_esl,i + S_i [s]; ``eslv`` [m/s], scalar or per robot."""
-        v = _speeds(eslv, self.team)
+        v = team_speeds(eslv, self.team)
         return self.distances / v + self.sampling_times
 
     def makespan(self, eslv) -> float:
@@ -344,7 +346,7 @@ def path_lengths(sites, start) -> dict:
     return out
 
 
-def _speeds(eslv, team: int) -> np.ndarray:
+def team_speeds(eslv, team: int) -> np.ndarray:
     """ESLV per robot [m/s] from a scalar or a length-``team`` sequence; clear errors otherwise."""
     try:
         v = np.asarray(eslv, dtype=float)
@@ -360,7 +362,7 @@ def _speeds(eslv, team: int) -> np.ndarray:
     return v
 
 
-def _check_team(team) -> int:
+def check_team(team) -> int:
     if isinstance(team, bool) or not isinstance(team, (int, np.integer)) or team < 1:
         raise PlanError([("team", f"{team!r}: must be an integer >= 1")])
     return int(team)
@@ -573,9 +575,9 @@ def _natural_candidates(geo, r, variant, ret):
 
 
 def _prepare(tasks, team, eslv):
-    team = _check_team(team)
+    team = check_team(team)
     t = _tasks_of(tasks)
-    return team, _Geo(sites_from_tasks(t), (t.start_x, t.start_y)), _speeds(eslv, team)
+    return team, _Geo(sites_from_tasks(t), (t.start_x, t.start_y)), team_speeds(eslv, team)
 
 
 def _natural_routes(geo, team, v, variant, ret):
@@ -910,7 +912,7 @@ def makespan_plan(tasks, team: int, eslv, *, rng=None, return_to_start: bool = F
 # ----------------------------------------------------------------------------
 def explicit_plan(mission, team: int, *, return_to_start: bool = False) -> TeamPlan:
     """The plan for ``team`` robots written in the mission file's ``[[plans]]`` (see docs/planning.md)."""
-    team = _check_team(team)
+    team = check_team(team)
     plans = getattr(mission, "plans", ())
     match = [p for p in plans if p.team == team]
     if not match:

@@ -1,4 +1,4 @@
-"""Predicted mission completion times from ESLV/CESLV (issue 6, item 4).
+"""Predicted mission completion times from ESLV/CESLV .
 
 Two predictions, each a frozen dataclass with ``to_dict()``:
 
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rovsim.planning.plan import PlanError, TeamPlan, _check_team, _speeds, path_lengths, sites_from_tasks
+from rovsim.planning.plan import PlanError, TeamPlan, check_team, team_speeds, path_lengths, sites_from_tasks
 
 __all__ = ["DISTANCE_BASES", "CESLVEstimate", "PlanEstimate", "Predictions", "ceslv_estimate", "plan_estimate", "predict"]
 
@@ -119,8 +119,8 @@ def _team_ceslv(eslv, ceslv, team: int) -> float:
     if (eslv is None) == (ceslv is None):
         raise PlanError([("eslv", "give exactly one of eslv (per robot, or one value) or ceslv [m/s]")])
     if ceslv is not None:
-        return float(_speeds(ceslv, 1)[0])
-    return float(_speeds(eslv, team).sum())  # Eq. (3.18)
+        return float(team_speeds(ceslv, 1)[0])
+    return float(team_speeds(eslv, team).sum())  # Eq. (3.18)
 
 
 def ceslv_estimate(source, eslv=None, *, ceslv=None, team: int | None = None, distance: str = "plan") -> CESLVEstimate:
@@ -159,7 +159,7 @@ def ceslv_estimate(source, eslv=None, *, ceslv=None, team: int | None = None, di
             raise PlanError([("distance", "'plan' needs a TeamPlan; with a mission use distance='paths'")])
         if team is None:
             raise PlanError([("team", "needed when the source is not a plan")])
-        r = _check_team(team)
+        r = check_team(team)
         sites = sites_from_tasks(source)
         tasks = getattr(source, "tasks", source)
         start, plan_distance = (tasks.start_x, tasks.start_y), float("nan")
@@ -187,7 +187,7 @@ def plan_estimate(plan: TeamPlan, eslv) -> PlanEstimate:
     """
     if not isinstance(plan, TeamPlan):
         raise PlanError([("plan", f"expected a rovsim.planning.plan.TeamPlan, got {type(plan).__name__}")])
-    v = _speeds(eslv, plan.team)
+    v = team_speeds(eslv, plan.team)
     fin = plan.finish_times(v)
     k = int(np.argmax(fin))
     return PlanEstimate(float(fin[k]), k, tuple(map(float, fin)), tuple(map(float, plan.distances)),

@@ -160,7 +160,7 @@ def _mission_field_units() -> dict:
     from rovsim.io import mission as ms
 
     out: dict = {}
-    for sec, (_cls, specs) in getattr(ms, "_SPECS", {}).items():
+    for sec, (_cls, specs) in ms.FIELD_SPECS.items():
         out[sec] = {}
         for name, spec in specs.items():
             if spec.kind != "q":

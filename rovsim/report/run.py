@@ -89,7 +89,7 @@ def write_report(result, out) -> dict:
 
     Returns a dict name -> path of the files written.
     """
-    from rovsim.cli._common import dumps
+    from rovsim.io.jsonout import dumps
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -35,13 +35,10 @@ Executors
     no scheduler, starts a LocalCluster of ``workers`` single-threaded worker
     processes.  Dask reruns the tasks of a lost worker elsewhere.
 
-:func:`synthetic_traverse` is a small thesis-mode work unit (a bump field with
-the App. D detour cascade) used by the tests and the scaling benchmark.
 """
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import dataclasses
 import logging
@@ -62,16 +59,16 @@ import numpy as np
 
 from rovsim.io.mission import RovsimError
 from rovsim.runtime.progress import progress_bar
+from rovsim.runtime.seeds import SeedError, as_seed_sequence, child, replicate_seed
 from rovsim.runtime.store import ResultsStore, describe_inputs, normalise_record
 
 __all__ = [
     "EXECUTORS",
+    "DASK_INSTALL",
     "TARGET_CHUNK_SECONDS",
     "ParallelError",
     "ReplicateError",
     "ExecutorOptions",
-    "add_executor_arguments",
-    "executor_options_from_args",
     "executor_session",
     "run_replicates",
     "replicate_seed",
@@ -79,8 +76,6 @@ __all__ = [
     "default_workers",
     "run_chunk",
     "ChunkResult",
-    "synthetic_traverse",
-    "synthetic_params",
 ]
 
 EXECUTORS = ("serial", "process", "dask")
@@ -90,7 +85,7 @@ EXECUTORS = ("serial", "process", "dask")
 TARGET_CHUNK_SECONDS = {"serial": 0.1, "process": 0.1, "dask": 0.5}
 _IN_FLIGHT_PER_WORKER = 2
 _MAX_POOL_RESTARTS = 3
-_DASK_INSTALL = 'pip install "rovsim[dask]"'
+DASK_INSTALL = 'pip install "rovsim[dask]"'
 
 
 class ParallelError(RovsimError):
@@ -188,54 +183,6 @@ class ExecutorOptions:
         return d
 
 
-def _positive_int(text: str) -> int:
-    from rovsim.cli._common import int_at_least
-
-    return int_at_least(1)(text)
-
-
-def add_executor_arguments(parser) -> None:
-    """Add ``--executor``, ``--workers``, ``--scheduler``, ``--chunk-size``, ``--resume``, ``--quiet``."""
-    g = parser.add_argument_group("execution")
-    g.add_argument("--executor", choices=EXECUTORS, default=None,
-                   help="where replicates run: serial, process (a local process pool, the default) or dask "
-                        f"(a local Dask cluster, or the one at --scheduler; needs {_DASK_INSTALL})")
-    g.add_argument("--workers", type=_positive_int, default=None, metavar="N",
-                   help="worker processes for the process pool or local Dask cluster (default: one per CPU)")
-    g.add_argument("--scheduler", default=None, metavar="ADDR",
-                   help="address of a running Dask scheduler, e.g. tcp://host:8786 (implies --executor dask)")
-    g.add_argument("--chunk-size", type=_positive_int, default=None, metavar="K",
-                   help="replicates per task (default: chosen from a timing of the first tasks)")
-    g.add_argument("--resume", action="store_true",
-                   help="continue the interrupted run in the results directory; finished replicates are not redone")
-    g.add_argument("--quiet", action="store_true", help="no progress bar (it is also off when stderr is not a terminal)")
-
-
-def executor_options_from_args(args) -> ExecutorOptions:
-    """Build :class:`ExecutorOptions` from arguments added by :func:`add_executor_arguments`.
-
-    Raises
-    ------
-    ParallelError
-        For contradictory options (``--scheduler`` with ``--executor serial/process``,
-        or with ``--workers``).
-    """
-    executor = getattr(args, "executor", None)
-    scheduler = getattr(args, "scheduler", None)
-    if scheduler is not None and executor not in (None, "dask"):
-        raise ParallelError(f"--scheduler {scheduler} needs --executor dask (got --executor {executor})")
-    if scheduler is not None and getattr(args, "workers", None) is not None:
-        raise ParallelError("--workers cannot be combined with --scheduler: the cluster decides how many workers it has")
-    return ExecutorOptions(
-        executor=executor or ("dask" if scheduler else "process"),
-        workers=getattr(args, "workers", None),
-        scheduler=scheduler,
-        chunk_size=getattr(args, "chunk_size", None),
-        resume=bool(getattr(args, "resume", False)),
-        progress=not getattr(args, "quiet", False),
-    )
-
-
 @contextlib.contextmanager
 def executor_session(options: ExecutorOptions):
     """Share one executor among several :func:`run_replicates` calls (e.g. one per team size).
@@ -275,24 +222,12 @@ def executor_session(options: ExecutorOptions):
 # Seeds and chunks
 # ----------------------------------------------------------------------------
 def _root(seed) -> tuple:
-    """(entropy, spawn_key, pool_size) of the root SeedSequence."""
-    if isinstance(seed, np.random.SeedSequence):
-        return (seed.entropy, tuple(seed.spawn_key), seed.pool_size)
-    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
-        return (int(seed), (), np.random.SeedSequence(0).pool_size)
-    raise ParallelError(f"seed={seed!r} is not allowed: it must be a non-negative integer or a numpy.random.SeedSequence "
-                        "(a Generator cannot be split reproducibly across workers)")
-
-
-def replicate_seed(seed, i: int) -> np.random.SeedSequence:
-    """The SeedSequence of replicate ``i``: ``np.random.SeedSequence(seed).spawn(n)[i]`` for any n > i.
-
-    Built directly from the spawn key ``(i,)``, so it costs the same for any i
-    and never depends on how many replicates were spawned before.  For a
-    SeedSequence ``seed`` it is the i-th child of a fresh copy of it.
-    """
-    entropy, key, pool = _root(seed)
-    return np.random.SeedSequence(entropy, spawn_key=key + (int(i),), pool_size=pool)
+    """(entropy, spawn_key, pool_size) of the root SeedSequence (what a task carries to its worker)."""
+    try:
+        ss = as_seed_sequence(seed)
+    except SeedError as exc:
+        raise ParallelError(str(exc)) from None
+    return (ss.entropy, tuple(ss.spawn_key), ss.pool_size)
 
 
 @dataclass(frozen=True)
@@ -322,9 +257,9 @@ def run_chunk(work_fn, params, root: tuple, indices) -> ChunkResult:
     error = None
     t0 = time.perf_counter()
     for i in indices:
-        child = np.random.SeedSequence(entropy, spawn_key=tuple(key) + (int(i),), pool_size=pool)
+        stream = child(np.random.SeedSequence(entropy, spawn_key=tuple(key), pool_size=pool), int(i))
         try:
-            items.append((int(i), normalise_record(work_fn(child, params), int(i))))
+            items.append((int(i), normalise_record(work_fn(stream, params), int(i))))
         except Exception as exc:  # reported to the coordinator with the replicate index
             error = (int(i), type(exc).__name__, str(exc), traceback.format_exc())
             break
@@ -489,7 +424,7 @@ class _DaskBackend:
         try:
             import distributed
         except ImportError:
-            raise ParallelError(f"the dask executor needs dask.distributed, which is not installed: {_DASK_INSTALL}") from None
+            raise ParallelError(f"the dask executor needs dask.distributed, which is not installed: {DASK_INSTALL}") from None
         self._distributed = distributed
         self.cluster = None
         self.client = None
@@ -779,98 +714,3 @@ def _salvage(backend, in_flight: dict, accept) -> list:
         else:
             lost.append(idx)
     return lost
-
-
-# ----------------------------------------------------------------------------
-# A synthetic thesis-mode work unit (tests, benchmarks)
-# ----------------------------------------------------------------------------
-def synthetic_params(mission, design=None, distance: float = 2000.0, max_layers: int = 200) -> dict:
-    """Parameters of :func:`synthetic_traverse` for a design on a mission's bump field.
-
-    Parameters
-    ----------
-    mission : rovsim.Mission
-        Gives the bump statistics L, s (Table 4.2) and t* (Eq. 3.2).
-    design : rovsim.RobotDesign, optional
-        Default: the thesis's Table 4.3 design.
-    distance : float
-        Straight-line distance of one traverse D [m]; the cost of a replicate
-        grows linearly with it.
-    max_layers : int
-        Detour layers followed before giving up (App. D cascade) [-].
-    """
-    from rovsim.model.evaluation import evaluate
-    from rovsim.model.robot import named_design
-
-    design = named_design("thesis-table-4.3") if design is None else design
-    v = evaluate(design, mission).nominal_velocity  # v = 2(2h + L), Table E.1
-    return {
-        "distance": float(distance),
-        "velocity": float(v),
-        "width": float(design.C + 2.0 * design.b_w),  # path width C + 2 b_w (Fig. 2.9)
-        "bump_L": float(mission.terrain.bump_L),
-        "bump_s": float(mission.terrain.bump_s),
-        "y_star": float(design.h),
-        "t_star": float(mission.delays.t_star_bump),
-        "max_layers": int(max_layers),
-    }
-
-
-def synthetic_traverse(child, params) -> dict:
-    r"""One thesis-mode traverse of a bump field (bumps only), with the App. D detour cascade.
-
-    Bumps are met as a Poisson stream of rate
-    :math:`\lambda = \int_0^\infty (c+y) L s e^{-sy} dy = \frac{L}{s}(sc+1)`
-    per metre (Eq. 2.5 with c = C + 2b_w), with encountered sizes of density
-    :math:`\propto (c+y) s e^{-sy}` (the weighting of Eq. 2.12): a mixture of
-    Exp(s) (weight sc/(sc+1)) and Gamma(2, 1/s).  A bump with y <= y* is
-    crossed with delay t* y / y* (Eq. 3.2); a larger one is driven round,
-    adding (π-2)y/2 of path (Eq. 3.3) and (π-2)y/(2v) of time (Eq. 3.4).  The
-    added path meets bumps of its own (App. D), layer after layer.
-
-    Parameters
-    ----------
-    child : numpy.random.SeedSequence
-        This replicate's stream.
-    params : dict
-        From :func:`synthetic_params`: distance [m], velocity [m/s], width [m],
-        bump_L [1/m^2], bump_s [1/m], y_star [m], t_star [s], max_layers [-].
-
-    Returns
-    -------
-    dict
-        ``time`` [s], ``path_length`` [m] (driven, detours included),
-        ``n_crossed``, ``n_avoided``, ``layers`` [-].
-
-    Notes
-    -----
-    Its mean is the closed form of Eq. (D.12),
-    :math:`E[T] = \frac{D}{v}\frac{1+K_c}{1-K_m}`, restricted to the bump classes.
-    """
-    rng = np.random.default_rng(child)
-    D, v, c = params["distance"], params["velocity"], params["width"]
-    L, s, y_star, t_star = params["bump_L"], params["bump_s"], params["y_star"], params["t_star"]
-    rate = L / s * (s * c + 1.0)  # Eq. (2.5), y from 0 to infinity [1/m]
-    p_exp = s * c / (s * c + 1.0)
-    time_s = D / v  # T-bar, Eq. (3.11)
-    path = D
-    exposed = D
-    n_crossed = n_avoided = 0
-    layers = 0
-    while exposed > 0.0:
-        if layers >= params["max_layers"]:
-            raise ValueError(f"detour cascade did not end after {layers} layers (K_m >= 1?)")
-        layers += 1
-        n = int(rng.poisson(rate * exposed))
-        k = int(rng.binomial(n, p_exp))
-        y = np.concatenate((rng.exponential(1.0 / s, k), rng.gamma(2.0, 1.0 / s, n - k)))
-        cross = y <= y_star
-        time_s += t_star / y_star * float(y[cross].sum())  # Eq. (3.2)
-        extra = 0.5 * (np.pi - 2.0) * float(y[~cross].sum())  # Eq. (3.3)
-        time_s += extra / v  # Eq. (3.4)
-        n_c = int(np.count_nonzero(cross))
-        n_crossed += n_c
-        n_avoided += n - n_c
-        path += extra
-        exposed = extra
-    return {"time": time_s, "path_length": path, "n_crossed": n_crossed, "n_avoided": n_avoided, "layers": layers}

@@ -6,11 +6,10 @@ footprint is treated as a disc of diameter w (so the obstacle is the disc
 inflated by half the footprint width, as in Fig. 2.9, where an obstacle of
 size y is met when its centre lies within (c + y)/2 of the path's centre line).
 
-Two implementations, which the tests check against each other on random scenes:
+The tests check these indexes against pymunk's thick-segment queries
+(``Space.segment_query(a, b, radius=w/2)``, tests/sim/_pymunk_scene.py) on
+random scenes; about 10 µs per segment query (see ``benchmarks/traverse.py``).
 
-* :class:`PymunkDiscScene` -- pymunk static circles queried with
-  ``Space.segment_query(a, b, radius=w/2)`` (a thick-segment sweep).  It is the
-  reference; about 10 µs per segment query (see ``benchmarks/traverse.py``).
 * the numpy/scipy index -- :class:`DiscIndex` (a ``scipy.spatial.cKDTree``
   over disc centres; used for the obstacle-cluster graph and for generic
   segment sweeps) and :func:`discs_touching_path`, a sort-and-search index
@@ -21,8 +20,7 @@ A path is a :class:`Path2D` of pieces in order: straight segments and circular
 arcs (``kind`` :data:`SEGMENT` / :data:`ARC`).  An arc runs from angle ``a0`` to
 ``a1`` (radians, counter-clockwise positive) on the circle (cx, cy, r).
 
-Units: lengths [m], angles [rad].  This is the only rovsim module that imports
-pymunk, and it does so lazily (inside :class:`PymunkDiscScene`).
+Units: lengths [m], angles [rad].
 """
 
 from __future__ import annotations
@@ -39,7 +37,6 @@ __all__ = [
     "point_arc_distance",
     "discs_touching_path",
     "DiscIndex",
-    "PymunkDiscScene",
 ]
 
 SEGMENT, ARC = 0, 1
@@ -371,55 +368,3 @@ class DiscIndex:
             keep = d < self.radii[i] + half_width
             k, i = k[keep], i[keep]
         return k, i
-
-
-class PymunkDiscScene:
-    """The same contact question answered by pymunk (the reference implementation).
-
-    Static ``pymunk.Circle`` shapes, one per disc, queried with
-    ``Space.segment_query(a, b, radius=half_width)``.
-
-    Parameters
-    ----------
-    centers : array_like, shape (n, 2)
-        Disc centres [m].
-    radii : array_like, shape (n,)
-        Disc radii [m].
-    """
-
-    def __init__(self, centers, radii):
-        import pymunk
-
-        self._pymunk = pymunk
-        self.centers = np.asarray(centers, float).reshape(-1, 2)
-        self.radii = np.broadcast_to(np.asarray(radii, float), (self.centers.shape[0],))
-        self.space = pymunk.Space()
-        self.space.collision_slop = 0.002  # SI: 2 mm (STYLE.md); irrelevant to queries, set for consistency
-        body = self.space.static_body
-        self._index = {}
-        shapes = []
-        for i, ((x, y), r) in enumerate(zip(self.centers, self.radii)):
-            s = pymunk.Circle(body, float(r), (float(x), float(y)))
-            self._index[s] = i
-            shapes.append(s)
-        self.space.add(*shapes)
-        self._filter = pymunk.ShapeFilter()
-
-    def segments_touching(self, p0, p1, half_width: float = 0.0):
-        """Pairs (segment k, disc i) that pymunk reports for the thick segment query."""
-        p0 = np.asarray(p0, float).reshape(-1, 2)
-        p1 = np.asarray(p1, float).reshape(-1, 2)
-        ks, ids = [], []
-        for k, (a, b) in enumerate(zip(p0, p1)):
-            for info in self.space.segment_query((float(a[0]), float(a[1])), (float(b[0]), float(b[1])), float(half_width), self._filter):
-                ks.append(k)
-                ids.append(self._index[info.shape])
-        return np.asarray(ks, np.int64), np.asarray(ids, np.int64)
-
-    def path_touching(self, path: Path2D, half_width: float = 0.0, max_step_angle: float = np.pi / 720):
-        """Discs touched by a :class:`Path2D` (arcs as fine polylines); bool per disc."""
-        pts = path.points(max_step_angle)
-        k, i = self.segments_touching(pts[:-1], pts[1:], half_width)
-        hit = np.zeros(self.centers.shape[0], bool)
-        hit[i] = True
-        return hit

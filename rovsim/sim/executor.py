@@ -1,4 +1,4 @@
-"""The mission executor: a team plan driven through the traversal engine (issue 6, item 3).
+"""The mission executor: a team plan driven through the traversal engine.
 
 Every robot of a :class:`rovsim.planning.plan.TeamPlan` starts at the start point at
 time 0, drives its legs one after another and takes its samples at each stop
@@ -63,7 +63,8 @@ from rovsim.model.eslv import CLASSES
 from rovsim.io.mission import Mission, RovsimError
 from rovsim.planning.plan import Leg, TeamPlan
 from rovsim.model.robot import RobotDesign
-from rovsim.sim.sampling import TerrainMap, _child
+from rovsim.runtime import seeds
+from rovsim.sim.sampling import TerrainMap
 from rovsim.sim.traversability import Traversability
 from rovsim.sim.traverse import thesis_replicate, traverse_leg
 
@@ -387,7 +388,7 @@ def _whole_route(params: MissionParams, j: int, legs, child) -> RobotRun:
     S = float(sum(leg.stop.sampling_time for leg in legs if leg.stop is not None))
     travel, driven, status = 0.0, 0.0, "ok"
     if D > 0.0:
-        r = thesis_replicate(params.design, params.mission, D, _child(child, 1, j), params.traversability,
+        r = thesis_replicate(params.design, params.mission, D, seeds.child(child, 1, j), params.traversability,
                              max_extra_factor=params.max_extra_factor)
         travel, driven, status = r.time, r.distance, r.status
         counts, delays = dict(r.counts), dict(r.delays)
@@ -401,7 +402,7 @@ def _leg_by_leg(params: MissionParams, j: int, legs, child, tmap, record_tracks:
     t = travel = sampling = planned = driven = 0.0
     status, segments, tracks, n = "ok", [], [], 0
     for k, leg in enumerate(legs):
-        seed = _child(child, 2, j, k)
+        seed = seeds.child(child, 2, j, k)
         if params.mode == "map":
             r = traverse_leg(params.design, params.mission, (leg.x0, leg.y0), (leg.x1, leg.y1), tmap,
                              params.traversability, seed, record_tracks)
@@ -437,11 +438,10 @@ def _leg_by_leg(params: MissionParams, j: int, legs, child, tmap, record_tracks:
 
 
 def _as_seed_sequence(child) -> np.random.SeedSequence:
-    if isinstance(child, np.random.SeedSequence):
-        return child
-    if isinstance(child, (int, np.integer)) and not isinstance(child, (bool, np.bool_)) and child >= 0:
-        return np.random.SeedSequence(int(child))
-    raise ExecutorError(f"child {child!r} must be a numpy.random.SeedSequence (a replicate's stream) or a seed int >= 0")
+    try:
+        return seeds.as_seed_sequence(child, "child")
+    except seeds.SeedError:
+        raise ExecutorError(f"child {child!r} must be a numpy.random.SeedSequence (a replicate's stream) or a seed int >= 0") from None
 
 
 def replicate_map(params: MissionParams, child) -> TerrainMap:
@@ -450,7 +450,7 @@ def replicate_map(params: MissionParams, child) -> TerrainMap:
     Built again from the same ``child`` it holds the same rocks, ditches and
     slope cells, so figures can show the ground a replicate met.
     """
-    return TerrainMap.for_design(params.mission, _child(_as_seed_sequence(child), 0), params.design)
+    return TerrainMap.for_design(params.mission, seeds.child(_as_seed_sequence(child), 0), params.design)
 
 
 def run_mission(params: MissionParams, child, *, record_tracks: bool = False) -> MissionRun:

@@ -52,6 +52,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rovsim.runtime.seeds import SeedError, child, replicate_seeds, root_seed_sequence
+
 from rovsim.model.eslv import CLASSES
 from rovsim.io.mission import RovsimError
 from rovsim.sim.contact import point_segment_distance
@@ -83,55 +85,8 @@ CHUNK = 1 << 16
 # ----------------------------------------------------------------------------
 # Seeds
 # ----------------------------------------------------------------------------
-class SamplingError(RovsimError, TypeError, ValueError):
-    """Bad seed or replicate arguments (also a TypeError/ValueError, for callers that catch those)."""
-
-
-def root_seed_sequence(rng) -> np.random.SeedSequence:
-    """The root ``SeedSequence`` behind ``rng`` (normalised with ``default_rng``).
-
-    Parameters
-    ----------
-    rng : int, SeedSequence, numpy.random.Generator or None
-        An int (or ``SeedSequence``) always gives the same root; ``None`` gives
-        fresh OS entropy; a ``Generator`` gives its own seed sequence.
-    """
-    if isinstance(rng, np.random.SeedSequence):
-        return rng
-    if isinstance(rng, (bool, np.bool_)) or not (rng is None or isinstance(rng, (int, np.integer, np.random.Generator))):
-        raise SamplingError(f"rng must be an int seed, a numpy SeedSequence, a numpy Generator or None, not {type(rng).__name__}")
-    if isinstance(rng, (int, np.integer)) and rng < 0:
-        raise SamplingError(f"rng seed {rng} must be >= 0")
-    gen = np.random.default_rng(rng)
-    return gen.bit_generator.seed_seq
-
-
-def replicate_seeds(rng, n: int, start: int = 0) -> list[np.random.SeedSequence]:
-    """``SeedSequence`` children for replicates ``start .. start+n-1``.
-
-    For an int/``SeedSequence``/``None`` root these are exactly the children
-    ``SeedSequence(seed).spawn(start + n)[start:]`` (spawn key ``(i,)``), built
-    without advancing the root, so replicate ``i`` is the same whether it is
-    run alone (``start=i, n=1``) or in a batch.  A ``Generator`` root is
-    spawned from (``seed_seq.spawn(n)``), so repeated calls with the same
-    generator give fresh streams, as a generator user expects.
-    """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-        raise SamplingError(f"number of replicates {n!r} must be an integer >= 0")
-    if isinstance(start, bool) or not isinstance(start, (int, np.integer)) or start < 0:
-        raise SamplingError(f"first replicate index {start!r} must be an integer >= 0")
-    root = root_seed_sequence(rng)
-    if isinstance(rng, np.random.Generator):
-        return root.spawn(int(n))
-    return [
-        np.random.SeedSequence(root.entropy, spawn_key=tuple(root.spawn_key) + (int(start) + i,), pool_size=root.pool_size)
-        for i in range(int(n))
-    ]
-
-
-def _child(ss: np.random.SeedSequence, *key: int) -> np.random.SeedSequence:
-    """The child of ``ss`` with extra spawn key ``key`` (a pure function)."""
-    return np.random.SeedSequence(ss.entropy, spawn_key=tuple(ss.spawn_key) + tuple(int(k) for k in key), pool_size=ss.pool_size)
+#: Bad seed or replicate arguments (the seeds module's error; also a TypeError/ValueError).
+SamplingError = SeedError
 
 
 def _zig(i):
@@ -377,7 +332,7 @@ class TerrainMap:
         if hit is not None:
             self._cache.move_to_end(key)
             return hit
-        gen = np.random.default_rng(_child(self.seed_seq, layer, _zig(I), _zig(J)))
+        gen = np.random.default_rng(child(self.seed_seq, layer, _zig(I), _zig(J)))
         if layer == _SLOPE_LAYER:
             m = self._cells_per_tile()
             data = self.terrain.slope_sigma * gen.standard_normal((m, m, 2))

@@ -391,8 +391,11 @@ def analytic_reference(design, mission, traversability=None) -> dict:
     trav = _check_traversability(traversability, design)
     p = _params(design, mission, trav)
     t = mission.terrain
-    cls = es.obstacle_classes(p.v, p.patch, p.width, p.theta_up, p.theta_dn, t.slope_sigma, p.bump_limit, p.ditch_limit,
-                              t.bump_L, t.bump_s, t.ditch_L, t.ditch_s, p.k_slope, p.t_star_bump, p.t_star_ditch, t.slope_mean)
+    cls = es.obstacle_classes(
+        v=p.v, patch=p.patch, width=p.width, theta_up=p.theta_up, theta_dn=p.theta_dn, slope_sigma=t.slope_sigma,
+        h=p.bump_limit, L=p.ditch_limit, bump_L=t.bump_L, bump_s=t.bump_s, ditch_L=t.ditch_L, ditch_s=t.ditch_s,
+        k_slope=p.k_slope, t_star_bump=p.t_star_bump, t_star_ditch=p.t_star_ditch, slope_mean=t.slope_mean,
+    )
     res = es.eslv(p.v, cls)
     return {
         "nominal_velocity": p.v,
@@ -1452,13 +1455,13 @@ def map_replicate(design, mission, distance, seed, traversability=None, *, headi
     (uniform on [0, 2π) unless given [rad]) uses child (1,).  The leg starts
     at the origin.
     """
-    from rovsim.sim.sampling import _child, root_seed_sequence
+    from rovsim.runtime.seeds import child, root_seed_sequence
 
     D = _check_distance(distance)
     ss = root_seed_sequence(seed)
-    tmap = TerrainMap.for_design(mission, _child(ss, 0), design)
+    tmap = TerrainMap.for_design(mission, child(ss, 0), design)
     if heading is None:
-        heading = float(np.random.default_rng(_child(ss, 1)).uniform(0.0, 2.0 * math.pi))
+        heading = float(np.random.default_rng(child(ss, 1)).uniform(0.0, 2.0 * math.pi))
     B = (D * math.cos(heading), D * math.sin(heading))
     r = traverse_leg(design, mission, (0.0, 0.0), B, tmap, traversability, None, record_track, **leg_kw)
     info = dict(r.info)

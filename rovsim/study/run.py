@@ -1,10 +1,9 @@
-"""The main job (issue 6, item 5): tradespace -> plan each team -> simulate -> compare -> write.
+"""The main job: tradespace -> plan each team -> simulate -> compare -> write.
 
 :func:`run_study` does, for one mission:
 
 1. **Tradespace.**  The best design for every team size r (multistart SLSQP,
-   :func:`rovsim.optimize.tradespace.run_tradespace`, or :func:`rovsim.optimize.design.optimize_teams`
-   while that module is missing).  Teams default to the mission's
+   :func:`rovsim.optimize.tradespace.run_tradespace`).  Teams default to the mission's
    ``budget.team_sizes``.
 2. **Plans.**  For every feasible team, the simulated plan (``planner``,
    default the makespan planner) and the thesis's natural plan (always
@@ -33,8 +32,6 @@ Units: lengths m, times s, speeds m/s.
 
 from __future__ import annotations
 
-import contextlib
-import importlib.util
 import math
 import sys
 import time
@@ -47,6 +44,7 @@ from rovsim.io.mission import Mission, RovsimError
 from rovsim.planning.plan import TeamPlan, make_plan
 from rovsim.planning.predict import PlanEstimate, Predictions, plan_estimate, predict
 from rovsim.runtime.progress import progress_bar, progress_enabled
+from rovsim.runtime.seeds import team_seed
 
 __all__ = [
     "RUN_SCHEMA",
@@ -261,14 +259,13 @@ class OptimisedTeams:
         if self.source is not None and callable(getattr(self.source, "write", None)):
             self.source.write(d)
             return
-        from rovsim.cli._common import dumps
+        from rovsim.io.jsonout import dumps
 
         (d / "tradespace.json").write_text(dumps(self.doc, indent=1) + "\n", encoding="utf-8")
 
 
 def optimise(mission: Mission, teams, starts: int = 16, seed: int = 0, progress: bool = True) -> OptimisedTeams:
-    """Best design per team size: :func:`rovsim.optimize.tradespace.run_tradespace` (or
-    :func:`rovsim.optimize.design.optimize_teams` while rovsim.optimize.tradespace does not exist).
+    """Best design per team size: :func:`rovsim.optimize.tradespace.run_tradespace`.
 
     Parameters
     ----------
@@ -282,25 +279,11 @@ def optimise(mission: Mission, teams, starts: int = 16, seed: int = 0, progress:
     progress : bool
         Progress bar on a terminal.
     """
-    from rovsim import __version__
+    from rovsim.optimize.tradespace import run_tradespace
 
     teams = sorted({int(t) for t in teams})
-    if importlib.util.find_spec("rovsim.optimize.tradespace") is not None:
-        from rovsim.optimize.tradespace import run_tradespace
-
-        ts = run_tradespace(mission, teams, starts=starts, seed=seed, progress=progress)
-        doc = ts.to_dict()
-        return OptimisedTeams(dict(ts.teams), doc, ts)
-    from rovsim.optimize.design import optimize_teams
-
-    with progress_bar(len(teams) * starts, desc="tradespace", unit="start", quiet=not progress) as bar:
-        res = optimize_teams(mission, teams, starts=starts, seed=seed, progress=bar)
-    entries = [res[r].to_dict() for r in sorted(res)]
-    feasible = [res[r] for r in sorted(res) if res[r].feasible]
-    doc = {"schema": TRADESPACE_SCHEMA, "rovsim_version": __version__, "mission": mission.to_dict(),
-           "options": {"starts": starts, "seed": seed, "teams": teams}, "teams": entries,
-           "best_team": max(feasible, key=lambda t: t.ceslv).team if feasible else None}
-    return OptimisedTeams(dict(res), doc, None)
+    ts = run_tradespace(mission, teams, starts=starts, seed=seed, progress=progress)
+    return OptimisedTeams(dict(ts.teams), ts.to_dict(), ts)
 
 
 # ----------------------------------------------------------------------------
@@ -317,12 +300,6 @@ def plan_team(mission: Mission, team: int, eslv: float, planner: str = "makespan
     if planner == "natural":
         return natural, natural
     return make_plan(mission, team, eslv, planner, rng=seed), natural
-
-
-def team_seed(seed: int, team: int) -> np.random.SeedSequence:
-    """Root stream of team ``team``'s simulation: ``SeedSequence(seed, spawn_key=(team,))``;
-    replicate i is its child i (:func:`rovsim.runtime.parallel.replicate_seed`)."""
-    return np.random.SeedSequence(int(seed), spawn_key=(int(team),))
 
 
 def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, seed, mode: str = "thesis",
@@ -728,8 +705,7 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
 
     t0 = time.perf_counter()
     results = {}
-    session = getattr(parallel, "executor_session", None)
-    with (session(executor) if session is not None else contextlib.nullcontext(executor)) as ex_opts:
+    with parallel.executor_session(executor) as ex_opts:
         for k, r in enumerate(feasible):
             td = ts.teams[r]
             plan, natural = planned[r]

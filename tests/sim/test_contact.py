@@ -9,13 +9,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from _pymunk_scene import PymunkDiscScene
 import pytest
 
 from rovsim.sim.contact import (
     ARC,
     DiscIndex,
     Path2D,
-    PymunkDiscScene,
     discs_touching_path,
     point_arc_distance,
     point_segment_distance,
