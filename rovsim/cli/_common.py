@@ -2,11 +2,7 @@
 
 from __future__ import annotations
 
-import json
-import math
 import sys
-
-import numpy as np
 
 from rovsim.io.jsonout import dumps
 from rovsim.runtime.parallel import DASK_INSTALL, EXECUTORS, ExecutorOptions, ParallelError

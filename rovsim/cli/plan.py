@@ -26,7 +26,7 @@ def add_arguments(p) -> None:
     g.add_argument("--eslv", type=float, metavar="V", help="ESLV of every robot [m/s]")
     g.add_argument("--design", metavar="FILE_OR_NAME", default=None,
                    help="design whose ESLV is used (default thesis-table-4.3)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the makespan planner's perturbations (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the makespan planner's perturbations, the same stream as rovsim run --seed uses for this team (default 0)")
     p.add_argument("--return-to-start", action="store_true", help="robots drive back to the start at the end")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
 
@@ -34,6 +34,7 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from rovsim.model.evaluation import evaluate
     from rovsim.planning.plan import format_stops, make_plan
+    from rovsim.runtime.seeds import planner_seed
     from rovsim.planning.predict import predict
     from rovsim.model.robot import named_design
     from rovsim.cli._common import load_mission_from_args, print_json
@@ -46,7 +47,7 @@ def run(args) -> int:
         ev = evaluate(named_design(name), mission)  # ESLV does not depend on the team size
         eslv, source = ev.eslv, f"design {name}"
     opts = {"return_to_start": args.return_to_start}
-    plan = make_plan(mission, args.team, eslv, args.planner, rng=args.seed, **opts)
+    plan = make_plan(mission, args.team, eslv, args.planner, rng=planner_seed(args.seed, args.team), **opts)
     pred = predict(plan, eslv)
     if args.json:
         print_json({"schema": "rovsim.plan-command/1", "mission": mission.name, "eslv_m_s": eslv, "eslv_source": source,

@@ -102,7 +102,7 @@ class _Spec:
         return "see docs" if callable(self.dim) else str(self.dim)
 
 
-def Q(dim, lo=None, hi=None, lo_open=False, hi_open=False, default=None, doc=""):
+def Q(dim, *, lo=None, hi=None, lo_open=False, hi_open=False, default=None, doc=""):
     return _Spec("q", dim, lo, hi, lo_open, hi_open, default=default, doc=doc)
 
 

@@ -682,7 +682,7 @@ class _Multistart:
         return bool(jobs)
 
 
-def optimize_teams(mission, teams, starts: int = 16, seed=0, warm_starts=(), neighbours: bool = True,
+def optimize_teams(mission, teams, *, starts: int = 16, seed=0, warm_starts=(), neighbours: bool = True,
                    progress=None, objective: str = "ceslv", space: VariableSpace = DEFAULT_SPACE,
                    max_active: int | None = None) -> dict:
     """Optimise several team sizes together (strategy (a) of §3.3); returns {r: TeamDesign}.

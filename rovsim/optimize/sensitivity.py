@@ -248,7 +248,7 @@ def cached_tradespace(mission, teams, starts, seed, cache, bar, warm=None):
     return ts
 
 
-def one_at_a_time(mission, params=FIG_4_7_PARAMS, steps=FIG_4_7_STEPS, teams=None, starts: int = 16, seed=0,
+def one_at_a_time(mission, params=FIG_4_7_PARAMS, steps=FIG_4_7_STEPS, *, teams=None, starts: int = 16, seed=0,
                   progress=True, cache_dir=None, baseline: Tradespace | None = None) -> OATStudy:
     """The Fig. 4.7 study: re-optimise the tradespace with each parameter changed by each step.
 
@@ -436,7 +436,7 @@ def _set_optima(mission, keys, values, teams, warm, bar, cache, max_active=None)
     return out, infeasible
 
 
-def global_sensitivity(mission, params=GLOBAL_PARAMS, spread: float = 0.25, n: int = 64, teams=None,
+def global_sensitivity(mission, params=GLOBAL_PARAMS, *, spread: float = 0.25, n: int = 64, teams=None,
                        baseline: Tradespace | None = None, window: int = 3, starts: int = 16, seed=0,
                        progress=True, cache_dir=None, n_resamples: int = 500) -> GlobalSensitivity:
     """Sobol indices (Saltelli 2010) of the optimal CESLV and team size to terrain and soil parameters.

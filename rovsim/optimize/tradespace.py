@@ -194,7 +194,7 @@ def _progress(progress, desc):
     return progress
 
 
-def run_tradespace(mission, teams=None, starts: int = 16, seed=0, progress=True, strategy_b: bool = True,
+def run_tradespace(mission, teams=None, *, starts: int = 16, seed=0, progress=True, strategy_b: bool = True,
                    max_active: int | None = None, warm_starts=None) -> Tradespace:
     """Optimise every team size (strategy (a)) and run strategy (b) of §3.3.
 

@@ -145,7 +145,7 @@ def _fit(y, t):
     return slope, float(a), float(b), r2, p
 
 
-def measure_delays(design, mission, shape: str = "bump", sizes=None, fractions=DEFAULT_FRACTIONS, y_star: float | None = None,
+def measure_delays(design, mission, shape: str = "bump", *, sizes=None, fractions=DEFAULT_FRACTIONS, y_star: float | None = None,
                    settings: PhysicsSettings | None = None, model=None, progress=None, **kw) -> DelayCurve:
     """Measure the crossing delay over obstacle sizes and fit Eq. (3.2).
 

@@ -159,7 +159,7 @@ def _remember(res: LimitResult) -> None:
         _LRU.popitem(last=False)
 
 
-def crossing_limit(design, mission, shape: str, tol: float = DEFAULT_TOL, settings: PhysicsSettings | None = None,
+def crossing_limit(design, mission, shape: str, *, tol: float = DEFAULT_TOL, settings: PhysicsSettings | None = None,
                    cache_dir=None, lo: float | None = None, hi: float | None = None, model=None, scan_step="auto",
                    **kw) -> LimitResult:
     """Largest ``shape`` the design crosses in the pymunk side-view model, by bisection.

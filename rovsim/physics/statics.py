@@ -136,7 +136,7 @@ def _slope(fn, x, h):
     return (fn(x + h) - fn(max(x - h, 0.0))) / (x + h - max(x - h, 0.0))
 
 
-def threshold_margin(model, shape: str, phase: str, size: float, torque_cap=None, resistance_at: str = "centre", max_iter: int = 60) -> float:
+def threshold_margin(model, shape: str, phase: str, size: float, torque_cap=None, resistance_at: str = "centre", *, max_iter: int = 60) -> float:
     """Largest backward force at the centre of mass the rover resists at the threshold [N].
 
     Solves, with :func:`scipy.optimize.linprog`, the static balance of the
@@ -236,7 +236,7 @@ def threshold_margin(model, shape: str, phase: str, size: float, torque_cap=None
     return P
 
 
-def threshold_limit(model, shape: str, phase: str, torque_cap=None, tol: float = 1e-5, hi: float | None = None, resistance_at: str = "centre") -> float:
+def threshold_limit(model, shape: str, phase: str, torque_cap=None, tol: float = 1e-5, *, hi: float | None = None, resistance_at: str = "centre") -> float:
     """Largest size whose threshold the rover passes (P* >= 0), by bisection [m].
 
     The search runs over (0, hi], hi defaulting to the wheel diameter (for a

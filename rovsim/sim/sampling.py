@@ -55,7 +55,6 @@ import numpy as np
 from rovsim.runtime.seeds import SeedError, child, replicate_seeds, root_seed_sequence
 
 from rovsim.model.eslv import CLASSES
-from rovsim.io.mission import RovsimError
 from rovsim.sim.contact import point_segment_distance
 
 __all__ = [

@@ -44,7 +44,7 @@ from rovsim.io.mission import Mission, RovsimError
 from rovsim.planning.plan import TeamPlan, make_plan
 from rovsim.planning.predict import PlanEstimate, Predictions, plan_estimate, predict
 from rovsim.runtime.progress import progress_bar, progress_enabled
-from rovsim.runtime.seeds import team_seed
+from rovsim.runtime.seeds import planner_seed, team_seed
 
 __all__ = [
     "RUN_SCHEMA",
@@ -299,7 +299,7 @@ def plan_team(mission: Mission, team: int, eslv: float, planner: str = "makespan
     natural = make_plan(mission, team, eslv, "natural")
     if planner == "natural":
         return natural, natural
-    return make_plan(mission, team, eslv, planner, rng=seed), natural
+    return make_plan(mission, team, eslv, planner, rng=planner_seed(seed, team)), natural  # its own stream (runtime.seeds)
 
 
 def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, seed, mode: str = "thesis",

@@ -1,0 +1,47 @@
+"""Named random streams (rovsim/runtime/seeds.py) against numpy's own SeedSequence.spawn."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rovsim.runtime import seeds
+
+
+def _state(ss):
+    return tuple(ss.generate_state(4))
+
+
+@pytest.mark.parametrize("seed", [0, 7, 2**40 + 3])
+def test_replicates_are_numpys_spawned_children(seed):
+    # Truth: numpy's SeedSequence(seed).spawn(n)[i], which advances the root; ours never does.
+    ref = np.random.SeedSequence(seed).spawn(6)
+    assert [_state(seeds.replicate_seed(seed, i)) for i in range(6)] == [_state(s) for s in ref]
+    assert [_state(s) for s in seeds.replicate_seeds(seed, 3, start=3)] == [_state(s) for s in ref[3:]]
+
+
+def test_team_streams_are_children_of_the_root():
+    seed, team = 11, 12
+    ref = np.random.SeedSequence(seed).spawn(team + 1)[team].spawn(5)  # truth: spawn, then spawn again
+    got = [seeds.replicate_seed(seeds.team_seed(seed, team), i) for i in range(5)]
+    assert [_state(s) for s in got] == [_state(s) for s in ref]
+
+
+def test_planner_stream_is_independent_of_optimizer_and_simulation():
+    seed = 3
+    planner = {_state(seeds.planner_seed(seed, r)) for r in range(1, 31)}
+    assert len(planner) == 30  # one stream per team size
+    others = {_state(seeds.team_seed(seed, r)) for r in range(1, 31)}
+    others.add(_state(seeds.optimizer_rng(seed).bit_generator.seed_seq))
+    assert planner.isdisjoint(others)
+
+
+@pytest.mark.parametrize("bad,field", [(-1, "seed"), (1.5, "seed"), ("x", "seed"), (True, "seed")])
+def test_bad_seeds_are_named(bad, field):
+    with pytest.raises(seeds.SeedError, match=field):
+        seeds.replicate_seed(bad, 0)
+
+
+def test_team_keys_stay_below_the_planner_namespace():
+    with pytest.raises(seeds.SeedError, match="team size"):
+        seeds.team_seed(0, seeds.MAX_TEAM_KEY)
