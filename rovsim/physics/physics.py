@@ -594,7 +594,9 @@ def simulate_crossing(model: RoverModel, obstacle: Obstacle, settings: PhysicsSe
     """Simulate the rover driving into one obstacle, until success or failure.
 
     The rover starts level on flat ground, moving at the approach speed, its
-    front wheel ``run_up`` before the obstacle's near edge (x = 0).
+    front wheel ``run_up`` before the obstacle's near edge (x = 0).  Three
+    parts: the space and the rover (:func:`_build_rover`), the contact laws
+    (:class:`_ContactLaws`) and the step loop (:func:`_run_steps`).
 
     Parameters
     ----------
@@ -617,16 +619,35 @@ def simulate_crossing(model: RoverModel, obstacle: Obstacle, settings: PhysicsSe
     if obstacle.shape == "ditch" and obstacle.depth is None and s.ditch_depth is not None:
         obstacle = Obstacle("ditch", obstacle.size, depth=s.ditch_depth)
     v = _speed(model, s)
-    dt = float(s.dt)
-    r, B = model.r, model.B
-    g = model.gravity
 
     space = pymunk.Space()
-    space.gravity = (0.0, -g)
+    space.gravity = (0.0, -model.gravity)
     space.iterations = int(s.iterations)
     space.collision_slop = float(s.collision_slop)
+    rover = _build_rover(space, model, s, v)
+    finish_x = obstacle.extent + model.r
+    kill = _terrain(space, obstacle, rover.x_mid0 - model.B - 5.0, finish_x + model.B + 5.0, model.r)
+    laws = _ContactLaws(space, model, s)
+    return _run_steps(space, rover, laws, model, s, v, obstacle, finish_x, kill, record)
 
-    # --- rover ---------------------------------------------------------------
+
+@dataclass
+class _Rover:
+    """The rover's bodies in a pymunk space (chassis and the two axles' wheels)."""
+
+    chassis: object
+    front: object
+    rear: object
+    x_mid0: float  # initial x of the chassis mid-point between the axles [m]
+
+    @property
+    def wheels(self) -> tuple:
+        return (self.front, self.rear)
+
+
+def _build_rover(space, model: RoverModel, s: PhysicsSettings, v: float) -> _Rover:
+    """Add the chassis and the two wheels (pivot joints, torque-capped motors) to ``space``, moving at ``v``."""
+    r, B = model.r, model.B
     x_front0 = -float(s.run_up) - r  # front axle so that the wheel's front is run_up before x = 0
     x_mid0 = x_front0 - 0.5 * B
     group = pymunk.ShapeFilter(group=1)
@@ -661,27 +682,40 @@ def simulate_crossing(model: RoverModel, obstacle: Obstacle, settings: PhysicsSe
         mot.collide_bodies = False
         space.add(w, c, pj, mot)
         wheels.append(w)
-    front, rear = wheels
+    return _Rover(chassis, wheels[0], wheels[1], x_mid0)
 
-    # --- terrain ---------------------------------------------------------------
-    x_end = obstacle.extent
-    finish_x = x_end + r
-    kill = _terrain(space, obstacle, x_mid0 - B - 5.0, finish_x + B + 5.0, r)
 
-    # --- contact laws ------------------------------------------------------------
-    # Each contact's normal force N = impulse / dt is recorded after a step; it
-    # sets the soil friction coefficient and the resistances of the next step.
-    mu_obs = model.mu
-    soil_mu = model.soil_mu
-    sin_edge = math.sin(float(s.edge_angle))
-    inv_dt = 1.0 / dt
-    static_load = 0.5 * model.weight
-    last_soil = [static_load, static_load]  # per wheel: soil normal force of the previous step [N]
-    contacts = ([], [])  # per wheel: (kind, nx, ny, N) of this step, n = outward terrain normal
-    state = {"strike": False}
+class _ContactLaws:
+    """Wheel-terrain contact laws: soil friction from the last step's load, obstacle friction, resistances.
 
-    def handlers(idx, rock):
-        cl = contacts[idx]
+    Each contact's normal force N = impulse / dt is recorded after a step; it
+    sets the soil friction coefficient and the resistances of the next step.
+    A chassis contact with the terrain is a body strike.
+    """
+
+    def __init__(self, space, model: RoverModel, s: PhysicsSettings):
+        self.model = model
+        self.mu_obs = model.mu
+        self.soil_mu = model.soil_mu
+        self.sin_edge = math.sin(float(s.edge_angle))
+        self.inv_dt = 1.0 / float(s.dt)
+        self.static_load = 0.5 * model.weight
+        self.last_soil = [self.static_load, self.static_load]  # per wheel: soil normal force of the previous step [N]
+        self.contacts = ([], [])  # per wheel: (kind, nx, ny, N) of this step, n = outward terrain normal
+        self.strike = False
+        for idx, wtype in enumerate((_FRONT, _REAR)):
+            for ttype in (_SOIL, _ROCK):
+                pre, post = self._handlers(idx, ttype == _ROCK)
+                space.on_collision(wtype, ttype, pre_solve=pre, post_solve=post)
+        space.on_collision(_CHASSIS, _SOIL, begin=self._on_strike)
+        space.on_collision(_CHASSIS, _ROCK, begin=self._on_strike)
+
+    def _on_strike(self, arb, space_, data):
+        self.strike = True
+
+    def _handlers(self, idx, rock):
+        cl = self.contacts[idx]
+        mu_obs, soil_mu, sin_edge, inv_dt, last_soil = self.mu_obs, self.soil_mu, self.sin_edge, self.inv_dt, self.last_soil
         if rock:
             def pre(arb, space_, data):
                 arb.friction = mu_obs
@@ -708,18 +742,39 @@ def simulate_crossing(model: RoverModel, obstacle: Obstacle, settings: PhysicsSe
                     cl.append((_KIND_SOIL, -nx, -ny, N))
         return pre, post
 
-    for idx, wtype in enumerate((_FRONT, _REAR)):
-        for ttype in (_SOIL, _ROCK):
-            pre, post = handlers(idx, ttype == _ROCK)
-            space.on_collision(wtype, ttype, pre_solve=pre, post_solve=post)
+    def apply_resistances(self, wheels, v_eps: float, at_contact: bool) -> None:
+        """Set each wheel's resistance force from its last step's contacts, against the rolling direction."""
+        r, f_roll, resistance = self.model.r, self.model.f, self.model.resistance
+        for idx in (0, 1):
+            cl = self.contacts[idx]
+            if not cl:
+                self.last_soil[idx] = self.static_load
+                continue
+            w = wheels[idx]
+            u = -w.angular_velocity * r
+            sgn = 1.0 if u >= v_eps else (-1.0 if u <= -v_eps else u / v_eps)
+            fx = fy = rsum = 0.0
+            for kind, nx, ny, N in cl:
+                if kind == _KIND_OBSTACLE:
+                    rho = f_roll * N  # Eq. (A.14)
+                else:
+                    rho = resistance(N)  # Eqs. (A.8), (A.9), (A.14)
+                    self.last_soil[idx] = N
+                fx -= rho * ny  # -rho t with the forward rolling tangent t = (ny, -nx)
+                fy += rho * nx
+                rsum += rho
+            w.force = (sgn * fx, sgn * fy)  # at the wheel centre
+            if at_contact:  # the same forces at the contact points: add their moment about the centre
+                w.torque = -sgn * r * rsum
+            cl.clear()
 
-    def strike(arb, space_, data):
-        state["strike"] = True
 
-    space.on_collision(_CHASSIS, _SOIL, begin=strike)
-    space.on_collision(_CHASSIS, _ROCK, begin=strike)
-
-    # --- run ---------------------------------------------------------------------
+def _run_steps(space, rover: _Rover, laws: _ContactLaws, model: RoverModel, s: PhysicsSettings, v: float,
+               obstacle: Obstacle, finish_x: float, kill, record: int) -> CrossingResult:
+    """Step the space at fixed dt until success (rear axle past ``finish_x``), stall, tip-over, strike or fall."""
+    dt = float(s.dt)
+    chassis, front, rear = rover.chassis, rover.front, rover.rear
+    wheels = rover.wheels
     rear_x0 = rear.position.x
     distance = finish_x - rear_x0
     t_max = float(s.max_time) if s.max_time is not None else 4.0 * distance / v + 2.0 * float(s.stall_window)
@@ -727,8 +782,6 @@ def simulate_crossing(model: RoverModel, obstacle: Obstacle, settings: PhysicsSe
     window_steps = max(1, int(round(float(s.stall_window) / dt)))
     stall_dx = float(s.stall_fraction) * v * window_steps * dt
     mark_x, mark_step = chassis.position.x, 0
-    f_roll = model.f
-    resistance = model.resistance
     # Rolling-direction smoothing: below v_eps of rolling speed the resistances fade
     # linearly to zero (a wheel at rest gets none).  The band lies well inside what the
     # stall test calls a stall (a fifth of its speed threshold), so a wheel held back by
@@ -744,36 +797,14 @@ def simulate_crossing(model: RoverModel, obstacle: Obstacle, settings: PhysicsSe
     t_end = None
     while step < n_max:
         if rec is not None and step % record == 0:
-            _record(rec, step * dt, chassis, front, rear, contacts)
-        # resistances of the last step's contacts, against the rolling direction
-        for idx in (0, 1):
-            cl = contacts[idx]
-            if not cl:
-                last_soil[idx] = static_load
-                continue
-            w = wheels[idx]
-            u = -w.angular_velocity * r
-            sgn = 1.0 if u >= v_eps else (-1.0 if u <= -v_eps else u / v_eps)
-            fx = fy = rsum = 0.0
-            for kind, nx, ny, N in cl:
-                if kind == _KIND_OBSTACLE:
-                    rho = f_roll * N  # Eq. (A.14)
-                else:
-                    rho = resistance(N)  # Eqs. (A.8), (A.9), (A.14)
-                    last_soil[idx] = N
-                fx -= rho * ny  # -rho t with the forward rolling tangent t = (ny, -nx)
-                fy += rho * nx
-                rsum += rho
-            w.force = (sgn * fx, sgn * fy)  # at the wheel centre
-            if at_contact:  # the same forces at the contact points: add their moment about the centre
-                w.torque = -sgn * r * rsum
-            cl.clear()
+            _record(rec, step * dt, chassis, front, rear, laws.contacts)
+        laws.apply_resistances(wheels, v_eps, at_contact)
         space.step(dt)
         step += 1
         ang = abs(chassis.angle)
         if ang > max_pitch:
             max_pitch = ang
-        if state["strike"]:
+        if laws.strike:
             outcome = "body_strike"
             break
         rx, ry = rear.position
@@ -796,7 +827,7 @@ def simulate_crossing(model: RoverModel, obstacle: Obstacle, settings: PhysicsSe
             outcome = "stall"
             break
     if rec is not None:
-        _record(rec, step * dt, chassis, front, rear, contacts)
+        _record(rec, step * dt, chassis, front, rear, laws.contacts)
         rec = {k: np.asarray(val) for k, val in rec.items()}
     return CrossingResult(outcome, step * dt if t_end is None else t_end, finish_x, distance, v, max_pitch, step, obstacle, rec)
 
