@@ -8,7 +8,6 @@ each bisection to a handful of crossings.
 from __future__ import annotations
 
 import json
-import math
 import subprocess
 import sys
 
@@ -59,7 +58,7 @@ def test_physics_json_subprocess_matches_the_api(mission_path, mission, table43,
     assert "Traceback" not in r.stderr
 
 
-def test_calibrate_delays_prints_usable_overrides(capsys, mission_path):
+def test_calibrate_delays_prints_usable_overrides(capsys, mission_path, table43):
     rc = main(["physics", str(mission_path), "--design", "thesis-table-4.3", "--shape", "bump", "--tol", "0.02",
                "--calibrate-delays", "--json", "--quiet"])
     assert rc == 0
@@ -70,11 +69,11 @@ def test_calibrate_delays_prints_usable_overrides(capsys, mission_path):
     m = load_mission(mission_path, overrides=cal["set"])
     assert m.delays.t_star_bump == pytest.approx(cal["t_star_bump_s"], rel=1e-5)
     assert m.delays.t_star_ditch == pytest.approx(cal["t_star_ditch_s"], rel=1e-5)
-    # Eq. (3.2)'s fit through the origin: t* = y* sum(y t) / sum(y^2) over the measured points
-    b = cal["bump"]
-    pairs = [(y, t) for y, t in zip(b["sizes"], b["delays"]) if t is not None and math.isfinite(t)]
-    slope = sum(y * t for y, t in pairs) / sum(y * y for y, _ in pairs)
-    assert b["t_star"] == pytest.approx(slope * b["y_star"], rel=1e-12)
+    # default --calibrate-for analytic: rocks measured up to the engine's y* = the design's h, ditches up to L
+    t43 = table43
+    assert cal["for_traversability"] == "analytic" and cal["bump"]["shape"] == "rock"
+    assert (cal["y_star_bump_m"], cal["y_star_ditch_m"]) == pytest.approx((t43.h, t43.L), rel=1e-12)
+    assert max(cal["bump"]["sizes"]) == pytest.approx(t43.h, rel=1e-12)
 
 
 def test_text_output(capsys, mission_path):

@@ -448,7 +448,11 @@ def _traverse_comparison(design, mission, quick, log, map_replicates=10) -> list
     from rovsim.physics.limits import physics_traversability
 
     phys = physics_traversability(design, mission, tol=2e-2 if quick else 1e-3)
-    cal = calibrate_delays(design, mission, fractions=(0.25, 0.5, 1.0) if quick else (0.2, 0.4, 0.6, 0.8, 1.0))
+    # t* on the scale the engine charges it: measured on rocks and ditches up to the physics limits (y* of Eq. 3.2)
+    cal = calibrate_delays(design, mission, fractions=(0.25, 0.5, 1.0) if quick else (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0),
+                           traversability=phys)
+    log(f"calibrated for the physics limits: t*_bump {cal.t_star_bump:.4f} s (rocks to {cal.y_star_bump:.4f} m), "
+        f"t*_ditch {cal.t_star_ditch:.4f} s (ditches to {cal.y_star_ditch:.4f} m)")
     m_cal = mission.replace(**{"delays.t_star_bump": cal.t_star_bump, "delays.t_star_ditch": cal.t_star_ditch})
     cases = [("analytic", None, mission), ("physics", phys, mission), ("physics + calibrated t*", phys, m_cal)]
     rows = _mission_time_comparison(design, cases, quick, log)

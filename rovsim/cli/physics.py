@@ -3,7 +3,8 @@ crosses, found by bisection, next to the thesis's quasi-static App. B limits.
 
 ``--calibrate-delays`` measures the crossing delay against obstacle size and
 prints the ``--set delays.t_star_bump=... --set delays.t_star_ditch=...``
-values that make the mission's t* (Eq. 3.2) physics-based.  ``--json`` prints
+values that make the mission's t* (Eq. 3.2) physics-based, for the limits
+named by ``--calibrate-for`` (the engine divides by its own y*).  ``--json`` prints
 one JSON object; values are SI.  See docs/physics.md."""
 
 from __future__ import annotations
@@ -43,6 +44,9 @@ def add_arguments(p) -> None:
     p.add_argument("--tol", type=float, default=1e-3, metavar="M", help="bisection tolerance [m] (default 0.001)")
     p.add_argument("--cache", default=None, metavar="DIR", help="on-disk cache directory for the limits")
     p.add_argument("--calibrate-delays", action="store_true", help="measure delays vs size and print the t* --set values")
+    p.add_argument("--calibrate-for", choices=("analytic", "physics"), default="analytic",
+                   help="the --traversability the calibrated t* will be used with, whose limits are the y* of Eq. (3.2): "
+                        "analytic (the design's h, L; default) or physics (the pymunk rock and ditch limits)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("--quiet", action="store_true", help="no progress bar (none is drawn when stderr is not a terminal)")
 
@@ -80,7 +84,11 @@ def run(args) -> int:
             bar.update(1)
         cal = None
         if args.calibrate_delays:
-            cal = calibrate_delays(design, mission, settings=settings, fractions=DEFAULT_FRACTIONS, progress=lambda: bar.update(1))
+            target = "analytic"
+            if args.calibrate_for == "physics":
+                target = lm.physics_traversability(design, mission, tol=args.tol, cache_dir=args.cache, settings=settings)
+            cal = calibrate_delays(design, mission, settings=settings, fractions=DEFAULT_FRACTIONS, traversability=target,
+                                   progress=lambda: bar.update(1))
     ref = app_b_limits(design, mission)
     if args.json:
         out = {
@@ -107,7 +115,7 @@ def run(args) -> int:
     if cal is not None:
         for c in (cal.bump, cal.ditch):
             lin = f"r2 {c.r2:.3f}, power-law exponent {c.exponent:.2f}" if math.isfinite(c.exponent) else f"r2 {c.r2:.3f}"
-            print(f"  {c.shape} delays: t* = {c.t_star:.4g} s at y* = {c.y_star:.4f} m (measured at y*: {c.t_star_measured:.4g} s; {lin};"
-                  f" {c.n_crossed}/{len(c.sizes)} crossed)")
-        print("  use:  " + " ".join(f'--set "{o}"' for o in cal.overrides()))
+            print(f"  {c.shape} delays: t* = {c.t_star:.4g} s at y* = {c.y_star:.4f} m ({c.slope:.4g} s/m; measured at y*: {c.t_star_measured:.4g} s;"
+                  f" {lin}; {c.n_crossed}/{len(c.sizes)} crossed)")
+        print(f"  use with --traversability {cal.target}:  " + " ".join(f'--set "{o}"' for o in cal.overrides()))
     return 0

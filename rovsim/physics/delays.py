@@ -13,6 +13,10 @@ through the origin (Eq. 3.2's form, giving t* = slope x y*), with an
 intercept, and as a power law t̂ ∝ y^p (p = 1 if the delay is linear).
 :func:`calibrate_delays` returns t*_bump and t*_ditch for a design, to be
 used as ``--set delays.t_star_bump=...`` (``rovsim physics --calibrate-delays``).
+Because the engine charges t* y / y* with *its* y* (the design's h and L, or
+the pymunk limits under ``--traversability physics``), a calibration is made
+for one traversability: sizes are measured up to that y*, and t* is the
+fitted slope times that y*.
 Units: SI (m, s).
 """
 
@@ -24,9 +28,11 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from rovsim.io.mission import RovsimError
+from rovsim.physics.limits import physics_traversability
 from rovsim.physics.physics import Obstacle, PhysicsSettings, rover_model, simulate_crossing
+from rovsim.sim.traversability import Traversability
 
-__all__ = ["DEFAULT_FRACTIONS", "DelayCurve", "crossing_delay", "measure_delays", "DelayCalibration", "calibrate_delays"]
+__all__ = ["DEFAULT_FRACTIONS", "DelayCurve", "crossing_delay", "measure_delays", "CALIBRATION_TARGETS", "DelayCalibration", "calibrate_delays"]
 
 #: Sizes measured by default, as fractions of y*.
 DEFAULT_FRACTIONS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
@@ -197,35 +203,78 @@ def measure_delays(design, mission, shape: str = "bump", *, sizes=None, fraction
                       float(at_star[0]) if at_star else math.nan, a, b, r2, p, float(speed))
 
 
+#: What a calibration's t* is for: the y* the traversal engine will divide by.
+CALIBRATION_TARGETS = ("analytic", "physics")
+
+
 @dataclass(frozen=True)
 class DelayCalibration:
-    """Physics-based t* for bumps and ditches (Eq. 3.2), SI.
+    """Physics-based t* for bumps and ditches (Eq. 3.2), on the engine's scale, SI.
+
+    The traversal engine charges t* y / y* for a crossed obstacle of size y,
+    with y* its own limit: the design's h and L (``--traversability
+    analytic``) or the pymunk rock and ditch limits (``--traversability
+    physics``).  A calibration is therefore made *for* one of them: the
+    delays are measured at fractions of that y*, on the shape the engine's
+    terrain draws (round rocks for the bump class), and t* = slope x y*, so
+    that the delay charged at a size is the fitted measured delay at that
+    size.
 
     Attributes
     ----------
     t_star_bump, t_star_ditch : float
-        Calibrated t* [s] (fit through the origin, times y*).
+        Calibrated t* [s] (fit through the origin, times the engine's y*).
     bump, ditch : DelayCurve
-        The measurements behind them.
+        The measurements behind them (``bump.shape`` is the shape measured).
+    target : str
+        ``"analytic"`` or ``"physics"``: the traversability the t* are for.
+    y_star_bump, y_star_ditch : float
+        The engine's y* under ``target`` [m] (rock limit, ditch limit).
     """
 
     t_star_bump: float
     t_star_ditch: float
     bump: DelayCurve
     ditch: DelayCurve
+    target: str = "analytic"
+
+    @property
+    def y_star_bump(self) -> float:
+        return self.bump.y_star
+
+    @property
+    def y_star_ditch(self) -> float:
+        return self.ditch.y_star
+
+    @property
+    def slope_bump(self) -> float:
+        """Fitted delay per metre of bump (rock) size [s/m]."""
+        return max(self.bump.slope, 0.0)
+
+    @property
+    def slope_ditch(self) -> float:
+        """Fitted delay per metre of ditch length [s/m]."""
+        return max(self.ditch.slope, 0.0)
 
     def overrides(self) -> list:
-        """``--set`` values for the mission file's ``[delays]``."""
+        """``--set`` values for the mission file's ``[delays]`` (valid with ``--traversability`` = ``target``)."""
         return [f"delays.t_star_bump={self.t_star_bump:.6g} s", f"delays.t_star_ditch={self.t_star_ditch:.6g} s"]
 
     def to_dict(self) -> dict:
         return {"t_star_bump_s": self.t_star_bump, "t_star_ditch_s": self.t_star_ditch, "set": self.overrides(),
+                "for_traversability": self.target, "y_star_bump_m": self.y_star_bump, "y_star_ditch_m": self.y_star_ditch,
+                "slope_bump_s_per_m": self.slope_bump, "slope_ditch_s_per_m": self.slope_ditch,
                 "bump": self.bump.to_dict(), "ditch": self.ditch.to_dict()}
 
 
-def calibrate_delays(design, mission, settings: PhysicsSettings | None = None, fractions=DEFAULT_FRACTIONS, bump_shape: str = "bump",
-                     progress=None, **kw) -> DelayCalibration:
+def calibrate_delays(design, mission, settings: PhysicsSettings | None = None, fractions=DEFAULT_FRACTIONS, bump_shape: str = "rock",
+                     progress=None, traversability="analytic", **kw) -> DelayCalibration:
     """Calibrate the mission's t*_bump and t*_ditch for ``design`` from measured delays.
+
+    The delays are measured at ``fractions`` of the y* the traversal engine
+    will use and fitted through the origin, t̂ = slope y; then
+    t* = slope y*, so that the engine's Eq. (3.2) charge t* y / y* is
+    slope y, the fitted measured delay at size y.
 
     Parameters
     ----------
@@ -234,18 +283,36 @@ def calibrate_delays(design, mission, settings: PhysicsSettings | None = None, f
     settings : PhysicsSettings, optional
         Default: the design's nominal speed.
     fractions : sequence of float
-        Sizes measured, as fractions of y* (the design's h and L).
-    bump_shape : {"bump", "rock"}
-        Shape standing for the bump class (the thesis's box, or round rocks).
+        Sizes measured, as fractions of the engine's y*.
+    bump_shape : {"rock", "bump"}
+        Shape standing for the bump class: round rocks (default; the terrain
+        model's bumps are rocks, and the engine draws rocks) or the thesis's
+        box bumps.
     progress : callable, optional
         Called once per crossing measured.
+    traversability : {"analytic", "physics"} or Traversability
+        The limits the engine will run with, hence the y* of Eq. (3.2):
+        ``"analytic"`` the design's h and L; ``"physics"`` the pymunk rock
+        and ditch limits at ``settings``
+        (:func:`rovsim.physics.limits.physics_traversability`, the limits of
+        ``--traversability physics`` at the default settings); or a
+        :class:`~rovsim.sim.traversability.Traversability` already computed.
     **kw
         PhysicsSettings fields.
     """
     if bump_shape not in ("bump", "rock"):
-        raise RovsimError(f"bump_shape {bump_shape!r} is not allowed; expected 'bump' or 'rock'")
+        raise RovsimError(f"bump_shape {bump_shape!r} is not allowed; expected 'rock' or 'bump'")
     s = PhysicsSettings.from_kwargs(settings, **kw)
+    if isinstance(traversability, Traversability):
+        trav = traversability
+    elif isinstance(traversability, str) and traversability == "analytic":
+        trav = Traversability.analytic(design)
+    elif isinstance(traversability, str) and traversability == "physics":
+        trav = physics_traversability(design, mission, settings=s)
+    else:
+        raise RovsimError(f"traversability {traversability!r} is not allowed; expected 'analytic', 'physics' or a Traversability")
     mdl = rover_model(design, mission, s)
-    b = measure_delays(design, mission, bump_shape, fractions=fractions, settings=s, model=mdl, progress=progress)
-    d = measure_delays(design, mission, "ditch", fractions=fractions, settings=s, model=mdl, progress=progress)
-    return DelayCalibration(max(b.t_star, 0.0), max(d.t_star, 0.0), b, d)
+    b = measure_delays(design, mission, bump_shape, fractions=fractions, y_star=trav.rock_or_bump_limit, settings=s, model=mdl,
+                       progress=progress)
+    d = measure_delays(design, mission, "ditch", fractions=fractions, y_star=trav.ditch_limit, settings=s, model=mdl, progress=progress)
+    return DelayCalibration(max(b.t_star, 0.0), max(d.t_star, 0.0), b, d, trav.source)

@@ -9,7 +9,6 @@ wider than the wheel, a bump twice the wheel diameter) for "far above".
 
 from __future__ import annotations
 
-import math
 import subprocess
 import sys
 
@@ -18,10 +17,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rovsim.model.evaluation import evaluate
 from rovsim.io.mission import MissionError, load_mission
+from rovsim.model.evaluation import evaluate
 from rovsim.physics import delays as dl
-from rovsim.physics.physics import CREEP_SPEED, Obstacle, PhysicsSettings, crossing, rover_model, simulate_crossing
+from rovsim.physics.physics import Obstacle, PhysicsSettings, crossing, rover_model, simulate_crossing
 from rovsim.physics.statics import static_limit
 
 
@@ -184,9 +183,53 @@ def test_delays_and_calibration_round_trip(mission, table43, model):
     m2 = load_mission(mission.path, overrides=cal.overrides())
     assert m2.delays.t_star_bump == pytest.approx(cal.t_star_bump, rel=1e-5)  # printed to 6 significant digits
     assert m2.delays.t_star_ditch == pytest.approx(cal.t_star_ditch, rel=1e-5)
-    # the fit through the origin: t* = slope y*, slope = sum(y t)/sum(y^2)
-    y, t = np.array(cal.bump.sizes), np.array(cal.bump.delays)
-    assert cal.bump.t_star == pytest.approx(float(np.sum(y * t) / np.sum(y * y)) * table43.h, rel=1e-12)
+    # calibrated for the analytic limits: measured on rocks (the terrain's bumps) up to the engine's y* = h, ditches up to L
+    assert (cal.bump.shape, cal.target) == ("rock", "analytic")
+    assert max(cal.bump.sizes) == pytest.approx(table43.h, rel=1e-12) and max(cal.ditch.sizes) == pytest.approx(table43.L, rel=1e-12)
+
+
+def test_calibrated_t_star_charges_the_measured_delay_under_physics_limits(mission, table43, model):
+    """With --traversability physics and t* calibrated for it, the delay the engine charges at a size is the measured one.
+
+    The engine charges t* y / y* (Eq. 3.2) with y* its own limit (here the
+    pymunk rock and ditch limits).  Its charge per metre of size is read from
+    the closed form the engine reports, T̂_bc = t* E[y] / y* (Table 3.4), and
+    compared with delays measured afresh by crossing_delay (rocks, the shape
+    the terrain draws; infinitely deep ditches).  Truths: (1) a least-squares
+    line through the origin leaves residuals orthogonal to the sizes,
+    sum y (charged - measured) = 0 (the normal equation), to rounding; (2)
+    for a power law t = c y^p with 1 <= p <= 3 sampled at f = 0.1 ... 1.0 of
+    y*, the fitted value at y* is sum f^(p+1) / sum f^2 of the true one,
+    0.658 (p = 3) to 1 (p = 1), so the rock charge at y* must lie within
+    [0.6, 1.0] x the measured delay (rocks measure p = 1.85).  Before the
+    calibration used the engine's y* (box bumps up to h, t* = 0.295 s), the
+    rock charge at y* was 0.30 x the measured delay, and sum y (charged -
+    measured) was about -0.66 sum y t.
+    """
+    from rovsim.model import terrain as tr
+    from rovsim.sim import traverse as tv
+    from rovsim.physics.limits import physics_traversability
+
+    s = PhysicsSettings()
+    trav = physics_traversability(table43, mission)
+    cal = dl.calibrate_delays(table43, mission, traversability=trav)
+    assert cal.target == "physics" and cal.bump.shape == "rock"
+    m_cal = mission.replace(**{"delays.t_star_bump": cal.t_star_bump, "delays.t_star_ditch": cal.t_star_ditch})
+    ref = tv.analytic_reference(table43, m_cal, trav)
+    width = table43.C + 2.0 * table43.b_w
+    charged_at_ystar = {}
+    for cls, shape, y_star, s_size in (("bc", "rock", trav.rock_limit, mission.terrain.bump_s),
+                                       ("dc", "ditch", trav.ditch_limit, mission.terrain.ditch_s)):
+        per_m = ref["T_hat"][cls] / float(tr.mean_encountered_size(0.0, y_star, width, s_size))  # engine's charge [s/m]
+        y = np.array(dl.DEFAULT_FRACTIONS) * y_star
+        measured = np.array([dl.crossing_delay(model, Obstacle(shape, float(v)), s)[0] for v in y])
+        assert np.all(np.isfinite(measured))  # every size up to the limit is crossed
+        charged = per_m * y
+        # (1) the normal equation, relative to sum y t (float rounding of the sums and of T̂ only)
+        assert float(np.sum(y * (charged - measured))) == pytest.approx(0.0, abs=1e-9 * float(np.sum(y * measured)))
+        charged_at_ystar[shape] = (per_m * y_star, measured[-1])
+    c, m = charged_at_ystar["rock"]
+    assert 0.6 * m <= c <= 1.0 * m  # (2)
 
 
 def test_delay_input_errors(mission, table43):
@@ -196,7 +239,16 @@ def test_delay_input_errors(mission, table43):
         dl.measure_delays(table43, mission, "bump", sizes=[0.1, -1.0])
     with pytest.raises(RovsimError, match="shape"):
         dl.measure_delays(table43, mission, "cube")
-    assert CREEP_SPEED > 0 and math.isfinite(CREEP_SPEED)
+    with pytest.raises(RovsimError, match="traversability 'map' is not allowed"):
+        dl.calibrate_delays(table43, mission, traversability="map")
+
+
+def test_creep_speed_is_one_centimetre_per_second(model):
+    """speed="creep" drives at the documented 1 cm/s: on flat ground the run takes D / (0.01 m/s)."""
+    r = simulate_crossing(model, Obstacle("flat", 0.0), PhysicsSettings(speed="creep"))
+    assert r.outcome == "success"
+    # closed form D / v with v = 0.01 m/s, to within two time steps (start and finish-line crossing)
+    assert r.time == pytest.approx(r.distance / 0.01, abs=2 * PhysicsSettings().dt)
 
 
 def test_validation_script_smoke(tmp_path):
