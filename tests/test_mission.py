@@ -153,6 +153,47 @@ def test_replace_takes_si(mission):
     m = mission.replace(**{"terrain.slope_sigma": 0.3, "model.cog_height": "clearance"})
     assert m.terrain.slope_sigma == 0.3 and m.model.cog_height == "clearance"
     assert mission.terrain.slope_sigma != 0.3  # original unchanged
+    # a quantity may also carry its unit: 20 deg = pi/9 rad
+    assert mission.replace(**{"terrain.slope_sigma": "20 deg"}).terrain.slope_sigma == pytest.approx(math.pi / 9, rel=1e-15)
+
+
+def test_replace_validates_like_the_loader_and_reports_everything(mission):
+    with pytest.raises(MissionError) as ei:
+        mission.replace(**{"terrain.slope_sigma": -0.1, "model.cog_height": "top", "tasks.n_paths": 0,
+                           "delays.t_star": 1.0, "constants.max_sinkage_ratio": 0.7})
+    err = ei.value
+    by_field = dict(err.problems)
+    assert set(by_field) == {"terrain.slope_sigma", "model.cog_height", "tasks.n_paths", "delays.t_star", "constants.max_sinkage_ratio"}
+    assert "-0.1" in by_field["terrain.slope_sigma"] and "> 0" in by_field["terrain.slope_sigma"]  # value and allowed range
+    assert "'top'" in by_field["model.cog_height"] and "'axle', 'clearance'" in by_field["model.cog_height"]
+    assert "0" in by_field["tasks.n_paths"] and ">= 1" in by_field["tasks.n_paths"]
+    assert "t_star_bump, t_star_ditch" in by_field["delays.t_star"]  # the allowed fields
+    assert "0.7" in by_field["constants.max_sinkage_ratio"] and "<= 0.5" in by_field["constants.max_sinkage_ratio"]
+    assert str(err).startswith(f"{mission.path} (Mission.replace): 5 problem(s)")
+    # a change that breaks the [[plans]] against the tasks is caught as the loader catches it
+    from rovsim.mission import MISSIONS_DIR
+
+    planned = load_mission(MISSIONS_DIR / "mars_viking1_explicit_plan.toml")
+    # robot 1 of the 12-robot plan starts at path 1, site 0, which no longer exists
+    with pytest.raises(MissionError, match=r"plans\[0\]\.robots\[1\]\[0\]: '1:0:2': path must be 0\.\.0"):
+        planned.replace(**{"tasks.n_paths": 1})
+
+
+def test_replace_and_set_record_their_changes(mission_path, mission):
+    m = mission.replace(**{"terrain.slope_sigma": 0.3, "model.cog_height": mission.model.cog_height})
+    # only what differs is recorded: field, old -> new, origin
+    assert [(c.field, c.old, c.new, c.origin) for c in m.changes] == [("terrain.slope_sigma", mission.terrain.slope_sigma, 0.3, "api")]
+    m2 = m.replace(origin="sensitivity study", **{"delays.t_star_bump": 0.25})
+    assert [(c.field, c.origin) for c in m2.changes] == [("terrain.slope_sigma", "api"), ("delays.t_star_bump", "sensitivity study")]
+    assert m2.to_dict()["changes"][1] == {"field": "delays.t_star_bump", "old": mission.delays.t_star_bump, "new": 0.25,
+                                          "origin": "sensitivity study"}
+    # --set: old is the file's value, new the overridden one (0.3 psi -> 0.6 psi = 2 x 2068.43 Pa)
+    s = load_mission(mission_path, overrides=["soil.cohesion_psi=0.6"])
+    (c,) = s.changes
+    assert (c.field, c.origin) == ("soil.cohesion", "--set")
+    assert (c.old, c.new) == pytest.approx((mission.soil.cohesion, 2 * mission.soil.cohesion), rel=1e-14)
+    # the record is provenance, not value: equal values compare equal
+    assert mission.replace(**{"terrain.slope_sigma": 0.3}).replace(**{"terrain.slope_sigma": mission.terrain.slope_sigma}) == mission
 
 
 def test_team_sizes_parsing():
@@ -258,6 +299,30 @@ def test_malformed_toml_and_missing_file(tmp_path):
     assert_names(ei.value, p, "not valid TOML")
     with pytest.raises(MissionError, match="no such mission file"):
         load_mission(tmp_path / "absent.toml")
+
+
+def test_mission_path_that_is_a_directory(tmp_path):
+    with pytest.raises(MissionError) as ei:
+        load_mission(tmp_path)
+    assert_names(ei.value, tmp_path, "is a directory", "mission TOML file")
+
+
+def test_duplicate_key_is_named_with_its_lines(tmp_path, mission_path):
+    text = mission_path.read_text(encoding="utf-8").splitlines()
+    k = next(j for j, line in enumerate(text) if line.split("=")[0].strip() == "cohesion")  # inside [soil]
+    text.insert(k + 1, 'cohesion = "1 kPa"')  # the same key again, on the next line
+    p = tmp_path / "dup.toml"
+    p.write_text("\n".join(text) + "\n", encoding="utf-8")
+    with pytest.raises(MissionError) as ei:
+        load_mission(p)
+    # 1-based: the original at line k + 1, the copy at k + 2
+    assert_names(ei.value, p, "soil.cohesion", "given twice", f"lines {k + 1} and {k + 2}")
+    # a table declared twice
+    q = tmp_path / "dup_table.toml"
+    q.write_text(mission_path.read_text(encoding="utf-8") + "\n[delays]\nk_slope = 1.0\n", encoding="utf-8")
+    with pytest.raises(MissionError) as ei:
+        load_mission(q)
+    assert_names(ei.value, q, "[delays]", "given twice")
 
 
 def test_mission_by_name():

@@ -32,8 +32,10 @@ __all__ = [
     "ModelOptions",
     "Tasks",
     "Mission",
+    "FieldChange",
     "MissionError",
     "load_mission",
+    "duplicate_keys",
     "mission_from_dict",
     "parse_team_sizes",
     "parse_override",
@@ -261,6 +263,44 @@ class Tasks:
 
 
 @dataclass(frozen=True)
+class FieldChange:
+    """One mission value changed after its file was read, SI.
+
+    Attributes
+    ----------
+    field : str
+        ``"section.field"``, or ``"plans"`` (then old and new are the plans'
+        team sizes).
+    old, new : object
+        The value before and after (SI; ``old`` is None when the file alone
+        did not validate).
+    origin : str
+        Where the change came from: ``"--set"`` (command line or
+        ``load_mission(overrides=...)``), ``"api"`` (:meth:`Mission.replace`),
+        or the label a caller passed to :meth:`Mission.replace`.
+    """
+
+    field: str
+    old: Any
+    new: Any
+    origin: str
+
+    def to_dict(self) -> dict:
+        return {"field": self.field, "old": _jsonable(self.old), "new": _jsonable(self.new), "origin": self.origin}
+
+    def __str__(self) -> str:
+        return f"{self.field}: {self.old!r} -> {self.new!r} ({self.origin})"
+
+
+def _jsonable(v):
+    return list(v) if isinstance(v, tuple) else v
+
+
+#: Top-level Mission fields that :meth:`Mission.replace` sets without recording a change (where it came from, not what it is).
+_META_FIELDS = ("name", "source", "path")
+
+
+@dataclass(frozen=True)
 class Mission:
     """A validated mission, all values SI.  Build it with :func:`load_mission`."""
 
@@ -274,31 +314,106 @@ class Mission:
     model: ModelOptions
     tasks: Tasks
     path: str = ""  #: file it was read from
-    overrides: tuple = ()  #: the --set overrides applied, as (key, value) pairs
+    overrides: tuple = ()  #: the --set overrides applied, as (key, value) pairs, as written
     plans: tuple = ()  #: explicit team plans from ``[[plans]]`` (:class:`ExplicitPlan`; docs/planning.md)
+    #: every value changed after the file was read (:class:`FieldChange`: field, old -> new, origin), oldest first;
+    #: provenance only, so it takes no part in equality
+    changes: tuple = field(default=(), compare=False)
 
-    def replace(self, **changes) -> "Mission":
-        """Return a copy with top-level fields, or ``"section.field"`` values, replaced.
+    def replace(self, *, origin: str = "api", **changes) -> "Mission":
+        """Return a validated copy with values replaced, the changes recorded.
 
-        ``m.replace(**{"terrain.slope_sigma": 0.3})`` takes SI values.
+        ``m.replace(**{"terrain.slope_sigma": 0.3})`` takes SI numbers (a
+        quantity may also be given as a string with a unit, ``"20 deg"``).
+        Keys: ``"section.field"``, a whole section (``delays=Delays(...)``),
+        ``plans`` (a tuple of :class:`ExplicitPlan`), or ``name``, ``source``,
+        ``path``.  The copy goes through the loader's checks
+        (:func:`mission_from_dict`, ranges, choices, cross-field checks and
+        the plans against the tasks); every problem is reported at once in one
+        :class:`MissionError`.  Each value that differs is appended to
+        :attr:`changes` as a :class:`FieldChange` with ``origin`` (default
+        ``"api"``); ``name``, ``source`` and ``path`` are not recorded.
         """
         import dataclasses
 
-        top = {k: v for k, v in changes.items() if "." not in k}
-        out = dataclasses.replace(self, **top)
+        where = f"{self.path or self.name} (Mission.replace)"
+        if not isinstance(origin, str) or not origin:
+            raise MissionError(where, [("origin", f"{origin!r} must be a non-empty string naming where the change comes from")])
+        problems: list[tuple[str, str]] = []
+        raw = self._raw_si()
+        requested: list[str] = []
+        meta = {}
         for key, val in changes.items():
-            if "." not in key:
-                continue
-            sec, name = key.split(".", 1)
-            section = getattr(out, sec)
-            out = dataclasses.replace(out, **{sec: dataclasses.replace(section, **{name: val})})
-        return out
+            if "." in key:
+                sec, name = key.split(".", 1)
+                if sec not in FIELD_SPECS:
+                    problems.append((key, f"unknown section {sec!r} (allowed: {', '.join(FIELD_SPECS)})"))
+                elif name not in FIELD_SPECS[sec][1]:
+                    problems.append((key, f"unknown field {name!r} (allowed: {', '.join(FIELD_SPECS[sec][1])})"))
+                else:
+                    raw[sec][name] = val
+                    requested.append(key)
+            elif key in FIELD_SPECS:
+                cls = FIELD_SPECS[key][0]
+                if not isinstance(val, cls):
+                    problems.append((key, f"{val!r} must be a {cls.__name__} (or set its fields as {key}.FIELD)"))
+                    continue
+                for f in fields(cls):
+                    raw[key][f.name] = getattr(val, f.name)
+                    requested.append(f"{key}.{f.name}")
+            elif key == "plans":
+                if not isinstance(val, (tuple, list)) or not all(isinstance(p, ExplicitPlan) for p in val):
+                    problems.append(("plans", f"{val!r} must be a tuple of ExplicitPlan"))
+                    continue
+                raw["plans"] = [_plan_to_raw(p) for p in val]
+                requested.append("plans")
+            elif key in _META_FIELDS:
+                if not isinstance(val, str):
+                    problems.append((key, f"{val!r} must be a string"))
+                    continue
+                meta[key] = val
+            else:
+                problems.append((key, f"unknown field (allowed: {', '.join(_META_FIELDS)}, plans, a section "
+                                      f"({', '.join(FIELD_SPECS)}) or SECTION.FIELD)"))
+        for key in ("name", "source"):
+            if key in meta:
+                raw[key] = meta[key]
+        try:
+            new = mission_from_dict(raw, source=where, si=True)
+        except MissionError as exc:
+            problems.extend(exc.problems)
+        if problems:
+            raise MissionError(where, problems)
+        recorded = []
+        for key in dict.fromkeys(requested):
+            if key == "plans":
+                old_v, new_v = tuple(p.team for p in self.plans), tuple(p.team for p in new.plans)
+                if self.plans == new.plans:
+                    continue
+            else:
+                sec, name = key.split(".", 1)
+                old_v, new_v = getattr(getattr(self, sec), name), getattr(getattr(new, sec), name)
+                if old_v == new_v:
+                    continue
+            recorded.append(FieldChange(key, old_v, new_v, origin))
+        return dataclasses.replace(new, path=meta.get("path", self.path), overrides=self.overrides, changes=self.changes + tuple(recorded))
+
+    def _raw_si(self) -> dict:
+        """The mission as a raw dict of SI values, as :func:`mission_from_dict` reads with ``si=True``."""
+        raw: dict[str, Any] = {"name": self.name, "source": self.source}
+        for sec in FIELD_SPECS:
+            section = getattr(self, sec)
+            raw[sec] = {f.name: getattr(section, f.name) for f in fields(section)}
+        if self.plans:
+            raw["plans"] = [_plan_to_raw(p) for p in self.plans]
+        return raw
 
     def to_dict(self) -> dict:
         """Every value, SI, as plain JSON-able data (units in the README schema)."""
         d = asdict(self)
         d["budget"]["team_sizes"] = list(self.budget.team_sizes)
         d["overrides"] = [list(p) for p in self.overrides]
+        d["changes"] = [c.to_dict() for c in self.changes]
         return d
 
 
@@ -453,7 +568,13 @@ def _unit_suffix_key(key: str, names) -> tuple[str, str] | None:
     return None
 
 
-def _read_section(sec: str, raw: Any, problems: list) -> dict | None:
+def _plain(value):
+    """A numpy scalar as the Python number it holds (``Mission.replace`` takes numpy values too)."""
+    item = getattr(type(value), "item", None)
+    return value.item() if item is not None and type(value).__module__ == "numpy" else value
+
+
+def _read_section(sec: str, raw: Any, problems: list, si: bool = False) -> dict | None:
     cls, specs = FIELD_SPECS[sec]
     if raw is None:
         raw = {}
@@ -491,11 +612,17 @@ def _read_section(sec: str, raw: Any, problems: list) -> dict | None:
                 continue
             value = spec.default
         else:
-            value = vals[name]
+            value = _plain(vals[name]) if si else vals[name]
         if spec.kind == "q":
             if callable(spec.dim) and "n" not in out:
                 continue  # unit depends on n, which is itself invalid (reported)
             dim = spec.dim(out) if callable(spec.dim) else spec.dim
+            if si and isinstance(value, (int, float)) and not isinstance(value, bool):
+                if not _check_range(spec, float(value)):
+                    problems.append((fname, f"{value!r} (SI) is out of range; must be {spec.allowed()}"))
+                    continue
+                out[name] = float(value)
+                continue
             if isinstance(value, (int, float)) and not isinstance(value, bool):
                 problems.append(
                     (fname, f"{value!r} has no unit; write it as a string with a unit of dimension {dim}, e.g. \"{value} <unit>\"")
@@ -541,8 +668,12 @@ def _read_section(sec: str, raw: Any, problems: list) -> dict | None:
     return out
 
 
-def mission_from_dict(raw: dict, source: str = "<mission>", overrides=()) -> Mission:
-    """Validate a raw (TOML-decoded) mission dict and build a :class:`Mission`."""
+def mission_from_dict(raw: dict, source: str = "<mission>", overrides=(), si: bool = False) -> Mission:
+    """Validate a raw (TOML-decoded) mission dict and build a :class:`Mission`.
+
+    With ``si=True`` a quantity may be a plain number, read as SI (what
+    :meth:`Mission.replace` passes); otherwise it must carry its unit.
+    """
     problems: list[tuple[str, str]] = []
     if not isinstance(raw, dict):
         raise MissionError(source, [("<file>", "top level must be a table")])
@@ -558,7 +689,7 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=()) -> Mis
         tops[key] = val
     sections = {}
     for sec in FIELD_SPECS:
-        sections[sec] = _read_section(sec, raw.get(sec), problems)
+        sections[sec] = _read_section(sec, raw.get(sec), problems, si=si)
     # Cross-field checks.
     c = sections.get("constants")
     if c and c["max_sinkage_ratio"] >= 1:
@@ -632,6 +763,7 @@ def load_mission(path: str | Path, overrides=()) -> Mission:
         (``"mars_viking1"``).
     overrides : iterable of (key, value) or "KEY=VALUE" strings
         Applied to the raw file before validation, e.g. ``("terrain.slope_sigma", "20 deg")``.
+        Each value they change is recorded in ``Mission.changes`` (origin ``"--set"``).
     """
     p = Path(path)
     if not p.exists() and not p.suffix and (MISSIONS_DIR / f"{p}.toml").exists():
@@ -639,13 +771,94 @@ def load_mission(path: str | Path, overrides=()) -> Mission:
     source = str(path)
     if not p.exists():
         raise MissionError(source, [("<file>", "no such mission file")])
+    if p.is_dir():
+        raise MissionError(source, [("<file>", "is a directory; expected a mission TOML file (e.g. missions/mars_viking1.toml)")])
     try:
-        raw = tomllib.loads(p.read_text(encoding="utf-8"))
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise MissionError(source, [("<file>", f"is not UTF-8 text ({exc.reason} at byte {exc.start}); expected a mission TOML file")]) from None
+    except OSError as exc:
+        raise MissionError(source, [("<file>", f"cannot be read: {exc.strerror or exc}")]) from None
+    try:
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
+        dup = duplicate_keys(text)
+        if dup:
+            raise MissionError(source, [(k, f"given twice, at lines {a} and {b}; keep one") for k, a, b in dup]) from None
         raise MissionError(source, [("<file>", f"not valid TOML: {exc}")]) from None
     ovr = [parse_override(o) if isinstance(o, str) else tuple(o) for o in overrides]
-    raw = _apply_overrides(raw, ovr, source)
-    return mission_from_dict(raw, source=source, overrides=ovr)
+    over_raw = _apply_overrides(raw, ovr, source)
+    m = mission_from_dict(over_raw, source=source, overrides=ovr)
+    if not ovr:
+        return m
+    try:
+        base = mission_from_dict(raw, source=source)
+    except MissionError:  # the file alone does not validate; the overrides fix it
+        base = None
+    recorded = []
+    for key, _ in ovr:
+        parts = key.split(".")
+        if len(parts) != 2:
+            continue  # a top-level string (name, source): not a value
+        sec, name = parts
+        if name not in FIELD_SPECS[sec][1]:
+            name = _unit_suffix_key(name, FIELD_SPECS[sec][1])[0]
+        new_v = getattr(getattr(m, sec), name)
+        old_v = None if base is None else getattr(getattr(base, sec), name)
+        if base is None or old_v != new_v:
+            recorded.append(FieldChange(f"{sec}.{name}", old_v, new_v, "--set"))
+    import dataclasses
+
+    return dataclasses.replace(m, changes=tuple(recorded))
+
+
+def duplicate_keys(text: str) -> list[tuple[str, int, int]]:
+    """Keys (and tables) a TOML text defines twice, as ``(dotted key, first line, second line)``.
+
+    A light line scanner for the error message only (tomllib names neither
+    key nor table): headers ``[a.b]`` and ``[[a]]`` and ``key = value`` lines,
+    multi-line strings skipped.  Empty when it finds none.
+    """
+    import re
+
+    header = re.compile(r"^\s*(\[\[?)\s*([^\[\]]+?)\s*\]\]?\s*(#.*)?$")
+    keyline = re.compile(r"^\s*((?:[A-Za-z0-9_-]+|\"[^\"]*\"|'[^']*')(?:\s*\.\s*(?:[A-Za-z0-9_-]+|\"[^\"]*\"|'[^']*'))*)\s*=")
+
+    def norm(k):  # a key as a tuple of its parts (a quoted "a.b" is one part)
+        return tuple(part.strip().strip("\"'") for part in re.split(r"\.(?=(?:[^\"']|\"[^\"]*\"|'[^']*')*$)", k))
+
+    seen_tables: dict[tuple, int] = {}
+    keys: dict[tuple, int] = {}
+    table: tuple = ()
+    out = []
+    in_string = None
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        if in_string:
+            if in_string in line:
+                in_string = None
+            continue
+        m = header.match(line)
+        if m:
+            table = norm(m[2])
+            if m[1] == "[":
+                if table in seen_tables:
+                    out.append((f"[{'.'.join(table)}]", seen_tables[table], lineno))
+                seen_tables.setdefault(table, lineno)
+            else:  # [[array]]: a fresh table each time
+                keys = {k: v for k, v in keys.items() if k[: len(table)] != table}
+            continue
+        m = keyline.match(line)
+        if m:
+            full = table + norm(m[1])
+            if full in keys:
+                out.append((".".join(full), keys[full], lineno))
+            else:
+                keys[full] = lineno
+            rest = line[m.end():]
+            for q in ('"""', "'''"):
+                if rest.count(q) == 1:
+                    in_string = q
+    return out
 
 
 # ----------------------------------------------------------------------------
@@ -668,6 +881,11 @@ class ExplicitPlan:
     team: int  #: team size r the plan is for
     robots: tuple  #: per robot, a tuple of (path, site, samples)
     name: str = ""
+
+
+def _plan_to_raw(plan: ExplicitPlan) -> dict:
+    """An :class:`ExplicitPlan` written back as the file's ``[[plans]]`` table."""
+    return {"team": plan.team, "name": plan.name, "robots": [[f"{p}:{s}:{q}" for p, s, q in stops] for stops in plan.robots]}
 
 
 def _read_plans(raw, tasks: dict | None, problems: list) -> tuple:

@@ -170,6 +170,9 @@ def write_summary(result, path, figures=None) -> None:
     L.append(f"# rovsim run: {m.name}")
     L.append("")
     L.append(f"- Mission file: `{m.path}`" + (f"; overrides: {', '.join(f'{k}={v}' for k, v in m.overrides)}" if m.overrides else ""))
+    if m.changes:
+        L.append("- Values changed after the file was read (SI; field: old → new, origin): "
+                 + "; ".join(f"`{c.field}`: {c.old!r} → {c.new!r} ({c.origin})" for c in m.changes) + ".")
     L.append(f"- Tasks: {t.n_paths} paths × {t.sites_per_path} sites × {t.samples_per_site} samples, "
              f"{t.sample_time / 60:g} min per sample ({t.total_sampling_time / HOUR:.1f} h of sampling in all).")
     L.append(f"- Simulation: {o.mode} mode" + (f" (route {o.route})" if o.mode == "thesis" else "")

@@ -109,13 +109,14 @@ class RecordError(RovsimError, TypeError):
 def mission_content(mission: Mission) -> dict:
     """A mission's values without where it was read from [SI, JSON-able].
 
-    ``Mission.to_dict()`` minus ``path`` and ``overrides``: two missions with
-    the same values have the same content (and hash) whichever file and
-    ``--set`` options produced them.
+    ``Mission.to_dict()`` minus ``path``, ``overrides`` and ``changes``: two
+    missions with the same values have the same content (and hash) whichever
+    file, ``--set`` options or ``Mission.replace`` calls produced them.
     """
     d = mission.to_dict()
     d.pop("path", None)
     d.pop("overrides", None)
+    d.pop("changes", None)
     return d
 
 
