@@ -260,6 +260,89 @@ def run(argv=None) -> int:
     print(f"wrote {out / 'case_study.md'} and {out / 'case_study.json'} ({doc['elapsed_s']:.0f} s)")
     return 0
 
+#: Half the rounding step of Table 4.3's masses (whole pounds) [lb].
+TABLE_ROUNDING_LB = 0.5
+#: Relative CESLV change below which a warm-started optimum counts as no improvement (SLSQP's ftol is ~1e-9) [-].
+IMPROVEMENT_TOL = 1e-6
+
+
+def optimum_sentence(ceslv_43, ceslv_warm) -> str:
+    """(i) of section 1: whether SLSQP started from Table 4.3 improves on it (m/s, None if not run)."""
+    if ceslv_warm is None or ceslv_43 is None:
+        return f"The Table 4.3 design evaluates to {_fmt(ceslv_43)} m/s at r = 12 here; no warm-started optimum was found."
+    gain = ceslv_warm / ceslv_43 - 1.0
+    if gain > IMPROVEMENT_TOL:
+        return (f"The Table 4.3 design is not the optimum of the model as we read it: it evaluates to {ceslv_43:.3f} m/s at "
+                f"r = 12 here, and SLSQP started from it reaches {ceslv_warm:.3f} m/s ({100 * gain:+.2f} %).")
+    if gain < -IMPROVEMENT_TOL:
+        return (f"The Table 4.3 design evaluates to {ceslv_43:.3f} m/s at r = 12 here, and SLSQP started from it ends lower, at "
+                f"{ceslv_warm:.3f} m/s ({100 * gain:+.2f} %): the optimizer did not converge from this start.")
+    return (f"The Table 4.3 design evaluates to {ceslv_43:.3f} m/s at r = 12 here, and SLSQP started from it does not improve "
+            f"on it ({ceslv_warm:.3f} m/s): it is a local optimum of the model as we read it.")
+
+
+def masses_sentence(max_diff_lb) -> str:
+    """Section 3: whether the subsystem masses reproduce Table 4.3 within its rounding [lb]."""
+    if max_diff_lb <= TABLE_ROUNDING_LB:
+        return (f"Its subsystem masses differ from the table by at most {max_diff_lb:.2f} lb, within the table's rounding to "
+                f"whole pounds (±{TABLE_ROUNDING_LB:g} lb): the readings E8, E9, E22 of docs/thesis-notes.md reproduce them.")
+    return (f"Its subsystem masses differ from the table by up to {max_diff_lb:.2f} lb, more than the table's rounding to whole "
+            f"pounds (±{TABLE_ROUNDING_LB:g} lb): the readings of docs/thesis-notes.md do not reproduce them.")
+
+
+def budget_sentence(team_mass_43_lb, budget_lb, mass_active_43, team_mass_opt_lb=None) -> str:
+    """Section 3: how much of the mass budget Table 4.3's team and the r = 12 optimum use [lb]."""
+    share = team_mass_43_lb / budget_lb
+    out = (f"Its team weighs {team_mass_43_lb:.0f} lb, {100 * share:.1f} % of the {budget_lb:.0f} lb budget; the mass constraint is "
+           + ("active" if mass_active_43 else "not active") + " for it.")
+    if team_mass_opt_lb is not None:
+        out += f" rovsim's r = 12 optimum uses {team_mass_opt_lb:.0f} lb ({100 * team_mass_opt_lb / budget_lb:.1f} % of the budget)."
+    return out
+
+
+def warm_start_sentence(ceslv_43, ceslv_warm, best_start, feasible_43) -> str:
+    """Section 3: what the optimizer started from Table 4.3 reaches, and whether that is an improvement."""
+    if ceslv_warm is None:
+        return "The optimizer started from Table 4.3 found no feasible design."
+    gain = ceslv_warm / ceslv_43 - 1.0 if ceslv_43 else float("nan")
+    head = f"The optimizer started from Table 4.3 reaches {ceslv_warm:.3f} m/s (best start: {best_start}): "
+    if gain > IMPROVEMENT_TOL:
+        tail = f"{100 * gain:+.2f} % over the Table 4.3 design"
+    elif gain < -IMPROVEMENT_TOL:
+        tail = f"{100 * gain:+.2f} %, below the Table 4.3 design"
+    else:
+        tail = "no improvement on the Table 4.3 design"
+    return head + tail + ("" if feasible_43 else " (which is itself infeasible under our readings)") + "."
+
+
+def truncation_sentence(best_teams, teams) -> str:
+    """Section 4: whether a best team sits at an end of the swept range (then it may be a truncation)."""
+    at_end = sorted({b for b in best_teams if b is not None and b in (min(teams), max(teams))})
+    if not at_end:
+        return f"No best team lies at an end of the swept range {min(teams)}-{max(teams)}."
+    return (f"The best team {', '.join(map(str, at_end))} lies at an end of the swept range {min(teams)}-{max(teams)}, so it may be "
+            "a truncation of the sweep.")
+
+
+def delay_sentence(lo_pct, hi_pct, bests) -> str:
+    """Section 6: what the k / t* variants do to the level and the location of the optimum."""
+    moves = f"Across these k and t* the best CESLV moves by {lo_pct:+.0f} % to {hi_pct:+.0f} % from nominal"
+    if len(bests) == 1:
+        return (moves + f", and the best team stays at {bests[0]}: the level of the optimum depends on k and t*, its location "
+                "does not (in this run).")
+    return moves + f", and the best team ranges over {bests}: both the level and the location of the optimum depend on k and t*."
+
+
+def sobol_sentence(rows) -> str:
+    """Section 7: how wide the bootstrap intervals of the Sobol indices are, from the rows themselves."""
+    widths = [r[f"{k}_high"] - r[f"{k}_low"] for r in rows for k in ("S1_ceslv", "ST_ceslv", "S1_team", "ST_team") if f"{k}_high" in r]
+    if not widths:
+        return "No bootstrap intervals were computed; the indices carry no error estimate."
+    w = max(widths)
+    big = sorted({r["param"] for r in rows for k in ("ST_ceslv", "ST_team") if r[k] > w / 2})
+    return (f"The widest 95 % bootstrap interval is {w:.3f} wide (all in `sensitivity/sensitivity_global.csv`); "
+            + (f"total-order indices larger than half of it: {', '.join(big)}." if big else "no total-order index exceeds half of it."))
+
 
 def _markdown(doc, mission, nominal, oat, delay, gsa, e43, t12_warm) -> str:
     from rovsim.io.units import DEG, INCH, LBM
@@ -293,18 +376,15 @@ def _markdown(doc, mission, nominal, oat, delay, gsa, e43, t12_warm) -> str:
                  f"{ {True: 'it agrees with', False: 'it disagrees with', None: 'it cannot be compared with'}[sb['agrees_with_sweep']]} "
                  "the sweep (strategy (a)).\n")
     opt12 = nominal.teams.get(12)
-    why = ["Why the numbers differ. (i) The Table 4.3 design is not the optimum of the model as we read it: it evaluates to "
-           f"{e43.ceslv:.3f} m/s at r = 12 here, and SLSQP started from it reaches {_fmt(t12_warm.ceslv)} m/s."]
+    why = ["Why the numbers may differ. (i) " + optimum_sentence(e43.ceslv, t12_warm.ceslv if t12_warm.feasible else None)]
     if opt12 is not None and opt12.feasible:
         d, d43 = opt12.design, e43.design
         why.append(f"Our r = 12 optimum allows bumps h = {d.h:.3f} m (Table 4.3: {d43.h:.3f} m) and ditches L = {d.L:.3f} m "
                    f"({d43.L:.3f} m), hence a nominal velocity v = 2(2h + L) of {opt12.evaluation.nominal_velocity:.3f} m/s "
                    f"against {e43.nominal_velocity:.3f} m/s, and its team uses {opt12.evaluation.team_mass / LBM:.0f} lb of the "
                    f"1000 lb budget (Table 4.3: {12 * e43.masses['robot'] / LBM:.0f} lb).")
-    why.append("(ii) k and t* are not given in the thesis; section 6 shows how they move the level and the location of the "
-               "optimum. (iii) The readings of the printed errata (docs/thesis-notes.md, E8, E9, E12, E17) decide which "
-               "traction and stability margins bind; the thesis's own model as printed is not self-consistent, so no reading "
-               "reproduces every number.")
+    why.append("(ii) k and t* are not given in the thesis; section 6 measures how they move the optimum. (iii) The readings "
+               "of the printed errata used here are listed above (docs/thesis-notes.md).")
     if n["ceslv_11_m_s"] is not None and n["ceslv_12_m_s"] is not None:
         why.append(f"The thesis's r = 11 and r = 12 differ by 0.3 %; ours by {n['ceslv_12_over_11_percent']:+.2f} %.")
     L.append(" ".join(why) + "\n")
@@ -339,7 +419,7 @@ def _markdown(doc, mission, nominal, oat, delay, gsa, e43, t12_warm) -> str:
             verdict = "rovsim does not put its largest change of the d_w/B trend between 8 and 9 robots. "
             if bump_everywhere:
                 verdict += ("A bump traction margin, which the thesis names as the cause of the shift, is active at every "
-                            "feasible team size here, so the optimizer trades bump capability continuously rather than in one step. ")
+                            "feasible team size here. ")
         L.append(verdict + "See `tradespace/fig_4_5_wheel_ratio.png` and `tradespace/fig_4_6_obstacles.png`.\n")
 
     # 3 Table 4.3
@@ -359,15 +439,15 @@ def _markdown(doc, mission, nominal, oat, delay, gsa, e43, t12_warm) -> str:
     rows.append(["robot", sum(th["table43_masses_lb"].values()), f"{t['robot_lb']:.2f}",
                  "—" if opt12 is None or not opt12.feasible else f"{opt12.evaluation.masses['robot'] / LBM:.2f}"])
     L.append(_table(["mass [lb]", "Table 4.3", "rovsim, Table 4.3 design", "rovsim optimum, r = 12"], rows) + "\n")
+    budget_lb = mission.budget.mass_budget / LBM
+    opt_mass = opt12.evaluation.team_mass / LBM if opt12 is not None and opt12.feasible else None
+    max_diff = max(abs(t['masses_lb'][k] - th['table43_masses_lb'][k]) for k in th['table43_masses_lb'])
     L.append(f"Under our readings the Table 4.3 design is {'feasible' if t['feasible'] else 'infeasible'} at r = 12, with CESLV "
              f"{t['ceslv_12_m_s']:.3f} m/s (thesis 7.923, {_pct(t['ceslv_12_m_s'], th['ceslv_12']):+.1f} %) and active constraints "
-             f"{', '.join(t['active']) or 'none'}. Its subsystem masses differ from the table by at most "
-             f"{max(abs(t['masses_lb'][k] - th['table43_masses_lb'][k]) for k in th['table43_masses_lb']):.2f} lb (the table rounds "
-             "to 1 lb; this agreement is the evidence for the readings E8, E9, E22 in docs/thesis-notes.md). Its team weighs "
-             f"{12 * t['robot_lb']:.0f} lb, well inside the 1000 lb budget, so the mass constraint is not active for it, while "
-             "rovsim's optimum uses the whole budget. The optimizer started from Table 4.3 reaches "
-             f"{_fmt(t['optimum_12_with_table43_warm_start_m_s'])} m/s (best start: {t['optimum_12_best_start']}): "
-             "the Table 4.3 design is improved upon, as it must be when it is feasible.\n")
+             f"{', '.join(t['active']) or 'none'}. " + masses_sentence(max_diff) + " "
+             + budget_sentence(12 * t['robot_lb'], budget_lb, "mass" in t["active"], opt_mass) + " "
+             + warm_start_sentence(t['ceslv_12_m_s'], t['optimum_12_with_table43_warm_start_m_s'], t['optimum_12_best_start'],
+                                   t['feasible']) + "\n")
 
     # 4 mass budget and 5 robustness
     L.append("## 4. Mass budget ±25 % (§4.3, Fig. 4.7)\n")
@@ -382,8 +462,8 @@ def _markdown(doc, mission, nominal, oat, delay, gsa, e43, t12_warm) -> str:
                            f"(found {_fmt(s['best_team'], 'd')})" for s in mb)
         L.append("The thesis explains the shift by the optimizer driving each robot towards the most mass-efficient design, so "
                  f"that the best team size scales with the budget (thesis: 11 × 0.75 = 8.25 → 8, 11 × 1.25 = 13.75 → 14). "
-                 f"rovsim, scaling its own nominal optimum: {scaled}. The sweep covers team sizes {o['teams'][0]}-{o['teams'][-1]} "
-                 "only, so a best team at either end may be a truncation.\n")
+                 f"rovsim, scaling its own nominal optimum: {scaled}. "
+                 + truncation_sentence([n["best_team"]] + [s["best_team"] for s in mb], o["teams"]) + "\n")
     L.append("## 5. Robustness to slope σ and the bump parameters (§4.3)\n")
     rob = [s for s in summ if s["param"] not in ("nominal", "mass_budget")]
     if rob:
@@ -415,10 +495,7 @@ def _markdown(doc, mission, nominal, oat, delay, gsa, e43, t12_warm) -> str:
         levels = [v["best_ceslv_m_s"] for v in doc["delays"]["variants"] if v["best_ceslv_m_s"] is not None]
         if levels and n["best_ceslv_m_s"]:
             lo, hi = _pct(min(levels), n["best_ceslv_m_s"]), _pct(max(levels), n["best_ceslv_m_s"])
-            L.append(f"Across these k and t* the best CESLV moves by {lo:+.0f} % to {hi:+.0f} % from nominal, and the best team "
-                     + (f"stays at {bests[0]}" if len(bests) == 1 else f"ranges over {bests}")
-                     + ". So the absolute CESLV values of the thesis cannot be compared without its k and t*; the location "
-                     "of the optimum is the more robust comparison. Figure: `fig_delay_parameters.png`.\n")
+            L.append(delay_sentence(lo, hi, bests) + " Figure: `fig_delay_parameters.png`.\n")
     else:
         L.append("Delay variants not run in this configuration.\n")
 
@@ -432,8 +509,7 @@ def _markdown(doc, mission, nominal, oat, delay, gsa, e43, t12_warm) -> str:
                  f"from their nominal optimum for every set; {gsa.n_infeasible} sets had no feasible team.\n")
         rows = [[r["param"], f"{r['S1_ceslv']:.3f}", f"{r['ST_ceslv']:.3f}", f"{r['S1_team']:.3f}", f"{r['ST_team']:.3f}"] for r in gsa.rows()]
         L.append(_table(["parameter", "S1 CESLV", "ST CESLV", "S1 team", "ST team"], rows) + "\n")
-        L.append("Indices are estimates with bootstrap intervals in `sensitivity/sensitivity_global.csv`; with N = "
-                 f"{gsa.n} their scatter is of order 0.1, so only the large ones are meaningful.\n")
+        L.append(sobol_sentence(gsa.rows()) + "\n")
 
     L.append("## Files\n")
     L.append("`tradespace/` (tradespace.json, tradespace.csv, Figs. 4.4-4.6, masses.png), `sensitivity/` (Fig. 4.7 study and "
