@@ -162,6 +162,37 @@ def study(cfg, seed=0, executor="process", workers=None, progress=True) -> dict:
     }
 
 
+def trend_verdict(verdicts) -> str:
+    """The thesis's claim (longer sampling favours larger teams) against one planner's verdicts, in one sentence.
+
+    ``verdicts`` are that planner's entries of :func:`study`'s ``"verdicts"``.
+    The claim is supported only if the fastest team changes with the sampling
+    time, never gets smaller as the sampling time grows, and the change is
+    significant: at the shortest sampling time the smaller of the two
+    endpoint teams is faster by a 95 % CI that excludes zero, or at the
+    longest the larger one is (the ``diff_a_minus_b_s`` entries).  A team
+    that is fastest everywhere does not test the claim.
+    """
+    seq = sorted(((v["sample_time_min"], v["fastest_team"]) for v in verdicts), key=lambda x: x[0])
+    listed = "fastest team by sampling time: " + ", ".join(f"{t:g} min → {r}" for t, r in seq)
+    teams = [r for _, r in seq]
+    if len(seq) < 2:
+        return listed + " (one sampling time: the claim is not tested)."
+    if len(set(teams)) == 1:
+        return listed + f" (team {teams[0]} is fastest at every sampling time: the run shows no shift, so it neither supports nor tests the claim)."
+    if any(b < a for a, b in zip(teams, teams[1:])):
+        return listed + " (a smaller team is fastest at a longer sampling time: the run contradicts the claim)."
+    small, large = teams[0], teams[-1]
+    first, last = (next(v for v in verdicts if v["sample_time_min"] == t) for t in (seq[0][0], seq[-1][0]))
+    key = f"diff_{small}_minus_{large}_s"
+    sig = [d["faster"] for d in (first.get(key), last.get(key)) if d is not None]
+    if sig and (sig[0] == small or sig[-1] == large):
+        return listed + f" (the fastest team grows from {small} to {large}, significantly: consistent with the claim)."
+    return listed + (f" (the fastest team grows from {small} to {large}, but the {small} − {large} difference is not significant at either "
+                     "end: consistent with the claim, not evidence for it)." if sig else
+                     f" (the fastest team grows from {small} to {large}; the {small} − {large} difference was not computed).")
+
+
 def _fmt_diff(d) -> str:
     who = f"team {d['faster']} faster" if d["faster"] is not None else "not significant"
     return f"{d['mean'] / HOUR:+.3f} h [{d['ci95_low'] / HOUR:+.3f}, {d['ci95_high'] / HOUR:+.3f}] ({who})"
@@ -239,11 +270,7 @@ def write_outputs(doc: dict, outdir: Path) -> None:
     L.append(f"- CESLV's own choice among these teams: team {doc['verdicts'][0]['ceslv_choice']}.")
     L.append("")
     for planner in PLANNERS:
-        seq = [(v["sample_time_min"], v["fastest_team"]) for v in doc["verdicts"] if v["planner"] == planner]
-        mono = all(b[1] >= a[1] for a, b in zip(seq, seq[1:]))
-        L.append(f"- {planner} plans, fastest team by sampling time: " + ", ".join(f"{t:g} min → {r}" for t, r in seq)
-                 + (" (never smaller for longer sampling: consistent with the thesis's claim)." if mono else
-                    " (not monotone: the thesis's claim does not hold here)."))
+        L.append(f"- {planner} plans: " + trend_verdict([v for v in doc["verdicts"] if v["planner"] == planner]))
     L.append("")
     (outdir / "summary.md").write_text("\n".join(L), encoding="utf-8")
 
