@@ -122,6 +122,7 @@ def run(outdir: Path, quick=False, seed=0, quiet=False, map_budget=60.0):
                 batch = _map_batch(tv, design, m, map_D, map_n, np.random.SeedSequence([seed, k, 1]), trav, map_budget, map_kw)
             wall = time.perf_counter() - t0
             row = _row(name, mode, m, trav, design, batch, ref, wall)
+            row["eta_avoided"] = filling_factor(design, m, trav)
             rows.append(row)
             if batch.ok.any():
                 for c, e in batch.per_class().items():
@@ -176,6 +177,83 @@ def _figure(plt, path, rows):
     plt.close(fig)
 
 
+#: Continuum percolation threshold of equal discs, filling factor η_c (Quintanilla, Torquato & Ziff 2000, J. Phys. A 33 L399).
+ETA_C_DISCS = 1.128
+
+
+def filling_factor(design, mission, trav=None) -> float:
+    """Filling factor η of the discs map mode must drive round (untraversable rocks and ditches), [-].
+
+    A rock or ditch of size y blocks the robot's centre within R = (w + y)/2
+    of its centre (w = C + 2 b_w, the footprint width).  Obstacles larger than
+    the limit y* have density L e^{-s y*} (Eq. 2.2) and sizes y* + Exp(s)
+    (Eq. 2.6), so with a = w + y*,
+    η = L e^{-s y*} π E[R²] = L e^{-s y*} (π/4)(a² + 2a/s + 2/s²), summed over
+    rocks and ditches.  Blocked slope cells are not included.
+    """
+    t = mission.terrain
+    w = design.C + 2.0 * design.b_w
+    y_b = design.h if trav is None else trav.rock_or_bump_limit
+    y_d = design.L if trav is None else trav.ditch_limit
+    eta = 0.0
+    for L, s, y in ((t.bump_L, t.bump_s, y_b), (t.ditch_L, t.ditch_s, y_d)):
+        a = w + y
+        eta += L * math.exp(-s * y) * math.pi / 4.0 * (a * a + 2.0 * a / s + 2.0 / (s * s))
+    return eta
+
+
+def departure_lines(mp, pc_rows) -> list:
+    """The map-mode departures from the analytic metric, measured in this run: one sentence per assumption.
+
+    ``mp`` are the map-mode rows of :func:`run` (with ``eta_avoided``),
+    ``pc_rows`` the per-class rows.  Every sentence is chosen by the numbers;
+    a check with no data says so.
+    """
+    out = ["## Where map mode departs from the analytic metric (measured in this run)", ""]
+    pm = [p for p in pc_rows if p["mode"] == "map"]
+    zs = [abs(p["N_sim_per_m"] - p["N_table_3_4"]) / p["N_se"] for p in pm
+          if p["class"] in ("bc", "dc") and p["N_se"] and math.isfinite(p["N_se"]) and p["N_se"] > 0]
+    if zs:
+        n_out = sum(z >= 4 for z in zs)
+        out.append(f"* **Path width (crossed obstacles).** Map-mode encounter rates of crossed rocks and ditches (bc, dc) against"
+                   f" Table 3.4: largest |z| = {max(zs):.2f} over {len(zs)} class-case pairs; "
+                   + ("all within 4 SE." if n_out == 0 else f"{n_out} outside 4 SE: map mode meets crossed obstacles at another rate."))
+    else:
+        out.append("* **Path width (crossed obstacles).** No map-mode crossed-obstacle rate with a standard error in this run.")
+    ratios = [p["T_hat_sim_s"] / p["T_hat_table_3_4"] for p in pm if p["class"] == "bm" and p["T_hat_table_3_4"] > 0
+              and math.isfinite(p["T_hat_sim_s"]) and p["T_hat_sim_s"] > 0]
+    if ratios:
+        med = float(np.median(ratios))
+        out.append(f"* **Detour length.** Map-mode delay per avoided rock over Table 3.4's (π−2)y/(2v): median {med:.2f}, range"
+                   f" {min(ratios):.2f}–{max(ratios):.2f} over {len(ratios)} cases; on the median the map detours are "
+                   + ("shorter than" if med < 1 else ("longer than" if med > 1 else "as long as")) + " the thesis's semicircles.")
+    else:
+        out.append("* **Detour length.** No avoided rock in a finished map leg in this run.")
+    groups = [r["avoided_per_group"] for r in mp if math.isfinite(r["avoided_per_group"])]
+    if groups:
+        out.append(f"* **Independent detours.** Obstacles avoided per detour: {min(groups):.2f}–{max(groups):.2f} over {len(groups)} cases; "
+                   + ("every detour went round a single obstacle, as the thesis assumes." if max(groups) <= 1.0 else
+                      "some detours went round groups of obstacles, which the thesis counts as independent detours."))
+    else:
+        out.append("* **Independent detours.** No detour in a finished map leg in this run.")
+    blocked = [r for r in mp if r["n_not_ok"] > 0]
+    done = [r for r in mp if r["n_not_ok"] == 0]
+    eta_line = (f"* **Blocking.** η is the filling factor of the inflated discs of the untraversable rocks and ditches (slope cells not"
+                f" included; equal-disc continuum percolation at η_c = {ETA_C_DISCS}).  ")
+    if blocked:
+        lo = min(r["eta_avoided"] for r in blocked)
+        eta_line += (f"{len(blocked)} of {len(mp)} cases had blocked legs, at η = {lo:.2f}–{max(r['eta_avoided'] for r in blocked):.2f}"
+                     f" (lowest {lo / ETA_C_DISCS:.2f} η_c)")
+        eta_line += (f"; in the cases where every leg finished η was at most {max(r['eta_avoided'] for r in done):.2f}." if done else
+                     "; no case finished every leg.")
+        if done and max(r["eta_avoided"] for r in done) > lo:
+            eta_line += "  The two ranges overlap, so η from rocks and ditches alone does not separate blocked from finished cases."
+    else:
+        eta_line += f"No case had a blocked leg (η up to {max((r['eta_avoided'] for r in mp), default=float('nan')):.2f})."
+    out.append(eta_line)
+    return out
+
+
 def _summary(path, rows, pc_rows, thesis_D, thesis_n, map_D, map_n, quick):
     th = [r for r in rows if r["mode"] == "thesis"]
     mp = [r for r in rows if r["mode"] == "map"]
@@ -198,11 +276,12 @@ def _summary(path, rows, pc_rows, thesis_D, thesis_n, map_D, map_n, quick):
         "",
         "## Map mode (tests the assumptions)",
         "",
-        "| case | K_m | analytic | map sim [95 % CI] | sim/analytic | blocked | extra m per avoided | avoided per detour |",
-        "|---|---|---|---|---|---|---|---|",
+        "| case | K_m | η | analytic | map sim [95 % CI] | sim/analytic | blocked | extra m per avoided | avoided per detour |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in mp:
-        lines.append(f"| {r['case']} | {r['K_m']:.3f} | {r['eslv_analytic']:.4f} | {r['eslv_sim']:.4f} [{r['ci_lo']:.4f}, {r['ci_hi']:.4f}]"
+        lines.append(f"| {r['case']} | {r['K_m']:.3f} | {r['eta_avoided']:.3f} | {r['eslv_analytic']:.4f} |"
+                     f" {r['eslv_sim']:.4f} [{r['ci_lo']:.4f}, {r['ci_hi']:.4f}]"
                      f" | {r['ratio_sim_over_analytic']:.3f} | {r['n_not_ok']}/{r['n_ok'] + r['n_not_ok']} |"
                      f" {r['extra_per_avoided_m']:.3f} | {r['avoided_per_group']:.2f} |")
     ok = [r for r in mp if r["n_not_ok"] == 0 and math.isfinite(r["ratio_sim_over_analytic"])]
@@ -211,29 +290,7 @@ def _summary(path, rows, pc_rows, thesis_D, thesis_n, map_D, map_n, quick):
         ratios = np.array([r["ratio_sim_over_analytic"] for r in ok])
         lines += ["", f"Where every map leg finished ({len(ok)} cases) sim/analytic ranges {ratios.min():.3f} to {ratios.max():.3f}"
                   f" (median {np.median(ratios):.3f}).  {len(blocked)} cases had blocked legs."]
-    lines += [
-        "",
-        "## Where map mode departs from the analytic metric, and why",
-        "",
-        "* **Path width.** Both modes meet an obstacle of size y when its centre lies within (C + 2b_w + y)/2 of the"
-        " robot's centre line, so on straight stretches the crossed-obstacle rates match Table 3.4 (see per_class.csv;"
-        " tests/sim/test_traverse.py checks the Poisson count).  On a detour the robot sweeps new ground that the thesis"
-        " does not see, so N per metre driven stays close but the ground is not independent of the obstacle avoided.",
-        "* **Detour geometry.** The thesis adds (π−2)y/2 per avoided obstacle, a semicircle round the bare obstacle."
-        " A real detour must keep the robot's centre (C + 2b_w + y)/2 from the obstacle's centre, i.e. round the obstacle"
-        " inflated by half the footprint; the taut-string detour is shorter than a semicircle but round a much larger disc."
-        " Compare T̂_bm (per_class.csv, map vs Table 3.4) for rocks; for slopes the thesis charges Δ per avoided patch"
-        " while a taut detour round a cell the line clips off-centre costs much less (T̂_usm, T̂_dsm).",
-        "* **Overlapping detours.** Untraversable obstacles whose inflated discs overlap leave no gap for the footprint, so"
-        " they are driven round together ('avoided per detour' > 1), and a blocked slope cell next to a rock joins it."
-        " The thesis adds one independent detour per obstacle.  As the filling factor η = L_blocked·π·E[R²] of the inflated"
-        " discs nears the continuum-percolation threshold (η ≈ 1.13) the groups grow without bound and the leg is"
-        " blocked: for the Table 4.3 design this happens between L ≈ 3 and 4 m⁻² (η ≈ 0.6 from rocks plus the blocked"
-        " slope cells), below the Viking Lander 1 density 5.61 m⁻², where the thesis still predicts ESLV ≈ 0.73 m/s.",
-        "* **Correlation.** Slopes are a field, not independent patches: a detour round a steep cell runs through its"
-        " neighbours, and the return leg sees the opposite slope of the same cells; rocks on the detour are the rocks"
-        " actually there, not fresh draws.  The App. D cascade assumes every detour metre is fresh ground.",
-    ]
+    lines += [""] + departure_lines(mp, pc_rows)
     path.write_text("\n".join(lines) + "\n")
 
 
