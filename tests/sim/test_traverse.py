@@ -163,7 +163,10 @@ def test_map_mode_low_density_runs_and_is_reproducible(mission, table43):
     b = tv.simulate_map(table43, m, 60.0, 3, rng=4, progress=False)
     assert np.array_equal(a.time, b.time) and set(a.status.tolist()) == {"ok"}
     assert np.all(a.distance >= a.straight_distance)  # detours never shorten a leg
-    assert sum(int(a.counts["bm"].sum()) for _ in [0]) > 0  # detours happened
+    # rocks avoided: Poisson with mean N_bm (Table 3.4, per metre driven) x distance driven (about 17 here); within 4 sigma,
+    # which also keeps the count above zero, so detours round rocks did happen
+    mu = tv.analytic_reference(table43, m)["N"]["bm"] * float(a.distance.sum())
+    assert abs(int(a.counts["bm"].sum()) - mu) < 4.0 * math.sqrt(mu) and mu > 16.0
     r = tv.map_replicate(table43, m, 60.0, replicate_seeds(4, 3)[1], record_track=True)
     assert r.time == a.time[1] and r.track is not None and r.track.shape[1] == 2
     np.testing.assert_allclose(r.track[0], [0.0, 0.0], atol=1e-9)
