@@ -352,8 +352,10 @@ def run(outdir: Path, quick: bool = False, teams=(4, 8, 12, 16), starts: int = 8
                                    "power_law_exponent": c.exponent, "intercept_s": c.intercept, "slope_affine_s_per_m": c.slope_affine})
     _write_csv(outdir / "delays.csv", delay_rows)
     summary["delays"] = {f"{sp}/{sh}": c.to_dict() for (sp, sh), c in curves.items()}
+    # for the analytic limits (y* = h, L): rocks stand for the bump class, as in calibrate_delays and the engine's terrain
     summary["t_star_calibration_nominal"] = {
-        "t_star_bump_s": max(curves[("nominal", "bump")].t_star, 0.0), "t_star_ditch_s": max(curves[("nominal", "ditch")].t_star, 0.0),
+        "for_traversability": "analytic", "bump_shape": "rock",
+        "t_star_bump_s": max(curves[("nominal", "rock")].t_star, 0.0), "t_star_ditch_s": max(curves[("nominal", "ditch")].t_star, 0.0),
         "mission_t_star_bump_s": mission.delays.t_star_bump, "mission_t_star_ditch_s": mission.delays.t_star_ditch}
     fig, axes = plt.subplots(1, len(dspeeds), figsize=(6.5 * len(dspeeds), 4.6), squeeze=False)
     for ax, sp in zip(axes[0], dspeeds):
@@ -406,7 +408,7 @@ def run(outdir: Path, quick: bool = False, teams=(4, 8, 12, 16), starts: int = 8
     summary["snapshots"] = snaps
 
     # ------------------------------------------------------------------ use in the simulator
-    trav_rows = _traverse_comparison(t43, mission, quick, log, map_replicates)
+    trav_rows = _traverse_comparison(t43, mission, quick, log, map_replicates, summary)
     if trav_rows:
         _write_csv(outdir / "traverse.csv", trav_rows)
         es = [r for r in trav_rows if "eslv_m_s" in r]
@@ -437,7 +439,7 @@ def run(outdir: Path, quick: bool = False, teams=(4, 8, 12, 16), starts: int = 8
     return summary
 
 
-def _traverse_comparison(design, mission, quick, log, map_replicates=10) -> list:
+def _traverse_comparison(design, mission, quick, log, map_replicates=10, summary=None) -> list:
     """ESLV and travel time with analytic vs physics limits (rovsim.sim.traverse), [] if it is not available."""
     try:
         from rovsim.sim import traverse as tv
@@ -453,7 +455,10 @@ def _traverse_comparison(design, mission, quick, log, map_replicates=10) -> list
                            traversability=phys)
     log(f"calibrated for the physics limits: t*_bump {cal.t_star_bump:.4f} s (rocks to {cal.y_star_bump:.4f} m), "
         f"t*_ditch {cal.t_star_ditch:.4f} s (ditches to {cal.y_star_ditch:.4f} m)")
-    m_cal = mission.replace(**{"delays.t_star_bump": cal.t_star_bump, "delays.t_star_ditch": cal.t_star_ditch})
+    if summary is not None:
+        summary["t_star_calibration_physics"] = cal.to_dict()
+    m_cal = mission.replace(origin="t* calibrated for the physics limits",
+                            **{"delays.t_star_bump": cal.t_star_bump, "delays.t_star_ditch": cal.t_star_ditch})
     cases = [("analytic", None, mission), ("physics", phys, mission), ("physics + calibrated t*", phys, m_cal)]
     rows = _mission_time_comparison(design, cases, quick, log)
     n, D = (20, 200.0) if quick else (400, 1000.0)
