@@ -171,7 +171,7 @@ def test_replace_validates_like_the_loader_and_reports_everything(mission):
     assert "0.7" in by_field["constants.max_sinkage_ratio"] and "<= 0.5" in by_field["constants.max_sinkage_ratio"]
     assert str(err).startswith(f"{mission.path} (Mission.replace): 5 problem(s)")
     # a change that breaks the [[plans]] against the tasks is caught as the loader catches it
-    from rovsim.mission import MISSIONS_DIR
+    from rovsim.io.mission import MISSIONS_DIR
 
     planned = load_mission(MISSIONS_DIR / "mars_viking1_explicit_plan.toml")
     # robot 1 of the 12-robot plan starts at path 1, site 0, which no longer exists
