@@ -618,7 +618,7 @@ def _read_section(sec: str, raw: Any, problems: list, si: bool = False) -> dict 
                 continue  # unit depends on n, which is itself invalid (reported)
             dim = spec.dim(out) if callable(spec.dim) else spec.dim
             if si and isinstance(value, (int, float)) and not isinstance(value, bool):
-                if not _check_range(spec, float(value)):
+                if not check_range(spec, float(value)):
                     problems.append((fname, f"{value!r} (SI) is out of range; must be {spec.allowed()}"))
                     continue
                 out[name] = float(value)
