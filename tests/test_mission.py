@@ -179,6 +179,18 @@ def test_replace_validates_like_the_loader_and_reports_everything(mission):
         planned.replace(**{"tasks.n_paths": 1})
 
 
+def test_replace_takes_scenario_arrays_checked_elementwise(mission):
+    """The optimizer evaluates many terrains at once with array-valued fields; each element is range-checked."""
+    sig = np.array([0.2, 0.3, 0.4])
+    m = mission.replace(**{"terrain.slope_sigma": sig})
+    np.testing.assert_array_equal(m.terrain.slope_sigma, sig)
+    with pytest.raises(MissionError) as ei:
+        mission.replace(**{"terrain.slope_sigma": np.array([0.2, -0.1, 2.0]), "constants.wheel_slip": np.array([0.5, 1.5])})
+    by_field = dict(ei.value.problems)
+    assert "2 of 3 array values out of range (first -0.1 SI)" in by_field["terrain.slope_sigma"]  # -0.1 <= 0, 2.0 >= pi/2
+    assert "1 of 2 array values out of range (first 1.5 SI)" in by_field["constants.wheel_slip"]  # slip must be < 1
+
+
 def test_replace_and_set_record_their_changes(mission_path, mission):
     m = mission.replace(**{"terrain.slope_sigma": 0.3, "model.cog_height": mission.model.cog_height})
     # only what differs is recorded: field, old -> new, origin

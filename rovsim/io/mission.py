@@ -21,6 +21,8 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
+
 from rovsim.io import units as u
 
 __all__ = [
@@ -293,7 +295,16 @@ class FieldChange:
 
 
 def _jsonable(v):
+    if isinstance(v, np.ndarray):
+        return v.tolist()
     return list(v) if isinstance(v, tuple) else v
+
+
+def _same(a, b) -> bool:
+    """Equal values, arrays included (elementwise, same shape)."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return bool(np.shape(a) == np.shape(b) and np.array_equal(a, b))
+    return a == b
 
 
 #: Top-level Mission fields that :meth:`Mission.replace` sets without recording a change (where it came from, not what it is).
@@ -393,7 +404,7 @@ class Mission:
             else:
                 sec, name = key.split(".", 1)
                 old_v, new_v = getattr(getattr(self, sec), name), getattr(getattr(new, sec), name)
-                if old_v == new_v:
+                if _same(old_v, new_v):
                     continue
             recorded.append(FieldChange(key, old_v, new_v, origin))
         return dataclasses.replace(new, path=meta.get("path", self.path), overrides=self.overrides, changes=self.changes + tuple(recorded))
@@ -569,9 +580,29 @@ def _unit_suffix_key(key: str, names) -> tuple[str, str] | None:
 
 
 def _plain(value):
-    """A numpy scalar as the Python number it holds (``Mission.replace`` takes numpy values too)."""
-    item = getattr(type(value), "item", None)
-    return value.item() if item is not None and type(value).__module__ == "numpy" else value
+    """A numpy scalar (or 0-d array) as the Python number it holds (``Mission.replace`` takes numpy values too)."""
+    if isinstance(value, np.generic) or (isinstance(value, np.ndarray) and value.ndim == 0):
+        return value.item()
+    return value
+
+
+def _si_array(spec: _Spec, fname: str, value, problems: list):
+    """An array of SI values for a real-valued field (the optimizer's vectorised scenarios), checked elementwise; None if bad."""
+    if value.dtype.kind not in "iuf" or value.size == 0:
+        problems.append((fname, f"an array of dtype {value.dtype} is not allowed; must be real numbers, each {spec.allowed()}"))
+        return None
+    v = value.astype(float)
+    ok = np.isfinite(v)  # check_range, elementwise
+    if spec.lo is not None:
+        ok &= (v > spec.lo) if spec.lo_open else (v >= spec.lo)
+    if spec.hi is not None:
+        ok &= (v < spec.hi) if spec.hi_open else (v <= spec.hi)
+    if not ok.all():
+        bad = v[~ok]
+        problems.append((fname, f"{int(bad.size)} of {v.size} array values out of range (first {float(bad.flat[0])!r} SI); "
+                                f"each must be {spec.allowed()}"))
+        return None
+    return v
 
 
 def _read_section(sec: str, raw: Any, problems: list, si: bool = False) -> dict | None:
@@ -617,6 +648,11 @@ def _read_section(sec: str, raw: Any, problems: list, si: bool = False) -> dict 
             if callable(spec.dim) and "n" not in out:
                 continue  # unit depends on n, which is itself invalid (reported)
             dim = spec.dim(out) if callable(spec.dim) else spec.dim
+            if si and isinstance(value, np.ndarray):
+                arr = _si_array(spec, fname, value, problems)
+                if arr is not None:
+                    out[name] = arr
+                continue
             if si and isinstance(value, (int, float)) and not isinstance(value, bool):
                 if not check_range(spec, float(value)):
                     problems.append((fname, f"{value!r} (SI) is out of range; must be {spec.allowed()}"))
@@ -637,6 +673,10 @@ def _read_section(sec: str, raw: Any, problems: list, si: bool = False) -> dict 
                 problems.append((fname, f"{value!r} (= {v:g} SI) is out of range; must be {spec.allowed()}"))
                 continue
             out[name] = v
+        elif spec.kind == "num" and si and isinstance(value, np.ndarray):
+            arr = _si_array(spec, fname, value, problems)
+            if arr is not None:
+                out[name] = arr
         elif spec.kind in ("num", "int"):
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 problems.append((fname, f"{value!r} is not a number; must be {spec.allowed()}"))
