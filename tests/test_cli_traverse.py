@@ -140,3 +140,20 @@ def test_traverse_physics_traversability_uses_the_physics_limits(capsys, mission
     # the analytic reference is the closed form for those limits, not the design's own
     assert out["comparison"]["eslv_analytic_m_s"] == pytest.approx(tv.analytic_reference(table43, mission, trav)["eslv"], rel=1e-12)
     assert out["comparison"]["eslv_analytic_m_s"] != pytest.approx(tv.analytic_reference(table43, mission)["eslv"], rel=1e-3)
+
+
+def test_nothing_finished_is_undefined_and_exits_3(capsys, mission_path):
+    # 60 rocks/m^2: K_m = 1.53 >= 1 for the Table 4.3 design, so the App. D detour cascade grows without bound
+    # (a supercritical branching process over ~4000 encounters per layer: extinction has no practical chance,
+    # and the run is seeded) and every replicate stops as "diverged"
+    argv = ["traverse", str(mission_path), "--design", "thesis-table-4.3", "--distance", "100 m", "--replicates", "3",
+            "--set", "terrain.bump_L=60 1/m^2", "--quiet"]
+    assert main(argv) == 3
+    cap = capsys.readouterr()
+    assert "0 finished, 3 did not finish (3 diverged)" in cap.out
+    assert "ESLV simulated undefined (no replicate finished)" in cap.out and "0.00000" not in cap.out
+    assert "no replicate finished (3 diverged)" in cap.err
+    assert main(argv + ["--json"]) == 3
+    c = json.loads(capsys.readouterr().out)["comparison"]
+    assert c["eslv_sim_m_s"] is None and c["eslv_ci95_m_s"] == [None, None]
+    assert c["n_ok"] == 0 and c["n_not_ok"] == 3 and c["unfinished_reasons"] == {"diverged": 3}

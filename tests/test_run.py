@@ -21,8 +21,8 @@ from rovsim.cli import main
 from rovsim.report.explore import build_page, extract_page_data, load_results
 from rovsim.runtime.parallel import ExecutorOptions, replicate_seed
 from rovsim.report.run import fmt_hours
-from rovsim.study.run import (CompletionStats, RunError, RunOptions, map_illustration, run_study, simulate_plan,
-                        team_seed, team_traversability)
+from rovsim.study.run import (CompletionStats, RunError, RunOptions, best_simulated_team, map_illustration, run_study,
+                              simulate_plan, team_seed, team_traversability)
 from rovsim.sim.executor import MissionParams
 from rovsim.sim.traverse import analytic_reference
 
@@ -65,6 +65,35 @@ def test_files_are_written(study):
     assert not (out / "sim" / "team_30").exists()
 
 
+def test_every_optimal_design_is_written_as_a_design_file(study):
+    from rovsim.io.design_files import resolve_design
+    from rovsim.model.robot import RobotDesign
+
+    res, out, doc = study
+    assert sorted(f.name for f in (out / "designs").iterdir()) == ["team_01.toml", "team_02.toml"]  # 30: infeasible
+    for r in (1, 2):
+        # read back through the ordinary design-file reader: the numbers of run.json, exactly (repr round-trips)
+        assert RobotDesign.from_file(out / "designs" / f"team_{r:02d}.toml").to_dict() == _entry(doc, r)["design"]
+        assert resolve_design(f"{out}:{r}").design.to_dict() == _entry(doc, r)["design"]
+    choice = resolve_design(str(out))  # a bare directory: the run's simulated best team
+    assert choice.team == res.best_team and "simulated best" in choice.source
+
+
+def test_summary_has_the_answer_and_the_design_table(study):
+    res, out, _ = study
+    text = (out / "summary.md").read_text()
+    answer = text.split("## Answer", 1)[1].split("##", 1)[0]
+    s = res.teams[res.best_team].stats
+    assert f"**team {res.best_team}**, mean completion time {fmt_hours(s.mean)} h" in answer
+    assert f"designs/team_{res.best_team:02d}.toml" in answer
+    rows = [line for line in text.split("## Optimal designs", 1)[1].split("##", 1)[0].splitlines() if line.startswith("| 1 |")
+            or line.startswith("| 2 |")]
+    for line, r in zip(rows, (1, 2)):
+        d = res.tradespace.teams[r].design
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        assert float(cells[1]) == pytest.approx(d.B, abs=5e-4) and float(cells[10]) == pytest.approx(d.L, abs=5e-5)
+
+
 def test_infeasible_team_is_reported_not_simulated(study):
     res, out, doc = study
     assert sorted(res.teams) == [1, 2]
@@ -84,6 +113,11 @@ def test_run_json_schema_and_options(study):
     assert doc["run"]["best_team_simulated"] == res.best_team
     means = {r: _entry(doc, r)["simulation"]["completion_time_s"]["mean"] for r in (1, 2)}
     assert res.best_team == min(means, key=means.get)
+    # both answers, named apart: the lowest simulated mean and the highest CESLV; no ambiguous "best_team"
+    assert doc["best_team_simulated"] == min(means, key=means.get)
+    ceslv = {r: _entry(doc, r)["ceslv_m_s"] for r in (1, 2)}
+    assert doc["best_team_ceslv"] == max(ceslv, key=ceslv.get)
+    assert "best_team" not in doc and doc["unfinished_teams"] == {}
     for r in (1, 2):
         sim, e = _entry(doc, r)["simulation"], _entry(doc, r)
         assert sim["mode"] == "thesis" and sim["route"] == "whole" and sim["replicates"] == N
@@ -202,10 +236,31 @@ def test_completion_stats_small_cases():
     assert s.ci95_high - s.mean == pytest.approx(stats.t.ppf(0.975, 2) * 2.0 / math.sqrt(3), rel=REL)
     one = CompletionStats.from_times([5.0])
     assert one.mean == 5.0 and math.isnan(one.se) and math.isnan(one.ci95_low)
-    failed = CompletionStats.from_times([1.0, math.inf])
-    assert failed.n_failed == 1 and math.isinf(failed.mean)
+    # an unfinished replicate is counted with its reason and kept out of the statistics (never an infinite mean)
+    failed = CompletionStats.from_times([1.0, 3.0, math.inf], statuses=["ok", "ok", "blocked"])
+    assert failed.n_failed == 1 and failed.n_finished == 2 and failed.reasons == {"blocked": 1}
+    assert failed.mean == 2.0 and failed.std == math.sqrt(2.0)  # (1 + 3)/2; sqrt(((1-2)^2 + (3-2)^2) / 1)
+    assert failed.to_dict()["unfinished_reasons"] == {"blocked": 1} and failed.to_dict()["n_finished"] == 2
+    # nothing finished: every statistic undefined (NaN -> null in run.json), not 0 and not inf
+    none = CompletionStats.from_times([math.inf, math.inf], statuses=["diverged", "blocked"])
+    assert not none.defined and none.n_failed == 2 and none.reasons == {"diverged": 1, "blocked": 1}
+    assert all(math.isnan(v) for v in (none.mean, none.ci95_low, none.ci95_high, none.p5, none.p95))
+    assert none.reasons_text() == "1 blocked, 1 diverged"
     with pytest.raises(RunError, match="no completion times"):
         CompletionStats.from_times([])
+
+
+def test_teams_with_unfinished_replicates_are_never_the_best():
+    class T:  # the part of TeamResult the rule reads
+        def __init__(self, times, statuses):
+            self.stats = CompletionStats.from_times(times, statuses)
+
+    fast_but_unreliable = T([1.0, math.inf], ["ok", "blocked"])
+    slow = T([5.0, 6.0], ["ok", "ok"])
+    slower = T([7.0, 8.0], ["ok", "ok"])
+    assert best_simulated_team({3: fast_but_unreliable, 4: slower, 5: slow}) == 5
+    assert best_simulated_team({3: fast_but_unreliable}) is None
+    assert best_simulated_team({}) is None
 
 
 # ----------------------------------------------------------------------------
@@ -323,3 +378,134 @@ def test_physics_traversability_run(tmp_path):
     truth = physics_traversability(res.teams[2].design.design, MISSION)
     assert truth.source == "physics" and truth.rock_limit is not None
     _check_physics_run(res, out, doc, truth)
+
+
+# ----------------------------------------------------------------------------
+# What the figures draw (matplotlib artists, found by their gid)
+# ----------------------------------------------------------------------------
+def _by_gid(fig, prefix):
+    return [a for a in fig.findobj(lambda a: (a.get_gid() or "").startswith(prefix))]
+
+
+def test_mission_map_draws_every_robots_route_in_its_own_colour(study):
+    from matplotlib.colors import to_hex
+
+    from rovsim.report.run import figure_mission_map
+
+    res, out, _ = study
+    for r in (1, 2):
+        tr = res.teams[r]
+        fig = figure_mission_map(tr, MISSION)
+        routes = _by_gid(fig, "route-robot-")
+        assert len(routes) == sum(1 for rp in tr.plan.robots if rp.stops) == r
+        assert len({to_hex(line.get_color()) for line in routes}) == len(routes)  # one colour per robot
+        for line, rp in zip(routes, tr.plan.robots):
+            xy = np.column_stack(line.get_data())
+            # the plan's waypoints, shifted sideways by at most the drawing offset (0.6 % of the mission radius)
+            np.testing.assert_allclose(xy, rp.waypoints(), atol=0.01 * 1200.0)
+            assert f"robot {rp.robot}: path" in line.get_label()
+        assert len(_by_gid(fig, "path-")) == MISSION.tasks.n_paths
+        sites = _by_gid(fig, "sites")[0]
+        assert len(sites.get_xdata()) == MISSION.tasks.n_paths * MISSION.tasks.sites_per_path
+    assert (out / f"mission_map_team_{res.best_team:02d}.png").is_file()
+
+
+def test_completion_figure_marks_the_best_team_zooms_and_keeps_the_legend_off_the_data(study):
+    from rovsim.report.run import figure_completion_vs_team
+
+    res, _, _ = study
+    fig = figure_completion_vs_team(res)
+    stars = _by_gid(fig, "best-team")
+    assert len(stars) == 2  # in the full panel and in the zoomed one
+    for star in stars:
+        assert list(star.get_xdata()) == [res.best_team]
+        assert star.get_ydata()[0] == res.teams[res.best_team].stats.mean / 3600
+    # one box (distribution) per team in each panel
+    assert sorted(b.get_gid() for b in _by_gid(fig, "box-team-")) == sorted([f"box-team-{r}" for r in (1, 2)] * 2)
+    fig.canvas.draw()
+    legend = fig.legends[0].get_window_extent()
+    for ax in fig.axes:
+        assert legend.y1 <= ax.get_window_extent().y0  # below every panel, not on the data
+
+
+def test_gantt_rows_name_the_path_and_sites_of_each_robot(study):
+    from rovsim.report.run import figure_gantt, route_words
+
+    res, _, _ = study
+    b = res.best_team
+    fig = figure_gantt(res.timeline, plan=res.teams[b].plan)
+    ticks = [t.get_text() for t in fig.axes[0].get_yticklabels()]
+    assert ticks == [f"robot {rp.robot}: {route_words(rp)}" for rp in res.teams[b].plan.robots]
+    # a robot serving sites 0, 1 and 2 of path 1 reads "path 1 sites 0–2"
+    assert all("path" in t and "site" in t for t in ticks)
+    assert "simulated mission" in fig.axes[0].get_title()
+
+
+def test_route_words_by_hand():
+    from rovsim.planning.plan import RobotPlan, Site, Stop
+    from rovsim.report.run import route_words
+
+    sites = [Site(2, i, 0.0, 0.0, 2, 600.0) for i in range(5)]
+    rp = RobotPlan(0, tuple(Stop(sites[i], 2) for i in (0, 1, 2, 4)), (0.0, 0.0))
+    assert route_words(rp) == "path 2 sites 0–2, 4"
+    assert route_words(RobotPlan(1, (Stop(sites[3], 1),), (0.0, 0.0))) == "path 2 site 3 (part of the samples)"
+    assert route_words(RobotPlan(2, (), (0.0, 0.0))) == "idle"
+
+
+def test_unfinished_replicates_are_reported_as_such(study, tmp_path):
+    import dataclasses
+
+    from rovsim.report.run import figure_completion_vs_team, write_summary
+
+    res, _, _ = study
+    # team 1 as if 3 of its replicates had been blocked: reported with count and reason, never the best
+    t1 = res.teams[1]
+    times = t1.completion_times.copy()
+    times[:3] = math.inf
+    st = CompletionStats.from_times(times, ["blocked"] * 3 + ["ok"] * (len(times) - 3))
+    teams = {**res.teams, 1: dataclasses.replace(t1, stats=st, completion_times=times)}
+    fake = dataclasses.replace(res, teams=teams, best_team=best_simulated_team(teams))
+    assert fake.best_team == 2
+    write_summary(fake, tmp_path / "summary.md")
+    text = (tmp_path / "summary.md").read_text()
+    assert f"team 1: 3 of {N} replicates did not finish (3 blocked)" in text
+    row = next(line for line in text.splitlines() if line.startswith(f"| 1 | {t1.plan.planner} ("))
+    assert f"| {N - 3} of {N} (3 blocked) |" in row
+    assert _by_gid(figure_completion_vs_team(fake), "unfinished")
+    doc = fake.to_dict()
+    assert doc["unfinished_teams"] == {"1": {"n_unfinished": 3, "n": N, "reasons": {"blocked": 3}}}
+    # nothing finished anywhere: undefined, no best team
+    none = CompletionStats.from_times([math.inf] * 4, ["diverged"] * 4)
+    teams = {r: dataclasses.replace(t, stats=none) for r, t in res.teams.items()}
+    fake = dataclasses.replace(res, teams=teams, best_team=best_simulated_team(teams))
+    assert fake.best_team is None and not fake.any_finished
+    write_summary(fake, tmp_path / "none.md")
+    text = (tmp_path / "none.md").read_text()
+    assert "**No replicate of any team finished**" in text
+    row = next(line for line in text.splitlines() if line.startswith(f"| 2 | {res.teams[2].plan.planner} ("))
+    assert "| undefined | undefined | undefined | 0 of 4 (4 diverged) |" in row
+
+
+def test_cli_says_so_and_exits_3_when_nothing_finished(capsys, tmp_path, monkeypatch):
+    # every replicate "blocked": the executor's record of an unfinished mission (inf time, status code 2)
+    import rovsim.study.run as run_mod
+    from rovsim.sim.executor import STATUS_CODES
+
+    def blocked(mission, design, plan, *, replicates, **kw):
+        recs = [{"completion_time_s": math.inf, "status_code": STATUS_CODES["blocked"]} for _ in range(replicates)]
+        return np.full(replicates, math.inf), recs
+
+    monkeypatch.setattr(run_mod, "simulate_plan", blocked)
+    out = tmp_path / "blocked"
+    rc = main(["run", "mars_viking1", "--set", "tasks.n_paths=2", "--set", "tasks.sites_per_path=3", "--teams", "1,2",
+               "--starts", "1", "--replicates", "3", "--executor", "serial", "--no-figures", "--quiet", "--out", str(out)])
+    assert rc == 3
+    text = capsys.readouterr().out
+    assert "no replicate of any team finished: every simulated completion time is undefined" in text
+    row = next(line for line in text.splitlines() if line.strip().startswith("1 "))
+    assert "undefined" in row and "0/3 (3 blocked)" in row
+    doc = json.loads((out / "run.json").read_text())
+    assert doc["best_team_simulated"] is None and doc["best_team_ceslv"] in (1, 2)
+    assert doc["unfinished_teams"]["1"] == {"n_unfinished": 3, "n": 3, "reasons": {"blocked": 3}}
+    assert _entry(doc, 1)["simulation"]["completion_time_s"]["mean"] is None  # undefined, not 0 or inf
+    assert "**No replicate of any team finished**" in (out / "summary.md").read_text()

@@ -8,6 +8,9 @@ sim/team_XX/ (every replicate, resumable with --resume), completion_vs_team.png,
 gantt_team_XX.png/.csv (one replicate of the best team) and map_team_XX.png/.json
 (a map-mode replicate of the first --map-window metres of every route).
 
+Exit status: 0 when replicates finished, 3 when no replicate of any team finished
+(blocked, diverged, ...; the files are still written and say why), 2 for bad input.
+
 Defaults (all team sizes of the mission, 16 starts, 100 thesis-mode replicates per
 team, local process pool) finish in a few minutes on 2 cores; see
 docs/mission-simulator.md.  Map mode's cost grows much faster than the distance
@@ -73,6 +76,7 @@ def add_arguments(p) -> None:
     p.add_argument("--map-seconds", type=float, default=30.0, metavar="S",
                    help="time budget of the map figure's replicate; it is left out with a note when exceeded (default 30)")
     p.add_argument("--no-figures", action="store_true", help="tables and JSON/CSV only")
+    p.add_argument("--json", action="store_true", help="print run.json on standard output instead of the table")
     add_executor_arguments(p)
 
 
@@ -88,13 +92,20 @@ def _map_warning(mission, options) -> None:
           file=sys.stderr)
 
 
+def _h(stats, value, digits=3) -> str:
+    import math
+
+    return f"{value / 3600:.{digits}f}" if stats.defined and math.isfinite(value) else "undefined"
+
+
 def run(args) -> int:
     import math
+    import sys
     from pathlib import Path
 
     from rovsim.cli._common import executor_options_from_args
     from rovsim.study.run import RunError, RunOptions, run_study
-    from rovsim.cli._common import load_mission_from_args
+    from rovsim.cli._common import load_mission_from_args, print_json
 
     mission = load_mission_from_args(args)
     opts = executor_options_from_args(args)
@@ -107,19 +118,42 @@ def run(args) -> int:
                          traversability=args.traversability, map_seconds=args.map_seconds)
     out = Path(args.out) if args.out else Path(f"run_{mission.name}")
     _map_warning(mission, options)
-    result = run_study(mission, options, out=out, executor=opts, progress=not args.quiet)
+    result = run_study(mission, options, out=out, executor=opts, progress=not (args.quiet or args.json))
+    status = 0 if result.any_finished else NOTHING_FINISHED
+    if args.json:
+        print_json(result.to_dict())
+        if status:
+            print(f"rovsim run: no replicate of any team finished; see {out}/summary.md", file=sys.stderr)
+        return status
     print(f"rovsim run {mission.name}: {len(result.teams)} team(s) simulated, {options.replicates} {options.mode}-mode "
-          f"replicates each, {options.traversability} crossing limits; results in {out}/ (summary.md, run.json, run.csv)")
+          f"replicates each, {options.traversability} crossing limits; results in {out}/ (summary.md, run.json, run.csv, "
+          "designs/)")
     skipped = [r for r in sorted(result.tradespace.teams) if r not in result.teams]
     if skipped:
         print(f"  not simulated (no feasible design): team(s) {', '.join(map(str, skipped))}")
-    print(f"  {'r':>3}  {'CESLV m/s':>9}  {'(a) h':>7}  {'(b) h':>7}  {'sim mean h':>10}  {'95% CI h':>15}")
+    print(f"  {'r':>3}  {'CESLV m/s':>9}  {'(a) h':>7}  {'(b) h':>7}  {'sim mean h':>10}  {'95% CI h':>17}  finished")
     for r in sorted(result.teams):
         t = result.teams[r]
         s = t.stats
+        ci = "undefined" if not (s.defined and math.isfinite(s.ci95_low)) else f"{s.ci95_low / 3600:.3f}-{s.ci95_high / 3600:.3f}"
+        fin = f"{s.n_finished}/{s.n}" + ("" if s.all_finished else f" ({s.reasons_text()})")
         print(f"  {r:3d}  {t.ceslv:9.3f}  {t.predictions.ceslv_paths.time / 3600:7.2f}  {t.predictions.plan.time / 3600:7.2f}  "
-              f"{s.mean / 3600:10.3f}  {s.ci95_low / 3600:7.3f}-{s.ci95_high / 3600:7.3f}")
-    print(f"  lowest simulated mean completion time: team {result.best_team}")
+              f"{_h(s, s.mean):>10}  {ci:>17}  {fin}")
+    b, cb = result.best_team, result.best_team_ceslv
+    if b is not None:
+        s = result.teams[b].stats
+        print(f"  fastest in the simulation: team {b}, {_h(s, s.mean)} h (95% CI {_h(s, s.ci95_low)}-{_h(s, s.ci95_high)} h);"
+              f" its design: {out / 'designs' / f'team_{b:02d}.toml'} (or --design {out}:{b})")
+    elif result.any_finished:
+        print("  no simulated best team: no team finished every one of its replicates")
+    else:
+        print("  no replicate of any team finished: every simulated completion time is undefined")
+    if cb is not None:
+        print(f"  highest CESLV (the thesis's choice): team {cb}" + (" (the same team)" if cb == b else ""))
     for n in result.notes:
         print(f"  note: {n}")
-    return 0
+    return status
+
+
+#: Exit status of ``rovsim run`` when no replicate of any team finished (the results are still written).
+NOTHING_FINISHED = 3

@@ -7,7 +7,10 @@ docs/simulator.md).  The summary gives the simulated ESLV (straight distance /
 mean time) with its 95 % confidence interval next to the closed form
 (Eq. 3.15), and per obstacle class (Table 3.3) the simulated encounters per
 metre driven and delay per encounter next to Table 3.4.  ``--json`` prints one
-object (``"schema": "rovsim.traverse_cli/1"``); values are SI.
+object (``"schema": "rovsim.traverse_cli/1"``); values are SI.  A replicate that does
+not finish (blocked, or a diverging detour cascade) is counted with its reason and
+left out of the statistics; when none finishes they are "undefined" and the command
+exits with status 3.
 
 With --traversability physics the cross/avoid limits are the pymunk side-view
 limits (rovsim.physics.limits.physics_traversability, about 1 s per design, cached
@@ -58,42 +61,77 @@ def add_arguments(p) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
 
 
-def summarize(batch, ref) -> dict:
-    """The comparison printed by the command, as a dict (also the --json body)."""
+def _finite(x):
+    """x as a float, or None when it is None or not finite (an undefined statistic)."""
     import math
 
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def summarize(batch, ref) -> dict:
+    """The comparison printed by the command, as a dict (also the --json body).
+
+    Statistics over no finished replicate are undefined: ``None`` here (``null`` in JSON), never 0.
+    ``unfinished_reasons`` counts the replicates that did not finish by status.
+    """
     from rovsim.model.eslv import CLASSES
 
     est = batch.eslv()
-    pc = batch.per_class()
+    n_ok = int(est.get("n") or 0)
+    statuses = [str(v) for v in batch.status]
+    reasons = {}
+    for v in statuses:
+        if v != "ok":
+            reasons[v] = reasons.get(v, 0) + 1
+    defined = n_ok > 0
+    pc = batch.per_class() if defined else {}
     classes = {}
     for c in CLASSES:
-        N, N_se = pc[c]["N"]
-        T, T_se = pc[c]["T_hat"]
+        e = pc.get(c) or {}
+        N, N_se = e.get("N") or (None, None)
+        T, T_se = e.get("T_hat") or (None, None)
+        N, N_se, T, T_se = (_finite(v) for v in (N, N_se, T, T_se))
         classes[c] = {
             "N_per_m": N, "N_se": N_se, "N_table_3_4": ref["N"][c],
-            "N_z": (N - ref["N"][c]) / N_se if N_se and math.isfinite(N_se) and N_se > 0 else None,
+            "N_z": (N - ref["N"][c]) / N_se if N is not None and N_se and N_se > 0 else None,
             "T_hat_s": T, "T_hat_se": T_se, "T_hat_table_3_4": ref["T_hat"][c],
-            "T_hat_z": (T - ref["T_hat"][c]) / T_se if T_se and math.isfinite(T_se) and T_se > 0 else None,
-            "count_mean": pc[c]["count_mean"],
+            "T_hat_z": (T - ref["T_hat"][c]) / T_se if T is not None and T_se and T_se > 0 else None,
+            "count_mean": _finite(e.get("count_mean")),
         }
-    se = est["se"]
-    z = (est["eslv"] - ref["eslv"]) / se if se and math.isfinite(se) and se > 0 else None
+    eslv = _finite(est.get("eslv")) if defined else None
+    lo, hi = (_finite(est.get("lo")), _finite(est.get("hi"))) if defined else (None, None)
+    se = _finite(est.get("se")) if defined else None
+    z = (eslv - ref["eslv"]) / se if eslv is not None and se and se > 0 else None
     return {
-        "eslv_sim_m_s": est["eslv"], "eslv_ci95_m_s": [est["lo"], est["hi"]], "eslv_se_m_s": se,
-        "eslv_analytic_m_s": ref["eslv"], "eslv_z": z, "n_ok": est["n"], "n_not_ok": est["n_not_ok"],
+        "eslv_sim_m_s": eslv, "eslv_ci95_m_s": [lo, hi], "eslv_se_m_s": se,
+        "eslv_analytic_m_s": ref["eslv"], "eslv_z": z, "n_ok": n_ok, "n_not_ok": len(statuses) - n_ok,
+        "unfinished_reasons": reasons,
         "K_c": ref["K_c"], "K_m": ref["K_m"], "analytic_finite": ref["finite"], "classes": classes,
     }
 
 
+def _g(x, spec=".5g") -> str:
+    return "undefined" if x is None else format(x, spec)
+
+
+#: Exit status when no replicate finished (the summary says why).
+NOTHING_FINISHED = 3
+
+
 def run(args) -> int:
-    from rovsim.model.robot import named_design
+    import sys
+
+    from rovsim.io.design_files import resolve_design
     from rovsim.sim import traverse as tv
     from rovsim.sim.traversability import Traversability
     from rovsim.cli._common import load_mission_from_args, print_json
 
     mission = load_mission_from_args(args)
-    design = named_design(args.design)
+    choice = resolve_design(args.design)
+    design = choice.design
     if args.traversability == "physics":
         from rovsim.physics.limits import physics_traversability
 
@@ -106,22 +144,32 @@ def run(args) -> int:
     ref = tv.analytic_reference(design, mission, trav)
     s = summarize(batch, ref)
     if args.json:
-        out = {"schema": "rovsim.traverse_cli/1", "mission": mission.name, "design": design.to_dict(), "mode": args.mode,
+        out = {"schema": "rovsim.traverse_cli/1", "mission": mission.name, "design": design.to_dict(),
+               "design_source": choice.source, "mode": args.mode,
                "seed": args.seed, "distance_m": args.distance, "replicates": args.replicates,
                "traversability": trav.to_dict(), "comparison": s, "batch": batch.to_dict()}
         print_json(out)
-        return 0
-    print(f"mission {mission.name}  design {args.design}  mode {args.mode}  traversability {trav.source}")
-    print(f"  {args.replicates} replicates of a {args.distance:g} m leg, seed {args.seed}"
-          + (f"  ({s['n_not_ok']} not finished: excluded)" if s["n_not_ok"] else ""))
+        return 0 if s["n_ok"] else NOTHING_FINISHED
+    print(f"mission {mission.name}  design {choice.source}  mode {args.mode}  traversability {trav.source}")
+    reasons = ", ".join(f"{v} {k}" for k, v in sorted(s["unfinished_reasons"].items(), key=lambda kv: (-kv[1], kv[0])))
+    print(f"  {args.replicates} replicates of a {args.distance:g} m leg, seed {args.seed}; {s['n_ok']} finished"
+          + (f", {s['n_not_ok']} did not finish ({reasons}): left out of the statistics" if s["n_not_ok"] else ""))
     print(f"  limits: theta_up {trav.theta_up:.4f} rad, theta_dn {trav.theta_dn:.4f} rad, bump {trav.rock_or_bump_limit:.4f} m,"
           f" ditch {trav.ditch_limit:.4f} m;  v = {batch.nominal_velocity:.4f} m/s")
     lo, hi = s["eslv_ci95_m_s"]
     zs = "" if s["eslv_z"] is None else f"   (sim - analytic) / SE = {s['eslv_z']:+.2f}"
-    print(f"  ESLV simulated {s['eslv_sim_m_s']:.5f} m/s  95% CI [{lo:.5f}, {hi:.5f}]   analytic {s['eslv_analytic_m_s']:.5f} m/s{zs}")
+    an = f"{s['eslv_analytic_m_s']:.5f} m/s" if s["analytic_finite"] else "undefined (K_m >= 1)"
+    if s["eslv_sim_m_s"] is None:
+        print(f"  ESLV simulated undefined (no replicate finished)   analytic {an}")
+    else:
+        ci = "undefined" if lo is None or hi is None else f"[{lo:.5f}, {hi:.5f}]"
+        print(f"  ESLV simulated {s['eslv_sim_m_s']:.5f} m/s  95% CI {ci}   analytic {an}{zs}")
     print(f"  K_c {s['K_c']:.4f}   K_m {s['K_m']:.4f}" + ("" if s["analytic_finite"] else "   (K_m >= 1: no finite analytic ESLV)"))
     print("  class   N sim [1/m]  +- SE       Table 3.4   | T_hat sim [s]  +- SE       Table 3.4   | mean count")
     for c, e in s["classes"].items():
-        print(f"  {c:5s} {e['N_per_m']:11.5g} {e['N_se']:10.2g} {e['N_table_3_4']:11.5g}   | {e['T_hat_s']:11.5g} {e['T_hat_se']:10.2g}"
-              f" {e['T_hat_table_3_4']:11.5g}   | {e['count_mean']:.4g}")
+        print(f"  {c:5s} {_g(e['N_per_m']):>11} {_g(e['N_se'], '.2g'):>10} {e['N_table_3_4']:11.5g}   | {_g(e['T_hat_s']):>11}"
+              f" {_g(e['T_hat_se'], '.2g'):>10} {e['T_hat_table_3_4']:11.5g}   | {_g(e['count_mean'], '.4g')}")
+    if not s["n_ok"]:
+        print(f"rovsim traverse: no replicate finished ({reasons}); the simulated statistics are undefined", file=sys.stderr)
+        return NOTHING_FINISHED
     return 0

@@ -3,26 +3,40 @@
 :func:`write_report` writes, into the run's output directory:
 
 ``summary.md``
-    The tables: the tradespace, and per team the predictions (a) and (b)
-    against the simulated completion time (c), with their errors.
+    The answer first (the simulated best team, how sure, its design file,
+    CESLV's pick beside it, teams whose replicates did not finish), then the
+    tables: the tradespace, the optimal designs, and per team the
+    predictions (a) and (b) against the simulated completion time (c).
 ``run.json`` / ``run.csv``
     ``run.json`` is the tradespace JSON (schema ``rovsim.run/1``) with a
-    ``simulation`` block in every simulated team entry; ``run.csv`` has one
-    row per simulated team (SI units).
-``tradespace.json``
-    The optimizer's result alone (``rovsim.tradespace/1``).
+    ``simulation`` block in every simulated team entry and both answers,
+    ``best_team_ceslv`` and ``best_team_simulated``; ``run.csv`` has one row
+    per simulated team (SI units).
+``tradespace.json`` and the tradespace figures
+    The optimizer's result alone (``rovsim.tradespace/1``) and the Figs.
+    4.4-4.6 analogues and subsystem masses (:mod:`rovsim.report_tradespace`).
+``designs/team_XX.toml``
+    Every optimal design in the design-file format (:mod:`rovsim.io.design_files`).
 ``completion_vs_team.png``
-    Completion time against team size: the simulated mean with its 95 % CI
-    band and the p5-p95 band, predictions (a) and (b), and CESLV on a second axis.
+    Completion time against team size: every team's distribution (box plot
+    of the finished replicates), the mean with its 95 % CI, predictions (a)
+    and (b), the simulated best team marked; a second panel zooms on the
+    competitive teams.
+``mission_map_team_XX.png``
+    The mission at full scale: the paths, the sites and every robot's planned
+    route of the best team in its own colour, keyed to robot numbers.
 ``gantt_team_XX.png`` / ``.csv``
-    One replicate of the best team, leg by leg: each robot's drives and stops.
+    One replicate of the best team, leg by leg: each robot's drives and
+    stops, every row labelled with the path and sites it serves.
 ``map_team_XX.png`` / ``.json``
     One map-mode replicate of the first metres of every robot's route: the
     rocks and ditches (untraversable ones darker), steep slope cells, the
     planned straight legs and the tracks actually driven (with their detours).
 
 Figures use matplotlib's object API with the Agg canvas (no pyplot, no global
-backend change).  Times are shown in hours; the files stay SI.
+backend change); the ``figure_*`` functions return the Figure, and the
+artists a reader looks for carry a ``gid`` (``"best-team"``,
+``"route-robot-3"``, ...).  Times are shown in hours; the files stay SI.
 """
 
 from __future__ import annotations
@@ -33,10 +47,14 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["write_report", "write_summary", "write_rows_csv", "plot_completion_vs_team", "plot_gantt", "plot_map",
-           "map_window_data", "fmt_hours"]
+__all__ = ["write_report", "write_summary", "write_rows_csv", "figure_completion_vs_team", "plot_completion_vs_team",
+           "figure_mission_map", "figure_gantt", "plot_gantt", "plot_map", "map_window_data", "fmt_hours",
+           "competitive_teams", "route_words"]
 
 HOUR = 3600.0  #: [s]
+#: A team is "competitive" (zoomed panel) when its mean is within this fraction of the best mean.
+COMPETITIVE_FRACTION = 0.25
+UNDEFINED = "undefined"
 
 
 def _figure(width=8.0, height=5.0):
@@ -58,6 +76,11 @@ def fmt_hours(seconds, digits: int = 2) -> str:
     return f"{x / HOUR:.{digits}f}"
 
 
+def _stat(stats, value, digits: int = 2) -> str:
+    """A simulated statistic in hours, or 'undefined' when no replicate finished."""
+    return fmt_hours(value, digits) if stats.defined and math.isfinite(float(value)) else UNDEFINED
+
+
 def _pct(x) -> str:
     x = float(x)
     return "–" if not math.isfinite(x) else f"{100.0 * x:+.1f} %"
@@ -66,6 +89,41 @@ def _pct(x) -> str:
 def _num(x, digits=1) -> str:
     x = float(x)
     return "–" if not math.isfinite(x) else f"{x:+.{digits}f}"
+
+
+def _colours(n: int) -> list:
+    """``n`` distinct colours (tab10, then tab20b/tab20c, then a hue wheel)."""
+    from matplotlib import colormaps
+
+    base = [colormaps["tab10"](i) for i in range(10)] + [colormaps["tab20b"](i) for i in range(0, 20, 2)] + \
+        [colormaps["tab20c"](i) for i in range(0, 20, 4)]
+    if n <= len(base):
+        return base[:n]
+    return [colormaps["hsv"](i / n) for i in range(n)]
+
+
+def route_words(robot_plan) -> str:
+    """The paths and sites a robot serves, in words: ``"path 3 sites 0–14"``, ``"path 1 sites 5–9 (1 of 2 samples)"``.
+
+    Sites are numbered from 0 along each path, as in ``rovsim plan`` and ``[[plans]]``.
+    """
+    groups = {}
+    for s in robot_plan.stops:
+        g = groups.setdefault(s.site.path, {"sites": [], "partial": False})
+        g["sites"].append(s.site.index)
+        g["partial"] |= s.samples < s.site.samples
+    if not groups:
+        return "idle"
+    parts = []
+    for path, g in groups.items():
+        idx = sorted(set(g["sites"]))
+        runs, a = [], idx[0]
+        for prev, cur in zip(idx, idx[1:] + [None]):
+            if cur is None or cur != prev + 1:
+                runs.append(f"{a}" if a == prev else f"{a}–{prev}")
+                a = cur
+        parts.append(f"path {path} site{'s' if len(idx) > 1 else ''} {', '.join(runs)}" + (" (part of the samples)" if g["partial"] else ""))
+    return "; ".join(parts)
 
 
 # ----------------------------------------------------------------------------
@@ -85,43 +143,58 @@ def write_rows_csv(rows, path) -> None:
 
 
 def write_report(result, out) -> dict:
-    """Write every table, JSON/CSV file and figure of a :class:`rovsim.study.run.RunResult` into ``out``.
+    """Write every table, JSON/CSV file, design file and figure of a :class:`rovsim.study.run.RunResult` into ``out``.
 
     Returns a dict name -> path of the files written.
     """
     from rovsim.io.jsonout import dumps
+    from rovsim.io.design_files import write_design_files
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files = {}
     result.tradespace.write(out)
     files["tradespace.json"] = out / "tradespace.json"
-    (out / "run.json").write_text(dumps(result.to_dict(), indent=1) + "\n", encoding="utf-8")
+    doc = result.to_dict()
+    (out / "run.json").write_text(dumps(doc, indent=1) + "\n", encoding="utf-8")
     files["run.json"] = out / "run.json"
     write_rows_csv(result.rows(), out / "run.csv")
     files["run.csv"] = out / "run.csv"
+    files["designs"] = write_design_files(doc.get("teams", []), out)
     figures = {}
     if result.options.figures:
         figures["completion"] = plot_completion_vs_team(result, out / "completion_vs_team.png")
+        if result.tradespace.source is not None:
+            from rovsim.report.tradespace import write_tradespace_figures
+
+            figures["tradespace"] = write_tradespace_figures(result.tradespace.source, out)
+        b = result.best_team
+        if b is not None:
+            name = f"mission_map_team_{b:02d}"
+            _save(figure_mission_map(result.teams[b], result.mission), out / f"{name}.png")
+            figures["mission_map"] = out / f"{name}.png"
         if result.timeline is not None:
-            b = result.best_team
             name = f"gantt_team_{b:02d}"
-            plot_gantt(result.timeline, out / f"{name}.png",
-                       title=f"Team {b}: one replicate (replicate 0's stream, {result.timeline.mode} mode, leg by leg)")
+            plot_gantt(result.timeline, out / f"{name}.png", plan=result.teams[b].plan,
+                       title=f"Team {b}: when each robot drives and takes samples (one simulated mission)")
             write_rows_csv([s.to_dict() for r in result.timeline.robots for s in r.segments], out / f"{name}.csv")
             figures["gantt"] = out / f"{name}.png"
         if result.map_run is not None:
-            b = result.best_team
             name = f"map_team_{b:02d}"
             data = map_window_data(result.map_run, result.teams[b], result.mission, result.map_seed, result.options.map_window)
             plot_map(data, out / f"{name}.png",
-                     title=f"Team {b}, map mode: first {result.options.map_window:g} m of every route (one replicate)")
+                     title=f"Team {b}, map mode: the first {result.options.map_window:g} m of every route (one replicate)")
             (out / f"{name}.json").write_text(dumps(data, indent=None) + "\n", encoding="utf-8")
             figures["map"] = out / f"{name}.png"
     files.update({k: v for k, v in figures.items()})
     write_summary(result, out / "summary.md", figures)
     files["summary.md"] = out / "summary.md"
     return files
+
+
+def _save(fig, path) -> Path:
+    fig.savefig(path)
+    return Path(path)
 
 
 # ----------------------------------------------------------------------------
@@ -134,25 +207,66 @@ def _difference(a, b) -> tuple:
     return d, d - 1.96 * se, d + 1.96 * se
 
 
-def _comparisons(result) -> list:
+def _unfinished_line(r, s) -> str:
+    return f"team {r}: {s.n_unfinished} of {s.n} replicates did not finish ({s.reasons_text()})"
+
+
+def _answer(result, out_name: str) -> list:
+    """The headline bullets: simulated best team, how sure, its design file, CESLV's pick, unfinished teams."""
     lines = []
     teams = result.teams
     best = result.best_team
-    ranked = sorted(teams, key=lambda r: teams[r].stats.mean)
-    lines.append(f"- Lowest simulated mean completion time: **team {best}**, {fmt_hours(teams[best].stats.mean)} h "
-                 f"(95 % CI {fmt_hours(teams[best].stats.ci95_low)}–{fmt_hours(teams[best].stats.ci95_high)} h).")
-    if len(ranked) > 1:
-        r2 = ranked[1]
-        d, lo, hi = _difference(teams[r2], teams[best])
-        verdict = "significant at 95 %" if lo > 0 else "not significant at 95 %"
-        lines.append(f"- Runner-up: team {r2}, {fmt_hours(d, 3)} h slower (95 % CI of the difference "
-                     f"{fmt_hours(lo, 3)} to {fmt_hours(hi, 3)} h; {verdict}).")
-    ceslv_best = max(teams, key=lambda r: teams[r].ceslv)
-    lines.append(f"- Highest CESLV among the simulated teams: team {ceslv_best} ({teams[ceslv_best].ceslv:.3f} m/s); "
-                 f"CESLV's choice {'agrees with' if ceslv_best == best else 'differs from'} the simulation's.")
-    pairs = [(11, 12), (8, 16)]
-    for a, b in pairs:
-        if a in teams and b in teams:
+    unfinished = [r for r in sorted(teams) if not teams[r].stats.all_finished]
+    if not result.any_finished:
+        lines.append("- **No replicate of any team finished**, so every simulated completion time is undefined and "
+                     "there is no simulated best team.")
+    elif best is None:
+        lines.append("- **No simulated best team**: no team finished every one of its replicates "
+                     "(a team whose replicates do not all finish is never called the best).")
+    else:
+        s = teams[best].stats
+        lines.append(f"- Fastest team in the simulation: **team {best}**, mean completion time {_stat(s, s.mean)} h "
+                     f"(95 % CI {_stat(s, s.ci95_low, 3)}–{_stat(s, s.ci95_high, 3)} h; 90 % of its missions took "
+                     f"{_stat(s, s.p5)}–{_stat(s, s.p95)} h; {s.n} replicates, all finished).")
+        lines.append(f"- Its design: `designs/team_{best:02d}.toml`; other commands take it as "
+                     f"`--design designs/team_{best:02d}.toml` or `--design {out_name}:{best}`.")
+        ranked = sorted((r for r in teams if teams[r].stats.all_finished and r != best), key=lambda r: teams[r].stats.mean)
+        if ranked:
+            r2 = ranked[0]
+            d, lo, hi = _difference(teams[r2], teams[best])
+            verdict = "significant at 95 %" if lo > 0 else "not significant at 95 %"
+            lines.append(f"- Runner-up: team {r2}, {fmt_hours(d, 3)} h slower on average (95 % CI of the difference "
+                         f"{fmt_hours(lo, 3)} to {fmt_hours(hi, 3)} h; {verdict}).")
+    cb = result.best_team_ceslv
+    if cb is not None:
+        td = result.tradespace.teams[cb]
+        if cb in teams:
+            s = teams[cb].stats
+            same = cb == best
+            txt = (f"- Highest CESLV (the thesis's choice): team {cb} ({td.ceslv:.3f} m/s); simulated mean "
+                   f"{_stat(s, s.mean)} h" + ("" if s.all_finished else f", {s.n_unfinished} of {s.n} replicates unfinished"))
+            if same:
+                txt += "; CESLV and the simulation agree."
+            elif best is not None and s.all_finished:
+                d, lo, hi = _difference(teams[cb], teams[best])
+                txt += (f", {fmt_hours(d, 3)} h slower than team {best} (95 % CI {fmt_hours(lo, 3)} to {fmt_hours(hi, 3)} h): "
+                        "CESLV and the simulation disagree.")
+            else:
+                txt += "."
+            lines.append(txt)
+        else:
+            lines.append(f"- Highest CESLV (the thesis's choice): team {cb} ({td.ceslv:.3f} m/s); not simulated in this run.")
+    for r in unfinished:
+        lines.append(f"- Did not finish: {_unfinished_line(r, teams[r].stats)}; its statistics use the finished "
+                     "replicates only" + (" (none: undefined)." if not teams[r].stats.defined else "."))
+    return lines
+
+
+def _comparisons(result) -> list:
+    lines = []
+    teams = result.teams
+    for a, b in ((11, 12), (8, 16)):
+        if a in teams and b in teams and teams[a].stats.all_finished and teams[b].stats.all_finished:
             d, lo, hi = _difference(teams[a], teams[b])
             first = b if d > 0 else a
             sig = "significant" if (lo > 0 or hi < 0) else "not significant"
@@ -161,13 +275,38 @@ def _comparisons(result) -> list:
     return lines
 
 
+def _design_rows(result) -> list:
+    from rovsim.io.units import DEG
+
+    L = ["| r | B [m] | d_w [m] | b_w [m] | ε [m] | h_c [mm] | b_c [mm] | θ_up [°] | θ_dn [°] | h [m] | L [m] "
+         "| robot [kg] | CESLV [m/s] | design file |",
+         "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for r in sorted(result.tradespace.teams):
+        td = result.tradespace.teams[r]
+        if not td.feasible:
+            continue
+        d = td.design
+        mass = td.evaluation.masses["robot"] if td.evaluation is not None else math.nan
+        mark = " **(simulated best)**" if r == result.best_team else ""
+        L.append(f"| {r} | {d.B:.3f} | {d.d_w:.3f} | {d.b_w:.4f} | {d.eps:.4f} | {1000 * d.h_c:.2f} | {1000 * d.b_c:.2f} "
+                 f"| {d.theta_up / DEG:.2f} | {d.theta_dn / DEG:.2f} | {d.h:.4f} | {d.L:.4f} | {mass:.2f} | {td.ceslv:.3f} "
+                 f"| `designs/team_{r:02d}.toml`{mark} |")
+    return L
+
+
 def write_summary(result, path, figures=None) -> None:
-    """Write ``summary.md``: inputs, tradespace table, prediction-vs-simulation table, findings, figures."""
+    """Write ``summary.md``: the answer, inputs, tradespace and design tables, prediction-vs-simulation table, files."""
     figures = figures or {}
     m, o = result.mission, result.options
     t = m.tasks
     L = []
     L.append(f"# rovsim run: {m.name}")
+    L.append("")
+    L.append("## Answer")
+    L.append("")
+    L.extend(_answer(result, str(Path(path).parent)))
+    L.append("")
+    L.append("## Inputs")
     L.append("")
     L.append(f"- Mission file: `{m.path}`" + (f"; overrides: {', '.join(f'{k}={v}' for k, v in m.overrides)}" if m.overrides else ""))
     if m.changes:
@@ -198,26 +337,33 @@ def write_summary(result, path, figures=None) -> None:
         else:
             L.append(f"| {r} | no | – | – | {', '.join(td.blocking)} |")
     L.append("")
+    L.append("## Optimal designs")
+    L.append("")
+    L.append("The Table 3.1 variables of every team size's optimum (files in `designs/`, SI units at full precision).")
+    L.append("")
+    L.extend(_design_rows(result))
+    L.append("")
     L.append("## Completion time: predictions against the simulation")
     L.append("")
     L.append("(a) the thesis's CESLV estimate, plan-free: sum of the path lengths / CESLV + total sampling time / r "
              "(§3.2.3); (a′) the same with the plan's own total distance; (b) the plan-aware estimate, "
-             "max over robots of planned distance / ESLV + sampling time; (c) the simulation. "
-             "Errors are (prediction − simulated mean) / simulated mean; z is that difference in standard errors. "
-             "Times in hours.")
+             "max over robots of planned distance / ESLV + sampling time; (c) the simulation, over the replicates "
+             "that finished. Errors are (prediction − simulated mean) / simulated mean; z is that difference in "
+             "standard errors. Times in hours.")
     L.append("")
     L.append("| r | plan (variant) | longest route [km] | (a) | (a′) | (b) | natural (b) | (c) mean | (c) 95 % CI | (c) p5–p95 "
-             "| err (a) | err (b) | z (b) |")
-    L.append("|---:|---|---:|---:|---:|---:|---:|---:|---|---|---:|---:|---:|")
+             "| finished | err (a) | err (b) | z (b) |")
+    L.append("|---:|---|---:|---:|---:|---:|---:|---:|---|---|---|---:|---:|---:|")
     for r in sorted(result.teams):
         tr = result.teams[r]
         p, s, e = tr.predictions, tr.stats, tr.errors()
-        fail = f" ({s.n_failed} failed)" if s.n_failed else ""
+        fin = f"{s.n_finished} of {s.n}" + ("" if s.all_finished else f" ({s.reasons_text()})")
+        ci = UNDEFINED if not (s.defined and math.isfinite(s.ci95_low)) else f"{fmt_hours(s.ci95_low)}–{fmt_hours(s.ci95_high)}"
+        pp = UNDEFINED if not s.defined else f"{fmt_hours(s.p5)}–{fmt_hours(s.p95)}"
         L.append(f"| {r} | {tr.plan.planner} ({tr.plan.variant}) | {tr.plan.distances.max() / 1000:.1f} | {fmt_hours(p.ceslv_paths.time)} "
                  f"| {fmt_hours(p.ceslv_plan.time)} | {fmt_hours(p.plan.time)} | {fmt_hours(tr.natural_prediction.time)} "
-                 f"({tr.natural.variant}) | {fmt_hours(s.mean)}{fail} | {fmt_hours(s.ci95_low)}–{fmt_hours(s.ci95_high)} "
-                 f"| {fmt_hours(s.p5)}–{fmt_hours(s.p95)} | {_pct(e['ceslv']['relative'])} | {_pct(e['plan']['relative'])} "
-                 f"| {_num(e['plan']['z'])} |")
+                 f"({tr.natural.variant}) | {_stat(s, s.mean)} | {ci} | {pp} | {fin} "
+                 f"| {_pct(e['ceslv']['relative'])} | {_pct(e['plan']['relative'])} | {_num(e['plan']['z'])} |")
     L.append("")
     skipped = [r for r in sorted(result.tradespace.teams) if r not in result.teams]
     if skipped:
@@ -236,10 +382,10 @@ def write_summary(result, path, figures=None) -> None:
             tr = result.teams[r]
             lim, d = tr._traversability_dict(), tr.design.design
             rock = lim.get("rock_limit")
-            err = (tr.limits_prediction - tr.stats.mean) / tr.stats.mean if tr.stats.mean else math.nan
+            err = (tr.limits_prediction - tr.stats.mean) / tr.stats.mean if tr.stats.defined and tr.stats.mean else math.nan
             L.append(f"| {r} | {lim['bump_limit']:.4f} ({d.h:.4f}) | {'–' if rock is None else f'{rock:.4f}'} "
                      f"| {lim['ditch_limit']:.4f} ({d.L:.4f}) | {tr.eslv:.4f} | {tr.limits_eslv:.4f} "
-                     f"| {fmt_hours(tr.limits_prediction)} | {fmt_hours(tr.stats.mean)} | {_pct(err)} |")
+                     f"| {fmt_hours(tr.limits_prediction)} | {_stat(tr.stats, tr.stats.mean)} | {_pct(err)} |")
         L.append("")
     L.append("## Findings")
     L.append("")
@@ -255,12 +401,18 @@ def write_summary(result, path, figures=None) -> None:
         L.append("")
     L.append("## Files")
     L.append("")
-    L.append("- `run.json` (tradespace schema plus `simulation` per team), `run.csv` (one row per team), "
-             "`tradespace.json`, `sim/team_XX/replicates.csv` (every replicate; `manifest.json` says how it was made).")
-    for key, what in (("completion", "completion time against team size"), ("gantt", "timeline of one replicate of the best team"),
+    L.append("- `run.json` (tradespace schema plus `simulation` per team; `best_team_simulated` and `best_team_ceslv`), "
+             "`run.csv` (one row per team), `tradespace.json`, `designs/team_XX.toml` (every optimal design), "
+             "`sim/team_XX/replicates.csv` (every replicate; `manifest.json` says how it was made).")
+    for key, what in (("completion", "completion time against team size, with a panel zoomed on the competitive teams"),
+                      ("mission_map", "the mission: paths, sites and every robot's planned route of the best team"),
+                      ("gantt", "timeline of one replicate of the best team"),
                       ("map", "map of one map-mode replicate near the start")):
         if key in figures:
             L.append(f"- `{Path(figures[key]).name}`: {what}.")
+    if figures.get("tradespace"):
+        L.append("- " + ", ".join(f"`{Path(f).name}`" for f in figures["tradespace"])
+                 + ": the tradespace (CESLV, wheel ratio, largest obstacles and subsystem masses against team size).")
     L.append("")
     Path(path).write_text("\n".join(L), encoding="utf-8")
 
@@ -268,74 +420,208 @@ def write_summary(result, path, figures=None) -> None:
 # ----------------------------------------------------------------------------
 # Figures
 # ----------------------------------------------------------------------------
-def plot_completion_vs_team(result, path):
-    """Completion time [h] against team size: simulation (mean, 95 % CI, p5-p95), (a), (b); CESLV on a second axis."""
-    teams = sorted(result.teams)
+def competitive_teams(result) -> list:
+    """Teams whose every replicate finished and whose mean is within :data:`COMPETITIVE_FRACTION` of the best
+    mean (at least the three fastest such teams)."""
+    ok = sorted((r for r, t in result.teams.items() if t.stats.all_finished and math.isfinite(t.stats.mean)),
+                key=lambda r: result.teams[r].stats.mean)
+    if not ok:
+        return []
+    lim = result.teams[ok[0]].stats.mean * (1.0 + COMPETITIVE_FRACTION)
+    near = [r for r in ok if result.teams[r].stats.mean <= lim]
+    return sorted(ok[:max(len(near), min(3, len(ok)))])
+
+
+def _completion_panel(ax, result, teams, zoom: bool):
     tr = [result.teams[r] for r in teams]
     x = np.array(teams, float)
+    data = [t.completion_times[np.isfinite(t.completion_times)] / HOUR for t in tr]
+    have = [k for k, d in enumerate(data) if d.size]
+    if have:
+        bp = ax.boxplot([data[k] for k in have], positions=x[have], widths=0.5, whis=(5, 95), showfliers=zoom,
+                        patch_artist=True, manage_ticks=False,
+                        flierprops={"marker": ".", "markersize": 2, "alpha": 0.4},
+                        boxprops={"facecolor": "tab:blue", "alpha": 0.25}, medianprops={"color": "tab:blue"})
+        for k, box in zip(have, bp["boxes"]):
+            box.set_gid(f"box-team-{teams[k]}")
     mean = np.array([t.stats.mean for t in tr]) / HOUR
     lo = np.array([t.stats.ci95_low for t in tr]) / HOUR
     hi = np.array([t.stats.ci95_high for t in tr]) / HOUR
-    p5 = np.array([t.stats.p5 for t in tr]) / HOUR
-    p95 = np.array([t.stats.p95 for t in tr]) / HOUR
+    ok = np.isfinite(mean)
+    ax.errorbar(x[ok], mean[ok], yerr=np.vstack([mean[ok] - lo[ok], hi[ok] - mean[ok]]) if ok.any() else None,
+                fmt="o-", color="tab:blue", ms=4, capsize=3, lw=1.2,
+                label=f"simulation: mean and 95 % CI ({result.options.replicates} replicates; box: quartiles, whiskers p5–p95)")
     a = np.array([t.predictions.ceslv_paths.time for t in tr]) / HOUR
     b = np.array([t.predictions.plan.time for t in tr]) / HOUR
-    nat = np.array([t.natural_prediction.time for t in tr]) / HOUR
-    fig = _figure(9.0, 5.5)
-    ax = fig.add_subplot(1, 1, 1)
-    ax.fill_between(x, p5, p95, color="tab:blue", alpha=0.15, label="simulation p5–p95")
-    ax.fill_between(x, lo, hi, color="tab:blue", alpha=0.45, label="simulation 95 % CI of the mean")
-    ax.plot(x, mean, "o-", color="tab:blue", label=f"simulation mean ({result.options.replicates} replicates)")
-    ax.plot(x, a, "s--", color="tab:red", label="(a) CESLV estimate (path lengths)")
-    ax.plot(x, b, "^:", color="tab:green", label=f"(b) plan-aware estimate ({result.options.planner} plan)")
-    if result.options.planner != "natural":
-        ax.plot(x, nat, "v:", color="tab:olive", alpha=0.8, label="(b) for the natural plan")
+    ax.plot(x, a, "s--", color="tab:red", ms=4, label="(a) CESLV estimate (path lengths)")
+    ax.plot(x, b, "^:", color="tab:green", ms=4, label=f"(b) plan-aware estimate ({result.options.planner} plan)")
+    bad = [r for r, t in zip(teams, tr) if not t.stats.all_finished]
+    if bad:
+        y0 = ax.get_ylim()[0] if np.isfinite(mean).any() else 0.0
+        ax.plot(bad, [y0] * len(bad), "x", color="darkred", ms=8, mew=2, clip_on=False, gid="unfinished",
+                label="team with replicates that did not finish")
+    best = result.best_team
+    if best is not None and best in teams:
+        s = result.teams[best].stats
+        ax.plot([best], [s.mean / HOUR], "*", ms=16, color="gold", mec="k", zorder=5, gid="best-team",
+                label=f"simulated best: team {best}, {fmt_hours(s.mean)} h")
+        if zoom:
+            ax.annotate(f"team {best}\n{fmt_hours(s.mean, 2)} h", (best, s.mean / HOUR), textcoords="offset points",
+                        xytext=(0, -28), ha="center", fontsize=8)
     ax.set_xlabel("team size r [robots]")
-    ax.set_ylabel("mission completion time [h]")
     ax.set_xticks(x)
     ax.grid(True, alpha=0.3)
-    ax2 = ax.twinx()
-    ax2.plot(x, [t.ceslv for t in tr], "d-", color="0.4", alpha=0.7, label="CESLV (right axis)")
-    ax2.set_ylabel("CESLV [m/s]")
-    h1, l1 = ax.get_legend_handles_labels()
-    h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, loc="upper right", fontsize=8)
-    ax.set_title(f"{result.mission.name}: simulated completion time vs predictions (a), (b) "
-                 f"[{result.options.mode} mode]", fontsize=10)
+    if zoom and have:
+        vals = np.concatenate([np.percentile(d, [1, 99]) for d in (data[k] for k in have)] + [a[np.isfinite(a)], b[np.isfinite(b)]])
+        span = vals.max() - vals.min()
+        ax.set_ylim(vals.min() - 0.08 * span, vals.max() + 0.08 * span)
+        ax.set_xlim(x.min() - 0.7, x.max() + 0.7)
+
+
+def figure_completion_vs_team(result):
+    """Completion time [h] against team size, two panels: every simulated team, and the competitive teams zoomed.
+
+    Each team: a box plot of the finished replicates (quartiles, whiskers p5-p95), the mean with its 95 % CI,
+    predictions (a) and (b); the simulated best team is a star (gid ``"best-team"``); teams with unfinished
+    replicates are crosses on the axis.  The legend sits below the panels, off the data.
+    """
+    teams = sorted(result.teams)
+    comp = competitive_teams(result)
+    fig = _figure(12.0, 6.0)
+    gs = fig.add_gridspec(1, 2, width_ratios=(1.4, 1.0))
+    ax = fig.add_subplot(gs[0, 0])
+    _completion_panel(ax, result, teams, zoom=False)
+    ax.set_ylabel("mission completion time [h]")
+    ax.set_title("every simulated team", fontsize=10)
+    ax.set_gid("panel-all")
+    if comp:
+        az = fig.add_subplot(gs[0, 1])
+        _completion_panel(az, result, comp, zoom=True)
+        az.set_title(f"zoom: teams within {100 * COMPETITIVE_FRACTION:.0f} % of the fastest", fontsize=10)
+        az.set_gid("panel-zoom")
+    handles, labels = ax.get_legend_handles_labels()
+    fig.suptitle(f"{result.mission.name}: how long the mission takes for each team size "
+                 f"({result.options.mode}-mode simulation against predictions (a), (b))", fontsize=11)
+    fig.tight_layout(rect=(0, 0.14, 1, 0.95))
+    fig.legend(handles, labels, loc="lower center", ncols=2, fontsize=8, frameon=False)
+    return fig
+
+
+def plot_completion_vs_team(result, path):
+    """Save :func:`figure_completion_vs_team` as ``path`` and return the path."""
+    return _save(figure_completion_vs_team(result), path)
+
+
+def figure_mission_map(team_result, mission):
+    """Plan view of the whole mission: the paths, the sites and every robot's planned route in its own colour.
+
+    Routes are drawn from the plan's waypoints (start, every stop, and back to the start when the plan
+    returns), slightly offset sideways per robot so robots sharing a path stay visible; each route has
+    gid ``"route-robot-J"`` and a legend entry "robot J: path ... sites ...".
+    """
+    from matplotlib.lines import Line2D
+
+    plan = team_result.plan
+    t = mission.tasks
+    fig = _figure(11.0, 8.5)
+    ax = fig.add_subplot(1, 1, 1)
+    sx, sy = plan.start
+    sites = plan.sites
+    by_path = {}
+    for s in sites:
+        by_path.setdefault(s.path, []).append(s)
+    for path, ss in sorted(by_path.items()):
+        far = max(ss, key=lambda s: math.hypot(s.x - sx, s.y - sy))
+        ax.plot([sx, far.x], [sy, far.y], color="0.75", lw=5, solid_capstyle="round", zorder=1, gid=f"path-{path}")
+        ax.text(far.x + 0.03 * (far.x - sx), far.y + 0.03 * (far.y - sy), f"path {path}", ha="center", va="center", fontsize=9)
+    ax.plot([s.x for s in sites], [s.y for s in sites], "o", color="0.35", ms=3, zorder=2, gid="sites")
+    ax.plot([sx], [sy], "k^", ms=10, zorder=6, gid="start")
+    colours = _colours(plan.team)
+    scale = max(max((math.hypot(s.x - sx, s.y - sy) for s in sites), default=1.0), 1.0)
+    off = 0.006 * scale
+    handles = [Line2D([], [], color="0.75", lw=5, label=f"{t.n_paths} paths"),
+               Line2D([], [], ls="", marker="o", color="0.35", ms=3, label=f"{len(sites)} sampling sites"),
+               Line2D([], [], ls="", marker="^", color="k", ms=8, label="start")]
+    active = [rp for rp in plan.robots if rp.stops]
+    for k, rp in enumerate(plan.robots):
+        w = rp.waypoints()
+        if len(w) < 2:
+            continue
+        shift = (k - (len(active) - 1) / 2.0) * off / max(1, len(active) / 8)
+        d = np.diff(w, axis=0)
+        n = np.hypot(d[:, 0], d[:, 1])
+        nrm = np.zeros_like(d)
+        nz = n > 0
+        nrm[nz] = np.column_stack([-d[nz, 1], d[nz, 0]]) / n[nz, None]
+        pts_n = np.vstack([nrm[:1], (nrm[:-1] + nrm[1:]) / 2.0, nrm[-1:]]) if len(nrm) else nrm
+        pw = w + shift * pts_n
+        line, = ax.plot(pw[:, 0], pw[:, 1], "-", color=colours[k], lw=1.6, alpha=0.9, zorder=3, gid=f"route-robot-{rp.robot}",
+                        label=f"robot {rp.robot}: {route_words(rp)}")
+        ax.plot(pw[-1, 0], pw[-1, 1], "o", mfc="white", mec=colours[k], ms=6, zorder=4)
+        ax.annotate(str(rp.robot), (pw[-1, 0], pw[-1, 1]), fontsize=7, ha="center", va="center", color=colours[k],
+                    xytext=(7, 7), textcoords="offset points", fontweight="bold")
+        handles.append(line)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.25)
+    pad = 0.12 * scale
+    ax.set_xlim(sx - scale - pad, sx + scale + pad)
+    ax.set_ylim(sy - scale - pad, sy + scale + pad)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False,
+              title="circle: end of the route", title_fontsize=7)
+    ax.set_title(f"Team {plan.team}: every robot's planned route ({plan.planner} plan, {plan.variant}; "
+                 f"{plan.total_distance / 1000:.1f} km in all)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path)
-    return Path(path)
+    return fig
 
 
-def plot_gantt(run, path, title: str = ""):
-    """Gantt chart of one :class:`rovsim.sim.executor.MissionRun` (leg by leg): drives and samples per robot [h]."""
+def figure_gantt(run, plan=None, title: str = ""):
+    """Gantt chart of one :class:`rovsim.sim.executor.MissionRun` (leg by leg): drives and samples per robot [h].
+
+    With ``plan`` (the :class:`rovsim.plan.TeamPlan` driven) every robot's row is labelled with the path and
+    sites it serves, and each sampling bar wide enough carries its site number.
+    """
     from matplotlib.patches import Patch
 
-    fig = _figure(10.0, max(3.0, 0.35 * run.team + 1.8))
+    fig = _figure(12.0, max(3.0, 0.42 * run.team + 2.0))
     ax = fig.add_subplot(1, 1, 1)
     colours = {"drive": "tab:blue", "sample": "tab:orange"}
+    end = run.completion_time if math.isfinite(run.completion_time) else max(
+        (s.end for rb in run.robots for s in rb.segments if math.isfinite(s.end)), default=1.0)
     for rb in run.robots:
         for kind in ("drive", "sample"):
             spans = [(s.start / HOUR, (s.end - s.start) / HOUR) for s in rb.segments if s.kind == kind and math.isfinite(s.end)]
             if spans:
-                ax.broken_barh(spans, (rb.robot - 0.4, 0.8), facecolors=colours[kind], edgecolor="none")
+                ax.broken_barh(spans, (rb.robot - 0.4, 0.8), facecolors=colours[kind], edgecolor="none", gid=f"bars-robot-{rb.robot}-{kind}")
+        for s in rb.segments:
+            if s.kind == "sample" and math.isfinite(s.end) and (s.end - s.start) > 0.035 * end and s.site:
+                ax.text((s.start + s.end) / 2 / HOUR, rb.robot, s.site.split(":")[-1], ha="center", va="center", fontsize=5.5)
+        if rb.status != "ok":
+            ax.text(end / HOUR, rb.robot, f"  {rb.status}: did not finish", va="center", fontsize=7, color="darkred")
     line = None
     if math.isfinite(run.completion_time):
         line = ax.axvline(run.completion_time / HOUR, color="k", ls="--", lw=1,
-                          label=f"completion {fmt_hours(run.completion_time)} h (robot {run.last_robot} last)")
+                          label=f"mission complete at {fmt_hours(run.completion_time)} h (robot {run.last_robot} is last)")
+    labels = [f"robot {j}" for j in range(run.team)]
+    if plan is not None:
+        labels = [f"robot {rp.robot}: {route_words(rp)}" for rp in plan.robots]
     ax.set_yticks(range(run.team))
-    ax.set_yticklabels([f"robot {j}" for j in range(run.team)], fontsize=7)
-    ax.set_ylim(run.team + 1.4, -0.6)  # robot 0 on top; a free band at the bottom for the legend
-    ax.set_xlabel("time since mission start [h]")
-    ax.set_ylabel("robot")
+    ax.set_yticklabels(labels, fontsize=7)
+    ax.set_ylim(run.team - 0.4, -0.6)  # robot 0 on top
+    ax.set_xlabel("time since the mission started [h]")
     handles = [Patch(color=colours["drive"], label="driving (obstacle delays included)"),
-               Patch(color=colours["sample"], label="sampling")] + ([line] if line is not None else [])
-    ax.legend(handles=handles, loc="lower right", fontsize=8)
-    ax.set_title(title or "Timeline of one mission replicate", fontsize=10)
+               Patch(color=colours["sample"], label="taking samples (number: site along its path)")] + ([line] if line is not None else [])
+    ax.set_title(title or "When each robot drives and takes samples (one simulated mission)", fontsize=10)
     ax.grid(True, axis="x", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path)
-    return Path(path)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.legend(handles=handles, loc="lower center", ncols=3, fontsize=8, frameon=False)
+    return fig
+
+
+def plot_gantt(run, path, title: str = "", plan=None):
+    """Save :func:`figure_gantt` as ``path`` and return the path."""
+    return _save(figure_gantt(run, plan=plan, title=title), path)
 
 
 def map_window_data(run, team_result, mission, seed, window: float) -> dict:
@@ -365,6 +651,11 @@ def map_window_data(run, team_result, mission, seed, window: float) -> dict:
     a = tmap.slope_cell
     xs = [leg.x0 for _, leg in legs] + [leg.x1 for _, leg in legs]
     ys = [leg.y0 for _, leg in legs] + [leg.y1 for _, leg in legs]
+    for rb in run.robots:  # detours can leave the band round the planned legs: keep every track in the frame
+        for tr in rb.tracks:
+            a_ = np.asarray(tr, float).reshape(-1, 2)
+            xs += a_[:, 0].tolist()
+            ys += a_[:, 1].tolist()
     box = (min(xs) - margin, max(xs) + margin, min(ys) - margin, max(ys) + margin) if xs else (-1.0, 1.0, -1.0, 1.0)
     ix, iy = np.meshgrid(np.arange(math.floor(box[0] / a), math.floor(box[1] / a) + 1),
                          np.arange(math.floor(box[2] / a), math.floor(box[3] / a) + 1), indexing="ij")

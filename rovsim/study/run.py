@@ -65,6 +65,9 @@ __all__ = [
     "team_seed",
     "simulate_plan",
     "run_study",
+    "best_simulated_team",
+    "status_names",
+    "BEST_SIMULATED_RULE",
 ]
 
 RUN_SCHEMA = "rovsim.run/1"
@@ -179,20 +182,28 @@ class RunOptions:
 class CompletionStats:
     """The simulated distribution of the mission completion time (prediction (c)).
 
+    Only replicates that finished enter the statistics; the others are
+    counted, with the reason each did not finish.  When no replicate finished
+    every statistic is NaN ("undefined"; ``null`` in ``run.json``), never 0
+    or an infinite time.
+
     Attributes
     ----------
     n : int
         Replicates.
     n_failed : int
-        Replicates that did not finish (a robot's cascade diverged, or it was
-        blocked); their completion time is ``inf``, so then ``mean`` is inf.
+        Replicates that did not finish (a robot's detour cascade diverged, it
+        was blocked, ...); ``n_unfinished`` is the same number.
     mean, std, se : float
-        Sample mean, standard deviation (ddof=1) and standard error [s].
+        Sample mean, standard deviation (ddof=1) and standard error of the
+        finished replicates [s].
     ci95_low, ci95_high : float
         95 % confidence interval of the mean, mean ± t_{0.975, n-1} · se [s]
-        (NaN for n = 1).
+        (NaN for fewer than two finished replicates).
     p5, p95, minimum, maximum : float
-        Percentiles (linear interpolation) and extremes [s].
+        Percentiles (linear interpolation) and extremes of the finished replicates [s].
+    reasons : dict
+        Why replicates did not finish: {status: count} (``"diverged"``, ``"blocked"``, ...).
     """
 
     n: int
@@ -206,29 +217,99 @@ class CompletionStats:
     p95: float
     minimum: float
     maximum: float
+    reasons: dict = field(default_factory=dict)
+
+    @property
+    def n_finished(self) -> int:
+        """Replicates that finished."""
+        return self.n - self.n_failed
+
+    @property
+    def n_unfinished(self) -> int:
+        """Replicates that did not finish (= ``n_failed``)."""
+        return self.n_failed
+
+    @property
+    def all_finished(self) -> bool:
+        return self.n_failed == 0
+
+    @property
+    def defined(self) -> bool:
+        """True when at least one replicate finished (the mean exists)."""
+        return self.n_failed < self.n
+
+    def reasons_text(self) -> str:
+        """``"3 blocked, 1 diverged"`` ('' when every replicate finished)."""
+        return ", ".join(f"{v} {k}" for k, v in sorted(self.reasons.items(), key=lambda kv: (-kv[1], kv[0])))
 
     @classmethod
-    def from_times(cls, times) -> "CompletionStats":
-        """Statistics of completion times ``times`` [s] (1-d, at least one)."""
+    def from_times(cls, times, statuses=None) -> "CompletionStats":
+        """Statistics of completion times ``times`` [s] (1-d, at least one).
+
+        ``statuses`` (same length, optional) names why each replicate did not
+        finish; a non-finite time with no status counts as ``"not finished"``.
+        """
         from scipy import stats
 
         x = np.asarray(times, dtype=float).ravel()
         if x.size == 0:
             raise RunError("no completion times to summarise (replicates must be >= 1)")
         n = int(x.size)
-        with np.errstate(invalid="ignore"):
-            mean = float(x.mean())
-            std = float(x.std(ddof=1)) if n > 1 else math.nan
-            se = std / math.sqrt(n) if n > 1 else math.nan
-            half = float(stats.t.ppf(0.975, n - 1)) * se if n > 1 else math.nan
-            p5, p95 = (float(v) for v in np.percentile(x, [5.0, 95.0]))
-        return cls(n, int(np.count_nonzero(~np.isfinite(x))), mean, std, se, mean - half, mean + half, p5, p95,
-                   float(x.min()), float(x.max()))
+        st = None if statuses is None else [str(v) for v in statuses]
+        if st is not None and len(st) != n:
+            raise RunError(f"{len(st)} statuses for {n} completion times")
+        done = np.isfinite(x)
+        if st is not None:
+            done &= np.array([v == "ok" for v in st])
+        reasons = {}
+        for i in np.flatnonzero(~done):
+            why = "not finished" if st is None or st[i] == "ok" else st[i]
+            reasons[why] = reasons.get(why, 0) + 1
+        f = x[done]
+        k = int(f.size)
+        nan = math.nan
+        if k == 0:
+            return cls(n, n, nan, nan, nan, nan, nan, nan, nan, nan, nan, reasons)
+        mean = float(f.mean())
+        std = float(f.std(ddof=1)) if k > 1 else nan
+        se = std / math.sqrt(k) if k > 1 else nan
+        half = float(stats.t.ppf(0.975, k - 1)) * se if k > 1 else nan
+        p5, p95 = (float(v) for v in np.percentile(f, [5.0, 95.0]))
+        return cls(n, n - k, mean, std, se, mean - half, mean + half, p5, p95, float(f.min()), float(f.max()), reasons)
 
     def to_dict(self) -> dict:
-        """The ``completion_time_s`` block of ``run.json`` (mean, ci95_low, ci95_high, p5, p95, ...)."""
+        """The ``completion_time_s`` block of ``run.json`` (mean, ci95_low, ci95_high, p5, p95, ...).
+
+        Statistics are over the finished replicates (``n_finished``); ``null``
+        when none finished.  ``unfinished_reasons`` counts the others by reason.
+        """
         return {"mean": self.mean, "ci95_low": self.ci95_low, "ci95_high": self.ci95_high, "p5": self.p5, "p95": self.p95,
-                "std": self.std, "se": self.se, "min": self.minimum, "max": self.maximum, "n": self.n, "n_failed": self.n_failed}
+                "std": self.std, "se": self.se, "min": self.minimum, "max": self.maximum, "n": self.n,
+                "n_finished": self.n_finished, "n_failed": self.n_failed, "n_unfinished": self.n_unfinished,
+                "unfinished_reasons": dict(self.reasons)}
+
+
+def status_names(codes) -> list:
+    """Replicate status names from the executor's integer ``status_code`` values (:data:`STATUS_CODES`)."""
+    from rovsim.sim.executor import STATUS_CODES
+
+    names = {v: k for k, v in STATUS_CODES.items()}
+    return [names.get(int(c), f"status {int(c)}") for c in codes]
+
+
+#: How the simulated best team is chosen (written into run.json next to it).
+BEST_SIMULATED_RULE = ("lowest mean simulated completion time among the teams whose every replicate finished; "
+                       "teams with unfinished replicates are never the best")
+
+
+def best_simulated_team(teams: dict):
+    """The team with the lowest mean simulated completion time among those whose every replicate finished.
+
+    ``teams`` maps team size -> :class:`TeamResult`.  Returns None when no
+    team finished all its replicates (ties go to the smaller team).
+    """
+    ok = [r for r, t in teams.items() if t.stats.all_finished and math.isfinite(t.stats.mean)]
+    return min(ok, key=lambda r: (teams[r].stats.mean, r)) if ok else None
 
 
 # ----------------------------------------------------------------------------
@@ -545,6 +626,7 @@ class TeamResult:
             "prediction_ceslv_s": p.ceslv_paths.time, "prediction_ceslv_plan_distance_s": p.ceslv_plan.time,
             "prediction_plan_s": p.plan.time, "natural_variant": self.natural.variant,
             "natural_prediction_plan_s": self.natural_prediction.time, "replicates": s.n, "n_failed": s.n_failed,
+            "unfinished_reasons": s.reasons_text(),
             "sim_mean_s": s.mean, "sim_ci95_low_s": s.ci95_low, "sim_ci95_high_s": s.ci95_high, "sim_p5_s": s.p5,
             "sim_p95_s": s.p95, "sim_std_s": s.std, "sim_se_s": s.se,
             "error_ceslv_rel": e["ceslv"]["relative"], "error_ceslv_plan_distance_rel": e["ceslv_plan_distance"]["relative"],
@@ -566,13 +648,15 @@ class RunResult:
     teams : dict
         Team size -> :class:`TeamResult`, for the feasible teams.
     best_team : int or None
-        The team with the lowest simulated mean completion time.
+        The simulated best team: the lowest mean simulated completion time
+        among the teams whose every replicate finished (:func:`best_simulated_team`);
+        None when no team finished all its replicates.
     seconds : dict
         Wall time of each step [s].
     executor : dict
         The executor options used.
     timeline : MissionRun or None
-        One replicate of the best team, simulated leg by leg (the Gantt chart).
+        One replicate of the simulated best team, leg by leg (the Gantt chart).
     map_run : MissionRun or None
         One map-mode replicate of the best team's first ``map_window`` metres.
     map_seed : SeedSequence or None
@@ -592,6 +676,17 @@ class RunResult:
     map_run: object = field(default=None, repr=False)
     map_seed: object = field(default=None, repr=False)
     notes: tuple = ()
+
+    @property
+    def best_team_ceslv(self) -> int | None:
+        """The feasible team with the highest CESLV (the thesis's choice; smaller team on a tie)."""
+        feas = [t for t in self.tradespace.teams.values() if t.feasible]
+        return max(feas, key=lambda t: (t.ceslv, -t.team)).team if feas else None
+
+    @property
+    def any_finished(self) -> bool:
+        """True when at least one replicate of one team finished."""
+        return any(t.stats.defined for t in self.teams.values())
 
     def rows(self) -> list:
         """``run.csv`` rows, by team size."""
@@ -613,6 +708,16 @@ class RunResult:
                 entry["simulation"] = self.teams[r].simulation_dict()
             teams.append(entry)
         doc["teams"] = teams
+        # Two different answers, named apart: the highest CESLV (the thesis's pick, plan-free) and the lowest
+        # simulated mean completion time.  The tradespace's ambiguous "best_team" is not repeated here.
+        doc.pop("best_team", None)
+        ceslv_best = self.best_team_ceslv
+        doc["best_team_ceslv"] = ceslv_best
+        doc["best_team_simulated"] = self.best_team
+        doc["best_team_simulated_rule"] = BEST_SIMULATED_RULE
+        doc["unfinished_teams"] = {str(r): {"n_unfinished": t.stats.n_unfinished, "n": t.stats.n,
+                                            "reasons": dict(t.stats.reasons)}
+                                   for r, t in sorted(self.teams.items()) if not t.stats.all_finished}
         doc["run"] = {"options": self.options.to_dict(), "executor": self.executor, "best_team_simulated": self.best_team,
                       "seconds": dict(self.seconds), "notes": list(self.notes),
                       "seed_streams": "team r, replicate i: SeedSequence(seed, spawn_key=(r, i))"}
@@ -713,20 +818,26 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
             _say(f"[3/3] simulating team {r} ({k + 1}/{len(feasible)}): {options.replicates} {options.mode}-mode replicates"
                  + ("" if trav is None else ", physics limits"), show)
             store = None if out is None else out / "sim" / f"team_{r:02d}"
-            times, _ = simulate_plan(mission, td.design, plan, replicates=options.replicates, seed=team_seed(options.seed, r),
-                                     mode=options.mode, route=options.route, traversability=trav, store=store,
-                                     executor=ex_opts, progress=show)
+            times, records = simulate_plan(mission, td.design, plan, replicates=options.replicates,
+                                           seed=team_seed(options.seed, r), mode=options.mode, route=options.route,
+                                           traversability=trav, store=store, executor=ex_opts, progress=show)
+            statuses = status_names([rec["status_code"] for rec in records])
             limits_pred = plan_estimate(plan, limits_eslv).time if limits_eslv > 0 else math.inf
             results[r] = TeamResult(r, td, plan, natural, predict(plan, td.eslv), plan_estimate(natural, td.eslv),
-                                    CompletionStats.from_times(times), times, options.mode,
+                                    CompletionStats.from_times(times, statuses), times, options.mode,
                                     "legs" if options.mode == "map" else options.route, None if store is None else str(store),
                                     trav, limits_eslv, limits_pred)
     seconds["simulation"] = time.perf_counter() - t0
-    best = min(results, key=lambda r: (results[r].stats.mean, r))
+    best = best_simulated_team(results)
 
     timeline = map_run = map_seed = None
     notes = []
-    if options.figures:
+    if best is None:
+        unfinished = {r: results[r].stats for r in results if not results[r].stats.all_finished}
+        notes.append("no team finished every replicate (" + "; ".join(
+            f"team {r}: {s.n_unfinished} of {s.n} did not finish ({s.reasons_text()})" for r, s in unfinished.items())
+            + "), so there is no simulated best team and no illustration")
+    if options.figures and best is not None:
         t0 = time.perf_counter()
         b = results[best]
         child = replicate_seed(team_seed(options.seed, best), 0)
