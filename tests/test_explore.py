@@ -54,7 +54,7 @@ def team_entry(design, mission, team: int) -> dict:
     return {**d, "blocking": []}
 
 
-def write_results(out: Path, mission, teams, simulate: bool = False, seed: int = 0) -> Path:
+def write_results(out: Path, mission, teams, simulate: bool = False, seed: int = 0, unfinished=None) -> Path:
     """Write ``out/tradespace.json`` (or ``out/run.json`` with ``simulate``) and return its path.
 
     Team r gets the Table 4.3 design scaled by 1 + 0.05 (12 - r): bigger robots
@@ -66,7 +66,11 @@ def write_results(out: Path, mission, teams, simulate: bool = False, seed: int =
     the mission's tasks (total path length / CESLV + sampling time / r) and the
     "replicates" are that prediction with seeded 3 % noise.  They are marked
     ``mode = "fixture"``; they test that the page shows what the file says,
-    not the simulator.
+    not the simulator.  ``unfinished`` {team: (count, reason)} marks that many of
+    a team's replicates as not finished (left out of its statistics, as
+    ``rovsim run`` does; all of them: the statistics are null).  The run names
+    ``best_team_simulated`` (lowest mean among teams whose every replicate
+    finished) and ``best_team_ceslv`` as ``run.json`` does.
     """
     rng = np.random.default_rng(seed)
     entries = []
@@ -76,16 +80,23 @@ def write_results(out: Path, mission, teams, simulate: bool = False, seed: int =
             t = mission.tasks
             distance = t.n_paths * (t.first_site_distance + (t.sites_per_path - 1) * t.site_spacing)
             pred = distance / entry["ceslv_m_s"] + t.total_sampling_time / r
-            x = rng.normal(pred, 0.03 * pred, 16)
-            se = x.std(ddof=1) / np.sqrt(x.size)
+            n_all = 16
+            k, why = (unfinished or {}).get(r, (0, None))
+            x = rng.normal(pred, 0.03 * pred, n_all)[k:]
+            ct = {"n": n_all, "n_finished": int(x.size), "n_failed": k, "n_unfinished": k,
+                  "unfinished_reasons": {why: k} if k else {}}
+            if x.size:
+                se = x.std(ddof=1) / np.sqrt(x.size)
+                ct.update({"mean": float(x.mean()), "ci95_low": float(x.mean() - 1.96 * se), "ci95_high": float(x.mean() + 1.96 * se),
+                           "p5": float(np.percentile(x, 5)), "p95": float(np.percentile(x, 95))})
+            else:
+                ct.update({"mean": None, "ci95_low": None, "ci95_high": None, "p5": None, "p95": None})
             entry["simulation"] = {
                 "mode": "fixture",
-                "replicates": int(x.size),
-                "completion_time_s": {
-                    "mean": float(x.mean()), "ci95_low": float(x.mean() - 1.96 * se), "ci95_high": float(x.mean() + 1.96 * se),
-                    "p5": float(np.percentile(x, 5)), "p95": float(np.percentile(x, 95)),
-                },
+                "replicates": n_all,
+                "completion_time_s": ct,
                 "prediction_ceslv_s": float(pred),
+                "prediction_plan_s": float(pred * 1.1),
             }
         entries.append(entry)
     feasible = [e for e in entries if e["feasible"]]
@@ -97,6 +108,10 @@ def write_results(out: Path, mission, teams, simulate: bool = False, seed: int =
         "teams": entries,
         "best_team": max(feasible, key=lambda e: e["ceslv_m_s"])["team"] if feasible else None,
     }
+    if simulate:
+        done = [e for e in feasible if e["simulation"]["completion_time_s"]["n_unfinished"] == 0]
+        doc["best_team_ceslv"] = doc.pop("best_team")
+        doc["best_team_simulated"] = min(done, key=lambda e: e["simulation"]["completion_time_s"]["mean"])["team"] if done else None
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / ("run.json" if simulate else "tradespace.json")

@@ -268,3 +268,125 @@ def test_hiding_a_run_and_deep_links(browser, site):
         assert t.errors == []
     finally:
         t.page.close()
+
+
+# ----------------------------------------------------------------------------
+# The simulated best team and failed replicates
+# ----------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def failures(tmp_path_factory):
+    """One run with simulations where the fastest team (12, also the highest CESLV) had 3 of 16 replicates
+    blocked and team 11 had every replicate blocked: the simulated best team is then 10, not 12."""
+    import rovsim
+    from rovsim import explore as ex
+
+    root = tmp_path_factory.mktemp("failures")
+    m = rovsim.load_mission("mars_viking1", overrides=[("terrain.slope_sigma", "20 deg")])
+    f = _helpers().write_results(root / "failures", m, range(8, 13), simulate=True, seed=1,
+                                 unfinished={12: (3, "blocked"), 11: (16, "blocked")})
+    doc = json.loads(f.read_text(encoding="utf-8"))
+    out = ex.build_page([f.parent]).write(root / "explorer.html")
+    return {"url": out.as_uri(), "run": doc}
+
+
+def test_the_simulated_best_team_is_ringed_listed_and_opened(browser, failures):
+    run = failures["run"]
+    sb, cb = run["best_team_simulated"], run["best_team_ceslv"]
+    means = {t["team"]: t["simulation"]["completion_time_s"]["mean"] for t in run["teams"] if "simulation" in t}
+    # the truth, from the file: the fastest mean belongs to a team with unfinished replicates, so it is not the best
+    assert (sb, cb) == (10, 12) and min((v, r) for r, v in means.items() if v is not None)[1] == 12
+    t = _Page(browser, failures["url"])
+    try:
+        p = t.page
+        # opens on the simulated best team
+        assert p.get_attribute("#detail-header", "data-team") == str(sb)
+        # rings: the bold ring on the simulated best (CESLV and completion charts), the thin one on the CESLV pick
+        assert p.eval_on_selector_all("#chart-history-ceslv .best-ring.sim", "rs => rs.map(r => r.dataset.team)") == [str(sb)]
+        assert p.eval_on_selector_all("#chart-history-ceslv .best-ring.ceslv", "rs => rs.map(r => r.dataset.team)") == [str(cb)]
+        assert p.eval_on_selector_all("#chart-history-time .best-ring.sim", "rs => rs.map(r => r.dataset.team)") == [str(sb)]
+        # the runs table names both
+        assert p.get_attribute("#runs-table td.sim-best", "data-team") == str(sb)
+        assert p.get_attribute("#runs-table td.ceslv-best", "data-team") == str(cb)
+        assert float(p.get_attribute("#runs-table td.sim-best-time", "data-si")) == means[sb]
+        # Comparison opens on A = simulated best, B = CESLV pick, with completion time rows
+        assert p.input_value("#compare-a") == f"0:{sb}" and p.input_value("#compare-b") == f"0:{cb}"
+        a, b = tab_si(t, "#compare-table td.a"), tab_si(t, "#compare-table td.b")
+        ta, tb = _team(run, sb)["simulation"], _team(run, cb)["simulation"]
+        for k in ("mean", "ci95_low", "ci95_high"):
+            assert float(a[f"completion_time_s.{k}"]) == ta["completion_time_s"][k]
+            assert float(b[f"completion_time_s.{k}"]) == tb["completion_time_s"][k]
+        for k in ("prediction_ceslv_s", "prediction_plan_s"):
+            assert float(a[k]) == ta[k] and float(b[k]) == tb[k]
+        assert p.text_content('#compare-table tr[data-key="replicates_finished"] td.b') == "13 of 16"
+        # the CI cells show enough digits for their two ends to differ
+        lo = p.text_content('#compare-table tr[data-key="completion_time_s.ci95_low"] td.a')
+        hi = p.text_content('#compare-table tr[data-key="completion_time_s.ci95_high"] td.a')
+        assert lo != hi
+        assert t.errors == []
+    finally:
+        t.page.close()
+
+
+def tab_si(t, selector):
+    return {k: v for k, v in t.si(selector).items() if v not in (None, "")}
+
+
+def test_failed_replicates_are_shown_as_such(browser, failures):
+    run = failures["run"]
+    t = _Page(browser, failures["url"])
+    try:
+        p = t.page
+        text = p.text_content("#runs-table td.unfinished")
+        assert "team 11: 16 of 16 (16 blocked)" in text and "team 12: 3 of 16 (3 blocked)" in text
+        # team 11 finished nothing: a cross on the completion chart's axis, not a point at 0 h or off to infinity
+        assert p.eval_on_selector_all("#chart-history-time .point.infeasible", "ps => ps.map(p => p.dataset.team)") == ["11"]
+        p.click('#chart-history-time .point.infeasible[data-team="11"]')
+        p.wait_for_selector('#detail-header[data-team="11"]')
+        assert "undefined" in p.text_content('#detail-simulation tr[data-key="completion_time_s.mean"] td')
+        assert p.text_content('#detail-simulation tr[data-key="finished"] td') == "0 of 16 (16 blocked)"
+        p.click('#chart-history-ceslv .point[data-team="12"]')
+        p.wait_for_selector('#detail-header[data-team="12"]')
+        assert p.text_content('#detail-simulation tr[data-key="finished"] td') == "13 of 16 (3 blocked)"
+        assert float(t.si("#detail-simulation td.val")["completion_time_s.mean"]) == _team(run, 12)["simulation"]["completion_time_s"]["mean"]
+        assert t.errors == []
+    finally:
+        t.page.close()
+
+
+def test_hiding_the_only_simulated_run_says_so(browser, failures):
+    t = _Page(browser, failures["url"])
+    try:
+        t.page.uncheck('#runs-table input[data-run="0"]')
+        assert "hidden" in t.page.text_content("#history-time-hidden")
+        assert t.page.query_selector("#history-time-none") is None
+    finally:
+        t.page.close()
+
+
+def test_points_are_reachable_by_keyboard_and_detail_comes_into_view(browser, failures):
+    t = _Page(browser, failures["url"])
+    try:
+        p = t.page
+        assert p.get_attribute('#chart-history-ceslv .point[data-team="9"]', "tabindex") == "0"
+        p.focus('#chart-history-ceslv .point[data-team="9"]')
+        p.keyboard.press("Enter")
+        p.wait_for_selector('#detail-header[data-team="9"]')
+        top = p.evaluate("document.getElementById('detail').getBoundingClientRect().top")
+        assert 0 <= top < 200  # scrolled to the Detail panel (below the sticky header)
+    finally:
+        t.page.close()
+
+
+def test_series_of_one_run_differ_in_colour_and_near_zero_margins_get_no_percentage(tab, site):
+    p = tab.page
+    for chart, keys in (("trend-slopes", ("theta_up", "theta_dn")), ("trend-obstacles", ("h", "L"))):
+        colours = [p.get_attribute(f'#chart-{chart} g.trace[data-run="1"][data-var="{k}"] path.line', "stroke") for k in keys]
+        assert colours[0] != colours[1], chart
+    p.select_option("#compare-a", "0:9")
+    p.select_option("#compare-b", "1:11")
+    rows = p.eval_on_selector_all('#compare-table tr[data-key^="margins."]',
+                                  "rs => rs.map(r => [r.querySelector('td.a').dataset.si, r.querySelector('td.b').dataset.si, r.querySelector('td.d').textContent])")
+    for a, b, d in rows:
+        a, b = float(a), float(b)
+        if "%" in d:  # a percentage only where A is not near zero next to B
+            assert abs(a) >= 0.01 * max(abs(a), abs(b))

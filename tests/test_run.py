@@ -401,8 +401,9 @@ def test_mission_map_draws_every_robots_route_in_its_own_colour(study):
         assert len({to_hex(line.get_color()) for line in routes}) == len(routes)  # one colour per robot
         for line, rp in zip(routes, tr.plan.robots):
             xy = np.column_stack(line.get_data())
-            # the plan's waypoints, shifted sideways by at most the drawing offset (0.6 % of the mission radius)
-            np.testing.assert_allclose(xy, rp.waypoints(), atol=0.01 * 1200.0)
+            # the plan's waypoints, shifted sideways by at most half the drawing offset (3 % of the mission radius,
+            # 1.2 km here) per robot sharing the path: 2 robots at most here
+            np.testing.assert_allclose(xy, rp.waypoints(), atol=0.03 * 1200.0)
             assert f"robot {rp.robot}: path" in line.get_label()
         assert len(_by_gid(fig, "path-")) == MISSION.tasks.n_paths
         sites = _by_gid(fig, "sites")[0]

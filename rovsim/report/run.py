@@ -229,7 +229,7 @@ def _answer(result, out_name: str) -> list:
                      f"(95 % CI {_stat(s, s.ci95_low, 3)}–{_stat(s, s.ci95_high, 3)} h; 90 % of its missions took "
                      f"{_stat(s, s.p5)}–{_stat(s, s.p95)} h; {s.n} replicates, all finished).")
         lines.append(f"- Its design: `designs/team_{best:02d}.toml`; other commands take it as "
-                     f"`--design designs/team_{best:02d}.toml` or `--design {out_name}:{best}`.")
+                     f"`--design {out_name}/designs/team_{best:02d}.toml` or `--design {out_name}:{best}`.")
         ranked = sorted((r for r in teams if teams[r].stats.all_finished and r != best), key=lambda r: teams[r].stats.mean)
         if ranked:
             r2 = ranked[0]
@@ -502,7 +502,7 @@ def figure_completion_vs_team(result):
     handles, labels = ax.get_legend_handles_labels()
     fig.suptitle(f"{result.mission.name}: how long the mission takes for each team size "
                  f"({result.options.mode}-mode simulation against predictions (a), (b))", fontsize=11)
-    fig.tight_layout(rect=(0, 0.14, 1, 0.95))
+    fig.tight_layout(rect=(0, 0.1, 1, 0.95))
     fig.legend(handles, labels, loc="lower center", ncols=2, fontsize=8, frameon=False)
     return fig
 
@@ -533,21 +533,26 @@ def figure_mission_map(team_result, mission):
     for path, ss in sorted(by_path.items()):
         far = max(ss, key=lambda s: math.hypot(s.x - sx, s.y - sy))
         ax.plot([sx, far.x], [sy, far.y], color="0.75", lw=5, solid_capstyle="round", zorder=1, gid=f"path-{path}")
-        ax.text(far.x + 0.03 * (far.x - sx), far.y + 0.03 * (far.y - sy), f"path {path}", ha="center", va="center", fontsize=9)
+        ax.text(far.x + 0.09 * (far.x - sx), far.y + 0.09 * (far.y - sy), f"path {path}", ha="center", va="center", fontsize=9)
     ax.plot([s.x for s in sites], [s.y for s in sites], "o", color="0.35", ms=3, zorder=2, gid="sites")
     ax.plot([sx], [sy], "k^", ms=10, zorder=6, gid="start")
     colours = _colours(plan.team)
     scale = max(max((math.hypot(s.x - sx, s.y - sy) for s in sites), default=1.0), 1.0)
-    off = 0.006 * scale
+    off = 0.03 * scale
     handles = [Line2D([], [], color="0.75", lw=5, label=f"{t.n_paths} paths"),
                Line2D([], [], ls="", marker="o", color="0.35", ms=3, label=f"{len(sites)} sampling sites"),
                Line2D([], [], ls="", marker="^", color="k", ms=8, label="start")]
-    active = [rp for rp in plan.robots if rp.stops]
+    # robots that start on the same path are spread sideways so their routes stay apart
+    first = {}
+    for rp in plan.robots:
+        if rp.stops:
+            first.setdefault(rp.stops[0].site.path, []).append(rp.robot)
     for k, rp in enumerate(plan.robots):
         w = rp.waypoints()
         if len(w) < 2:
             continue
-        shift = (k - (len(active) - 1) / 2.0) * off / max(1, len(active) / 8)
+        mates = first[rp.stops[0].site.path]
+        shift = (mates.index(rp.robot) - (len(mates) - 1) / 2.0) * off
         d = np.diff(w, axis=0)
         n = np.hypot(d[:, 0], d[:, 1])
         nrm = np.zeros_like(d)
@@ -565,7 +570,7 @@ def figure_mission_map(team_result, mission):
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(True, alpha=0.25)
-    pad = 0.12 * scale
+    pad = 0.2 * scale
     ax.set_xlim(sx - scale - pad, sx + scale + pad)
     ax.set_ylim(sy - scale - pad, sy + scale + pad)
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False,
@@ -595,7 +600,7 @@ def figure_gantt(run, plan=None, title: str = ""):
             if spans:
                 ax.broken_barh(spans, (rb.robot - 0.4, 0.8), facecolors=colours[kind], edgecolor="none", gid=f"bars-robot-{rb.robot}-{kind}")
         for s in rb.segments:
-            if s.kind == "sample" and math.isfinite(s.end) and (s.end - s.start) > 0.035 * end and s.site:
+            if s.kind == "sample" and math.isfinite(s.end) and (s.end - s.start) > 0.025 * end and s.site:
                 ax.text((s.start + s.end) / 2 / HOUR, rb.robot, s.site.split(":")[-1], ha="center", va="center", fontsize=5.5)
         if rb.status != "ok":
             ax.text(end / HOUR, rb.robot, f"  {rb.status}: did not finish", va="center", fontsize=7, color="darkred")

@@ -109,12 +109,58 @@
     for (var k = 0; k < ts.length; k++) if (ts[k].team === r) return ts[k];
     return null;
   }
+  /** The highest-CESLV team (the thesis's pick): run.json's best_team_ceslv, a tradespace's best_team, or computed. */
   function bestTeam(run) {
-    var b = get(run, ["data", "best_team"]);
+    var b = get(run, ["data", "best_team_ceslv"]);
+    if (typeof b === "number") return b;
+    b = get(run, ["data", "best_team"]);
     if (typeof b === "number") return b;
     var best = null;
     teamsOf(run).forEach(function (t) { if (isFeasible(t) && (!best || t.ceslv_m_s > best.ceslv_m_s)) best = t; });
     return best ? best.team : null;
+  }
+  /** Replicates of a simulation block that did not finish (0 when the file does not say). */
+  function nUnfinished(sim) {
+    var ct = sim && sim.completion_time_s;
+    if (!ct) return 0;
+    if (isNum(ct.n_unfinished)) return ct.n_unfinished;
+    return isNum(ct.n_failed) ? ct.n_failed : 0;
+  }
+  function reasonsText(sim) {
+    var r = get(sim, ["completion_time_s", "unfinished_reasons"]);
+    if (!r || typeof r !== "object") return "";
+    return Object.keys(r).sort(function (a, b) { return r[b] - r[a]; }).map(function (k) { return r[k] + " " + k; }).join(", ");
+  }
+  function hasSimulation(run) { return teamsOf(run).some(function (t) { return !!get(t, ["simulation", "completion_time_s"]); }); }
+  /** The simulated best team: run.json's best_team_simulated; else the lowest simulated mean among teams whose
+   *  every replicate finished; null when there is none. */
+  function simBestTeam(run) {
+    var d = run && run.data;
+    if (d && Object.prototype.hasOwnProperty.call(d, "best_team_simulated")) return typeof d.best_team_simulated === "number" ? d.best_team_simulated : null;
+    var b = get(run, ["data", "run", "best_team_simulated"]);
+    if (typeof b === "number") return b;
+    var best = null;
+    teamsOf(run).forEach(function (t) {
+      var m = get(t, ["simulation", "completion_time_s", "mean"]);
+      if (isNum(m) && nUnfinished(t.simulation) === 0 && (!best || m < best.m)) best = { team: t.team, m: m };
+    });
+    return best ? best.team : null;
+  }
+  /** The team a run opens on: its simulated best team, else its highest CESLV. */
+  function headlineTeam(run) { var s = simBestTeam(run); return s !== null ? s : bestTeam(run); }
+  /** Hours with enough significant digits that lo and hi differ (4 at least, 10 at most). */
+  /** Decimals (in hours) that make a CI's two ends differ: 3 at least, 8 at most. */
+  function ciDecimals(lo, hi) {
+    var d = 3;
+    if (!isNum(lo) || !isNum(hi)) return d;
+    while (d < 8 && (lo / 3600).toFixed(d) === (hi / 3600).toFixed(d)) d++;
+    return d;
+  }
+  function ciText(lo, hi) {
+    if (!isNum(lo) || !isNum(hi)) return "undefined";
+    var n = 4;
+    while (n < 10 && sig(lo / 3600, n) === sig(hi / 3600, n)) n++;
+    return sig(lo / 3600, n) + "–" + sig(hi / 3600, n) + " h";
   }
   function missionOf(run) {
     var m = get(run, ["data", "mission"]);
@@ -222,12 +268,20 @@
         // Infeasible teams sit on the axis, one row per series so that runs do not hide each other.
         var y = p.infeasible || !isNum(p.y) ? mt + ph - 7 - 11 * sIdx : Y(p.y);
         var attrs = { "class": "point" + (p.infeasible ? " infeasible" : ""), "data-x": siAttr(p.x), "data-y": siAttr(p.y) };
+        var tip = p.tip || (s.name + ": " + p.x + ", " + sig(p.y, 4));
         if (p.run !== undefined) { attrs["data-run"] = p.run; attrs["data-team"] = p.team; }
+        if (p.run !== undefined && !s.noClick) { attrs.tabindex = 0; attrs.role = "button"; attrs["aria-label"] = tip; }
         var m = marker(p.infeasible ? "cross" : (s.marker || "circle"), X(p.x), y, p.infeasible ? 4.5 : 4.2, s.color, attrs);
-        m.appendChild(sv("title", { text: p.tip || (s.name + ": " + p.x + ", " + sig(p.y, 4)) }));
-        if (p.run !== undefined && !s.noClick) m.addEventListener("click", function () { select(p.run, p.team); });
+        m.appendChild(sv("title", { text: tip }));
+        if (p.run !== undefined && !s.noClick) {
+          m.addEventListener("click", function () { select(p.run, p.team, true); });
+          m.addEventListener("keydown", function (ev) {
+            if (ev.key === "Enter" || ev.key === " ") { ev.preventDefault(); select(p.run, p.team, true); }
+          });
+        }
         g.appendChild(m);
-        if (p.best && !p.infeasible) g.appendChild(sv("circle", { cx: X(p.x), cy: y, r: 8, "class": "best-ring" }));
+        if (p.simBest && !p.infeasible) g.appendChild(sv("circle", { cx: X(p.x), cy: y, r: 9, "class": "best-ring sim", "data-team": p.team, "data-run": p.run }));
+        if (p.best && !p.infeasible) g.appendChild(sv("circle", { cx: X(p.x), cy: y, r: p.simBest ? 12.5 : 8, "class": "best-ring ceslv", "data-team": p.team, "data-run": p.run }));
       });
       svg.appendChild(g);
       if (s.noLegend) return;
@@ -300,10 +354,12 @@
   function renderRuns() {
     var box = clear(byId("runs-table"));
     if (!RUNS.length) { box.appendChild(el("p", { "class": "warn", text: "No runs in this page." })); return; }
-    var thead = el("thead", null, el("tr", null, ["show", "run", "kind", "mission", "overrides", "teams (feasible / total)", "best team", "best CESLV", "rovsim", "file"].map(function (h) { return el("th", { text: h }); })));
+    var thead = el("thead", null, el("tr", null, ["show", "run", "kind", "mission", "overrides", "teams (feasible / total)", "fastest simulated team", "its mean completion time", "highest-CESLV team", "best CESLV", "unfinished replicates", "rovsim", "file"].map(function (h) { return el("th", { text: h }); })));
     var tbody = el("tbody");
     RUNS.forEach(function (run, i) {
       var ts = teamsOf(run), feas = ts.filter(isFeasible).length, b = bestTeam(run), bt = b !== null ? findTeam(i, b) : null;
+      var sb = simBestTeam(run), sbt = sb !== null ? findTeam(i, sb) : null, sbm = get(sbt, ["simulation", "completion_time_s"]) || {};
+      var unf = ts.filter(function (t) { return nUnfinished(t.simulation) > 0; }).map(function (t) { return "team " + t.team + ": " + nUnfinished(t.simulation) + " of " + t.simulation.replicates + (reasonsText(t.simulation) ? " (" + reasonsText(t.simulation) + ")" : ""); });
       var m = missionOf(run) || {};
       var ov = (m.overrides || []).map(function (p) { return Array.isArray(p) ? p[0] + " = " + JSON.stringify(p[1]) : String(p); }).join("; ");
       var cb = el("input", { type: "checkbox", "data-run": i, checked: state.visible[i], onchange: function (ev) { state.visible[i] = ev.target.checked; renderCharts(); } });
@@ -314,8 +370,11 @@
         el("td", { text: m.name || "—" }),
         el("td", { text: ov || "—" }),
         el("td", { "class": "num", text: feas + " / " + ts.length }),
-        el("td", { "class": "num", text: b !== null ? String(b) : "—" }),
+        el("td", { "class": "num sim-best", "data-team": sb !== null ? sb : null, text: sb !== null ? String(sb) : (hasSimulation(run) ? "none (no team finished every replicate)" : "—") }),
+        el("td", { "class": "num sim-best-time", "data-si": siAttr(sbm.mean), text: isNum(sbm.mean) ? sig(sbm.mean / 3600, 4) + " h (95% CI " + ciText(sbm.ci95_low, sbm.ci95_high) + ")" : "—" }),
+        el("td", { "class": "num ceslv-best", "data-team": b !== null ? b : null, text: b !== null ? String(b) : "—" }),
         el("td", { "class": "num", "data-si": siAttr(bt && bt.ceslv_m_s), text: bt && isNum(bt.ceslv_m_s) ? sig(bt.ceslv_m_s, 4) + " m/s" : "—" }),
+        el("td", { "class": "unfinished", text: unf.length ? unf.join("; ") : (hasSimulation(run) ? "none" : "—") }),
         el("td", { text: get(run, ["data", "rovsim_version"]) || "—" }),
         el("td", { text: run.path || "" })
       ]));
@@ -335,28 +394,31 @@
 
   function renderHistory() {
     var series = visibleRuns().map(function (i) {
-      var b = bestTeam(RUNS[i]);
+      var b = bestTeam(RUNS[i]), sb = simBestTeam(RUNS[i]);
       return {
         name: runName(i), color: runColor(i), cls: "trace", attrs: { "data-run": i, "data-series": "ceslv" },
         points: teamsOf(RUNS[i]).map(function (t) {
-          return { x: t.team, y: isFeasible(t) ? t.ceslv_m_s : null, infeasible: !isFeasible(t), run: i, team: t.team, best: t.team === b, tip: teamTip(i, t) };
+          return { x: t.team, y: isFeasible(t) ? t.ceslv_m_s : null, infeasible: !isFeasible(t), run: i, team: t.team, best: t.team === b, simBest: t.team === sb, tip: teamTip(i, t) };
         })
       };
     });
     var box = clear(byId("chart-history-ceslv"));
-    box.appendChild(lineChart({ id: "history-ceslv", title: "CESLV against team size, every loaded run", xLabel: "team size r [robots]", yLabel: "CESLV [m/s]", xInteger: true, yZero: true, series: series, legendNote: ["○ ring: best team of a run", "× no feasible design"] }));
+    box.appendChild(lineChart({ id: "history-ceslv", title: "CESLV against team size, every loaded run", xLabel: "team size r [robots]", yLabel: "CESLV [m/s]", xInteger: true, yZero: true, series: series, legendNote: ["◎ bold ring: fastest simulated team", "○ thin ring: highest CESLV", "× no feasible design"] }));
 
     // Simulated completion times, where a run has them.
     var tseries = [];
     visibleRuns().forEach(function (i) {
-      var pts = [], band = [], pc = [], pp = [];
+      var pts = [], band = [], pc = [], pp = [], sb = simBestTeam(RUNS[i]);
       teamsOf(RUNS[i]).forEach(function (t) {
         var sim = t.simulation, ct = sim && sim.completion_time_s;
         if (!ct || typeof ct !== "object") return;
-        if (isNum(ct.mean)) pts.push({ x: t.team, y: ct.mean / 3600, run: i, team: t.team,
+        var unf = nUnfinished(sim), unfText = unf ? ", " + unf + " of " + sim.replicates + " replicates did not finish" + (reasonsText(sim) ? " (" + reasonsText(sim) + ")" : "") : "";
+        if (isNum(ct.mean)) pts.push({ x: t.team, y: ct.mean / 3600, run: i, team: t.team, simBest: t.team === sb,
           tip: runName(i) + ", r = " + t.team + ": simulated mean " + sig(ct.mean / 3600, 4) + " h" +
-            (isNum(ct.ci95_low) && isNum(ct.ci95_high) ? ", 95% CI " + sig(ct.ci95_low / 3600, 4) + "–" + sig(ct.ci95_high / 3600, 4) + " h" : "") +
-            (isNum(sim.replicates) ? ", " + sim.replicates + " replicates" : "") + (sim.mode ? ", mode " + sim.mode : "") });
+            (isNum(ct.ci95_low) && isNum(ct.ci95_high) ? ", 95% CI " + ciText(ct.ci95_low, ct.ci95_high) : "") +
+            (isNum(sim.replicates) ? ", " + sim.replicates + " replicates" : "") + (sim.mode ? ", mode " + sim.mode : "") + unfText });
+        else pts.push({ x: t.team, y: null, infeasible: true, run: i, team: t.team,
+          tip: runName(i) + ", r = " + t.team + ": no replicate finished, completion time undefined" + unfText });
         if (isNum(ct.ci95_low) && isNum(ct.ci95_high)) band.push({ x: t.team, lo: ct.ci95_low / 3600, hi: ct.ci95_high / 3600 });
         if (isNum(sim.prediction_ceslv_s)) pc.push({ x: t.team, y: sim.prediction_ceslv_s / 3600, run: i, team: t.team, tip: runName(i) + ", r = " + t.team + ": CESLV prediction " + sig(sim.prediction_ceslv_s / 3600, 4) + " h" });
         if (isNum(sim.prediction_plan_s)) pp.push({ x: t.team, y: sim.prediction_plan_s / 3600, run: i, team: t.team, tip: runName(i) + ", r = " + t.team + ": plan prediction " + sig(sim.prediction_plan_s / 3600, 4) + " h" });
@@ -368,21 +430,30 @@
     });
     var tbox = clear(byId("chart-history-time"));
     if (tseries.length) {
-      tbox.appendChild(lineChart({ id: "history-time", title: "Simulated mission completion time against team size", xLabel: "team size r [robots]", yLabel: "completion time [h]", xInteger: true, series: tseries }));
+      tbox.appendChild(lineChart({ id: "history-time", title: "Simulated mission completion time against team size", xLabel: "team size r [robots]", yLabel: "completion time [h]", xInteger: true, series: tseries, legendNote: ["◎ ring: fastest simulated team", "× no replicate finished"] }));
+    } else if (RUNS.some(hasSimulation)) {
+      tbox.appendChild(el("p", { "class": "hint", id: "history-time-hidden", text: "The runs with simulated completion times are hidden: tick them under Loaded runs to show them." }));
     } else {
-      tbox.appendChild(el("p", { "class": "hint", text: "No loaded run has simulated completion times (they come from `rovsim run`)." }));
+      tbox.appendChild(el("p", { "class": "hint", id: "history-time-none", text: "No loaded run has simulated completion times (they come from rovsim run)." }));
     }
   }
 
   // ------------------------------------------------------------------ trends (Figs. 4.5-4.6)
-  function trendSeries(i, key, name, valueFn, dash, mk) {
+  /** Colour of series k within run i: the run's colour, darker or lighter per series, so series differ by colour too. */
+  function seriesColor(i, k) {
+    var c = runColor(i), f = [0, -0.45, 0.4, -0.7, 0.65][k % 5];
+    var rgb = [1, 3, 5].map(function (j) { return parseInt(c.slice(j, j + 2), 16); });
+    rgb = rgb.map(function (v) { return Math.round(f < 0 ? v * (1 + f) : v + (255 - v) * f); });
+    return "#" + rgb.map(function (v) { return ("0" + v.toString(16)).slice(-2); }).join("");
+  }
+  function trendSeries(i, key, name, valueFn, dash, mk, k) {
     var pts = [];
     teamsOf(RUNS[i]).forEach(function (t) {
       if (!isFeasible(t)) return;
       var y = valueFn(t.design, t);
       if (isNum(y)) pts.push({ x: t.team, y: y, run: i, team: t.team, tip: runName(i) + ", r = " + t.team + ": " + name + " " + sig(y, 4) });
     });
-    return { name: runName(i) + ": " + name, color: runColor(i), dash: dash, marker: mk, cls: "trace", attrs: { "data-run": i, "data-var": key }, points: pts };
+    return { name: runName(i) + ": " + name, color: seriesColor(i, k || 0), dash: dash, marker: mk, cls: "trace", attrs: { "data-run": i, "data-var": key }, points: pts };
   }
   function renderTrends() {
     var vis = visibleRuns();
@@ -392,16 +463,16 @@
     var slopes = [], obst = [], rel = [];
     var vars = [["theta_up", "θ_up"], ["theta_dn", "θ_dn"], ["h", "h"], ["L", "L"]];
     vis.forEach(function (i) {
-      slopes.push(trendSeries(i, "theta_up", "θ_up", function (d) { return d.theta_up / CONV.deg_rad; }, null, "circle"));
-      slopes.push(trendSeries(i, "theta_dn", "θ_dn", function (d) { return d.theta_dn / CONV.deg_rad; }, "6 4", "square"));
-      obst.push(trendSeries(i, "h", "bump h", function (d) { return d.h * 100; }, null, "triangle"));
-      obst.push(trendSeries(i, "L", "ditch L", function (d) { return d.L * 100; }, "6 4", "diamond"));
+      slopes.push(trendSeries(i, "theta_up", "θ_up", function (d) { return d.theta_up / CONV.deg_rad; }, null, "circle", 0));
+      slopes.push(trendSeries(i, "theta_dn", "θ_dn", function (d) { return d.theta_dn / CONV.deg_rad; }, "6 4", "square", 1));
+      obst.push(trendSeries(i, "h", "bump h", function (d) { return d.h * 100; }, null, "triangle", 0));
+      obst.push(trendSeries(i, "L", "ditch L", function (d) { return d.L * 100; }, "6 4", "diamond", 1));
       var feas = teamsOf(RUNS[i]).filter(isFeasible);
       if (!feas.length) return;
       var ref = feas[0];
       vars.forEach(function (v, k) {
         var r0 = ref.design[v[0]];
-        rel.push(trendSeries(i, v[0], v[1] + " / (r = " + ref.team + ")", function (d) { return isNum(r0) && r0 !== 0 ? d[v[0]] / r0 : NaN; }, ["", "6 4", "2 3", "8 3 2 3"][k] || null, MARKERS[k]));
+        rel.push(trendSeries(i, v[0], v[1] + " / (r = " + ref.team + ")", function (d) { return isNum(r0) && r0 !== 0 ? d[v[0]] / r0 : NaN; }, ["", "6 4", "2 3", "8 3 2 3"][k] || null, MARKERS[k], k));
       });
     });
     clear(byId("chart-trend-slopes")).appendChild(lineChart({ id: "trend-slopes", title: "Largest traversable slopes (cf. Fig. 4.6)", xLabel: "team size r [robots]", yLabel: "allowable slope [deg]", xInteger: true, series: slopes }));
@@ -563,13 +634,18 @@
 
   function simulationTable(sim) {
     var ct = sim.completion_time_s || {};
-    var rows = [["mode", sim.mode, null], ["replicates", sim.replicates, null]];
+    var unf = nUnfinished(sim);
+    var fin = isNum(ct.n_finished) ? ct.n_finished : (isNum(sim.replicates) ? sim.replicates - unf : null);
+    var rows = [["mode", sim.mode, null], ["replicates", sim.replicates, null],
+      ["finished", fin === null ? null : fin + " of " + sim.replicates + (unf ? " (" + (reasonsText(sim) || unf + " did not finish") + ")" : ""), null]];
     [["mean", "mean completion time"], ["ci95_low", "95% CI, low"], ["ci95_high", "95% CI, high"], ["p5", "5th percentile"], ["p95", "95th percentile"]].forEach(function (k) { rows.push([k[1], ct[k[0]], "completion_time_s." + k[0]]); });
     rows.push(["CESLV prediction", sim.prediction_ceslv_s, "prediction_ceslv_s"]);
     rows.push(["plan prediction", sim.prediction_plan_s, "prediction_plan_s"]);
-    return el("div", null, [el("h3", { text: "Simulated mission" }), el("table", { id: "detail-simulation" }, el("tbody", null, rows.filter(function (r) { return r[1] !== undefined && r[1] !== null; }).map(function (r) {
+    var n = ciDecimals(ct.ci95_low, ct.ci95_high);
+    return el("div", null, [el("h3", { text: "Simulated mission" }), el("table", { id: "detail-simulation" }, el("tbody", null, rows.filter(function (r) { return r[1] !== undefined && (r[1] !== null || r[2] === "completion_time_s.mean"); }).map(function (r) {
       var isTime = r[2] !== null;
-      return el("tr", { "data-key": r[2] || r[0] }, [el("th", { text: r[0] }), el("td", { "class": "num val", "data-si": isTime ? siAttr(r[1]) : null, text: isTime ? sig(r[1] / 3600, 4) + " h" : String(r[1]) })]);
+      var text = !isTime ? String(r[1]) : (isNum(r[1]) ? (r[2].indexOf("ci95") >= 0 || r[2] === "completion_time_s.mean" ? (r[1] / 3600).toFixed(n) : sig(r[1] / 3600, 4)) + " h" : "undefined (no replicate finished)");
+      return el("tr", { "data-key": r[2] || r[0] }, [el("th", { text: r[0] }), el("td", { "class": "num val", "data-si": isTime ? siAttr(r[1]) : null, text: text })]);
     })))]);
   }
 
@@ -581,10 +657,11 @@
       if (on) p.classList.add("selected"); else p.classList.remove("selected");
     }
   }
-  function select(i, r) {
+  function select(i, r, scroll) {
     state.sel = [i, r];
     renderDetail();
     markSelected();
+    if (scroll) { var d = byId("detail"); if (d && d.scrollIntoView) d.scrollIntoView({ block: "start" }); }
     try { history.replaceState(null, "", "#sel=" + i + ":" + r); } catch (e) { /* file:// in some browsers */ }
   }
 
@@ -614,7 +691,8 @@
     if (!A || !B) { body.appendChild(el("p", { "class": "hint", text: "Choose two designs." })); return; }
     function row(key, label, a, b, show) {
       var d = isNum(a) && isNum(b) ? b - a : null;
-      var rel = isNum(d) && a !== 0 ? d / Math.abs(a) : null;
+      // A percentage only where A is not near zero next to B: for a margin of 1e-10 against 0.5 it would read "5e11 %".
+      var rel = isNum(d) && a !== 0 && Math.abs(a) >= 0.01 * Math.max(Math.abs(a), Math.abs(b)) ? d / Math.abs(a) : null;
       var differs = isNum(d) && d !== 0 && (!isNum(rel) || Math.abs(rel) > 0.01);
       var dtext = "—";
       if (isNum(d)) {
@@ -637,6 +715,24 @@
     rows.push(row("K_m", "K_m", get(A, ["K_m", "total"]), get(B, ["K_m", "total"]), function (x) { return sig(x, 4); }));
     rows.push(row("team_mass_kg", "team mass", A.team_mass_kg, B.team_mass_kg, fmt.mass));
     rows.push(row("drive_power_W", "drive power", A.drive_power_W, B.drive_power_W, function (x) { return isNum(x) ? sig(x, 4) + " W" : "—"; }));
+    if (A.simulation || B.simulation) {
+      var sa = A.simulation || {}, sb = B.simulation || {}, ca = sa.completion_time_s || {}, cb = sb.completion_time_s || {};
+      var lo = [ca.ci95_low, cb.ci95_low].filter(isNum), hi = [ca.ci95_high, cb.ci95_high].filter(isNum);
+      var nd = 4;  // enough digits that each CI's ends differ
+      [[ca.ci95_low, ca.ci95_high], [cb.ci95_low, cb.ci95_high]].forEach(function (p) {
+        if (isNum(p[0]) && isNum(p[1])) { var m = 4; while (m < 10 && sig(p[0] / 3600, m) === sig(p[1] / 3600, m)) m++; nd = Math.max(nd, m); }
+      });
+      var hours = function (x) { return isNum(x) ? sig(x / 3600, nd) + " h" : "undefined"; };
+      rows.push(group("Simulated completion time (mean of the finished replicates)"));
+      rows.push(row("completion_time_s.mean", "mean completion time", ca.mean, cb.mean, hours));
+      rows.push(row("completion_time_s.ci95_low", "95% CI, low", ca.ci95_low, cb.ci95_low, hours));
+      rows.push(row("completion_time_s.ci95_high", "95% CI, high", ca.ci95_high, cb.ci95_high, hours));
+      rows.push(row("prediction_ceslv_s", "(a) CESLV prediction", sa.prediction_ceslv_s, sb.prediction_ceslv_s, hours));
+      rows.push(row("prediction_plan_s", "(b) plan-aware prediction", sa.prediction_plan_s, sb.prediction_plan_s, hours));
+      var fa = isNum(sa.replicates) ? (sa.replicates - nUnfinished(sa)) + " of " + sa.replicates : "—";
+      var fb = isNum(sb.replicates) ? (sb.replicates - nUnfinished(sb)) + " of " + sb.replicates : "—";
+      rows.push(el("tr", { "data-key": "replicates_finished" }, [el("th", { text: "replicates finished" }), el("td", { "class": "num a", text: fa }), el("td", { "class": "num b", text: fb }), el("td", { "class": "num d", text: "" })]));
+    }
     rows.push(group("Decision variables"));
     (META.design_variables || []).forEach(function (v) {
       rows.push(row("design." + v.key, v.label, get(A, ["design", v.key]), get(B, ["design", v.key]), v.kind === "angle" ? fmt.angle : fmt.length));
@@ -713,13 +809,17 @@
     var m = /^#sel=(\d+):(\d+)$/.exec(location.hash || "");
     var start = null;
     if (m && findTeam(+m[1], +m[2])) start = [+m[1], +m[2]];
-    else if (RUNS.length && bestTeam(RUNS[0]) !== null) start = [0, bestTeam(RUNS[0])];
+    else if (RUNS.length && headlineTeam(RUNS[0]) !== null) start = [0, headlineTeam(RUNS[0])];
     if (start) { state.sel = start; renderDetail(); markSelected(); } else renderDetail();
     var designs = allDesigns();
     if (designs.length) {
-      state.cmp[0] = RUNS.length && bestTeam(RUNS[0]) !== null && isFeasible(findTeam(0, bestTeam(RUNS[0]))) ? [0, bestTeam(RUNS[0])] : designs[0];
+      var h0 = RUNS.length ? headlineTeam(RUNS[0]) : null;
+      state.cmp[0] = h0 !== null && isFeasible(findTeam(0, h0)) ? [0, h0] : designs[0];
       var other = null;
-      if (RUNS.length > 1 && bestTeam(RUNS[1]) !== null && isFeasible(findTeam(1, bestTeam(RUNS[1])))) other = [1, bestTeam(RUNS[1])];
+      // One run with both answers: compare the fastest simulated team (A) with the highest-CESLV team (B).
+      var c0 = RUNS.length ? bestTeam(RUNS[0]) : null;
+      if (c0 !== null && c0 !== state.cmp[0][1] && state.cmp[0][0] === 0 && isFeasible(findTeam(0, c0))) other = [0, c0];
+      if (!other && RUNS.length > 1 && headlineTeam(RUNS[1]) !== null && isFeasible(findTeam(1, headlineTeam(RUNS[1])))) other = [1, headlineTeam(RUNS[1])];
       if (!other) other = designs.filter(function (d) { return d[0] !== state.cmp[0][0] || d[1] !== state.cmp[0][1]; })[0] || designs[0];
       state.cmp[1] = other;
     }
