@@ -98,7 +98,6 @@ def test_table_output_in_process(mission_path, capsys):
         (["--design", "no-such-design"], "no-such-design"),
         (["--design", "thesis-table-4.3", "--set", "terrain.nope=1"], "--set terrain.nope"),
         (["--design", "thesis-table-4.3", "--set", "terrain.slope_sigma"], "KEY=VALUE"),
-        (["--design", "thesis-table-4.3", "--team", "0"], "team"),
     ],
 )
 def test_user_errors_exit_2_without_traceback(mission_path, capsys, args, needle):
@@ -110,3 +109,38 @@ def test_user_errors_exit_2_without_traceback(mission_path, capsys, args, needle
 def test_missing_mission_file(tmp_path, capsys):
     assert main(["evaluate", str(tmp_path / "absent.toml"), "--design", "thesis-table-4.3"]) == 2
     assert "no such mission file" in capsys.readouterr().err
+
+
+def test_team_must_be_at_least_one(mission_path, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["evaluate", str(mission_path), "--design", "thesis-table-4.3", "--team", "0"])
+    assert e.value.code == 2 and "argument --team: 0 is not allowed: it must be >= 1" in capsys.readouterr().err
+
+
+def test_an_infeasible_team_is_called_infeasible_before_any_speed(mission_path, capsys):
+    # 25 robots of Table 4.3 weigh 25 x 71.1 lb = 1778 lb > the 1000 lb budget: the mass constraint is violated
+    assert main(["evaluate", str(mission_path), "--design", "thesis-table-4.3", "--team", "25"]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    verdict = next(i for i, line in enumerate(lines) if "INFEASIBLE for a team of 25" in line)
+    assert "mass" in lines[verdict]
+    assert verdict < next(i for i, line in enumerate(lines) if "CESLV" in line)
+
+
+def test_a_result_reference_is_a_design(mission_path, mission, tmp_path, capsys):
+    import json
+
+    import rovsim
+
+    d = rovsim.named_design("thesis-table-4.3")
+    (tmp_path / "run.json").write_text(json.dumps({"schema": "rovsim.run/1", "best_team_simulated": 12, "best_team_ceslv": 11,
+                                                   "teams": [{"team": 12, "feasible": True, "design": d.to_dict()},
+                                                             {"team": 30, "feasible": False, "design": None}]}))
+    assert main(["evaluate", str(mission_path), "--design", f"{tmp_path}:12", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    # team 12 by default (the reference's), and the very numbers of evaluating that design directly
+    assert out["team"] == 12 and out["ceslv_m_s"] == rovsim.evaluate(d, mission, 12).ceslv
+    assert main(["evaluate", str(mission_path), "--design", f"{tmp_path}:30"]) == 2
+    assert "has no feasible design for team 30; teams with a design: 12" in capsys.readouterr().err
+    assert main(["evaluate", str(mission_path), "--design", f"{tmp_path / 'nothing'}:3"]) == 2
+    assert "holds no run.json or tradespace.json" in capsys.readouterr().err

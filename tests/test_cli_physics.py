@@ -36,7 +36,7 @@ def _fresh_cache():
 
 def test_physics_json_subprocess_matches_the_api(mission_path, mission, table43, tmp_path):
     r = subprocess.run([sys.executable, "-m", "rovsim", "physics", str(mission_path), "--design", "thesis-table-4.3", "--shape", "bump",
-                        "--tol", "0.02", "--speed", "0.5", "--cache", str(tmp_path), "--json"],
+                        "--tol", "2cm", "--speed", "0.5", "--cache", str(tmp_path), "--json"],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     out = _strict(r.stdout)
@@ -59,7 +59,7 @@ def test_physics_json_subprocess_matches_the_api(mission_path, mission, table43,
 
 
 def test_calibrate_delays_prints_usable_overrides(capsys, mission_path, table43):
-    rc = main(["physics", str(mission_path), "--design", "thesis-table-4.3", "--shape", "bump", "--tol", "0.02",
+    rc = main(["physics", str(mission_path), "--design", "thesis-table-4.3", "--shape", "bump", "--tol", "2cm",
                "--calibrate-delays", "--json", "--quiet"])
     assert rc == 0
     out = _strict(capsys.readouterr().out)
@@ -77,7 +77,7 @@ def test_calibrate_delays_prints_usable_overrides(capsys, mission_path, table43)
 
 
 def test_text_output(capsys, mission_path):
-    rc = main(["physics", str(mission_path), "--design", "thesis-table-4.3", "--shape", "rock", "--tol", "0.02", "--quiet"])
+    rc = main(["physics", str(mission_path), "--design", "thesis-table-4.3", "--shape", "rock", "--tol", "2cm", "--quiet"])
     assert rc == 0
     text = capsys.readouterr().out
     assert "rock diameter" in text and "quasi-static App. B" in text and "geometric limits" in text
@@ -87,8 +87,7 @@ def test_text_output(capsys, mission_path):
     (["--dt", "0.1"], "dt", "0.1", "<= 0.00833333"),
     (["--torque-cap", "-3"], "torque_cap", "-3.0", "> 0"),
     (["--mu", "-0.5"], "obstacle_friction", "-0.5", "> 0"),
-    (["--ditch-depth", "0"], "ditch_depth", "0.0", "> 0"),
-    (["--tol", "2"], "tol", "2.0", "(0, 1) m"),
+    (["--tol", "2 m"], "tol", "2.0", "(0, 1) m"),
 ])
 def test_bad_input_is_reported_without_traceback(capsys, mission_path, argv, field, value, allowed):
     rc = main(["physics", str(mission_path), "--design", "thesis-table-4.3", "--quiet", *argv])
@@ -109,3 +108,14 @@ def test_bad_speed_and_design(capsys, mission_path):
     assert rc == 2
     err = capsys.readouterr().err
     assert "--design" in err and "no-such-design" in err and "thesis-table-4.3" in err
+
+
+@pytest.mark.parametrize("argv, msg", [
+    (["--ditch-depth", "0 m"], "argument --ditch-depth: '0 m': a length must be finite and > 0"),
+    (["--ditch-depth", "0.2"], "'0.2' is a plain number, not a length (m, cm, mm, km, in, ft)"),
+    (["--tol", "1 s"], "'1 s' is a time (s, min, h), not a length"),
+])
+def test_length_options_take_units(capsys, mission_path, argv, msg):
+    with pytest.raises(SystemExit) as e:
+        main(["physics", str(mission_path), "--design", "thesis-table-4.3", "--quiet", *argv])
+    assert e.value.code == 2 and msg in capsys.readouterr().err

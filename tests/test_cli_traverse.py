@@ -54,9 +54,9 @@ def test_traverse_table_output_and_map_mode(capsys, mission_path):
 
 
 @pytest.mark.parametrize("argv, msg", [
-    (["--distance", "12"], "expected m"),
+    (["--distance", "12"], "'12' is a plain number, not a length (m, cm, mm, km, in, ft); write a length with its unit"),
     (["--distance", "-3 km"], "finite and > 0"),
-    (["--distance", "3 kg"], "expected m"),
+    (["--distance", "3 kg"], "'3 kg' is a mass (kg, g, lb), not a length"),
     (["--replicates", "0"], ">= 1"),
     (["--mode", "grid"], "invalid choice"),
     (["--traversability", "magic"], "invalid choice"),

@@ -234,7 +234,7 @@ BAD_INPUTS = {
     "unknown section": (lambda r: r.update({"soils": {"a": 1}}), ["soils", "unknown key or section"]),
     "missing key": (_del("constants", "gravity"), ["constants.gravity", "missing"]),
     "missing section": (_del("delays"), ["delays", "missing section"]),
-    "wrong unit dimension": (_set("soil", "cohesion", "0.3 m"), ["soil.cohesion", "'0.3 m'", "dimension m", "expected kg*m^-1*s^-2"]),
+    "wrong unit dimension": (_set("soil", "cohesion", "0.3 m"), ["soil.cohesion", "'0.3 m' is a length (m, cm, mm, km, in, ft), not a pressure (Pa, kPa, psi)"]),
     # k_c is in force/length^(n+1): with n changed, the file's lbf/in^1.7 no longer fits
     "k_c unit must follow n": (_set("soil", "n", 0.5), ["soil.k_c", "soil.k_phi", "dimension"]),
     "unknown unit": (_set("soil", "cohesion", "0.3 psu"), ["soil.cohesion", "'0.3 psu'", "unknown unit"]),
@@ -353,3 +353,21 @@ def test_params_dict_is_complete(mission):
     assert d["budget"]["team_sizes"] == list(mission.budget.team_sizes)
     # SI throughout: the gravity is in m/s^2, the sample time in s
     assert d["constants"]["gravity"] == pytest.approx(12.2 * u.FOOT)
+
+
+def test_messages_name_dimensions_in_words_and_give_a_real_example(mission_path):
+    # a bare number for a pressure: the message says what is wanted in words and shows a value with a real unit
+    with pytest.raises(MissionError) as e:
+        load_mission(mission_path, overrides=["soil.cohesion=0.3"])
+    msg = str(e.value)
+    assert "a pressure (Pa, kPa, psi)" in msg and '"0.3 psi"' in msg
+    assert "<unit>" not in msg and "kg*m^-1*s^-2" not in msg
+
+
+def test_an_unknown_set_section_is_reported_with_every_other_problem(mission_path):
+    with pytest.raises(MissionError) as e:
+        load_mission(mission_path, overrides=["soils.cohesion=0.3 psi", "terrain.slope_sigma=3 kg", "budget.nope=1"])
+    fields = [f for f, _ in e.value.problems]
+    # all three in one error: the unknown section, the unknown field and the wrong dimension
+    assert "--set soils.cohesion" in fields and "--set budget.nope" in fields and "terrain.slope_sigma" in fields
+    assert "is a mass (kg, g, lb), not an angle (deg, rad)" in str(e.value)

@@ -387,5 +387,31 @@ def test_cli_plan_table_and_errors(capsys):
     assert main(["plan", "mars_viking1", "--team", "3", "--planner", "makespan"]) == 0
     text = capsys.readouterr().out
     assert "(b) plan-aware prediction" in text and "ESLV 0.7335" in text
-    assert main(["plan", "mars_viking1", "--team", "0"]) == 2
-    assert "team: 0: must be an integer >= 1" in capsys.readouterr().err
+    # the design used is said, also when it is the default
+    assert "from named design thesis-table-4.3 (the default: no --design given)" in text
+    with pytest.raises(SystemExit) as e:
+        main(["plan", "mars_viking1", "--team", "0"])
+    assert e.value.code == 2 and "argument --team: 0 is not allowed: it must be >= 1" in capsys.readouterr().err
+    assert main(["plan", "mars_viking1"]) == 2
+    assert "--team: missing: give --team N, or --design RESULTS_DIR:TEAM" in capsys.readouterr().err
+
+
+def test_cli_plan_defaults_to_the_planner_of_run_and_to_a_runs_design(capsys, tmp_path):
+    import json
+
+    import rovsim
+    from rovsim.study.run import RunOptions
+
+    assert RunOptions().planner == "makespan"
+    assert main(["plan", "mars_viking1", "--team", "2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["plan"]["planner"] == RunOptions().planner
+    # a run's team 16 design (here: Table 4.3 lengths x 0.9, as a run would have written it)
+    d = rovsim.named_design("thesis-table-4.3")
+    d = type(d)(**{k: v * (0.9 if k not in ("theta_up", "theta_dn") else 1.0) for k, v in d.to_dict().items()})
+    (tmp_path / "run.json").write_text(json.dumps({"best_team_simulated": 16, "teams": [{"team": 16, "feasible": True,
+                                                                                         "design": d.to_dict()}]}))
+    assert main(["plan", "mars_viking1", "--design", f"{tmp_path}:16", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    m = rovsim.load_mission("mars_viking1")
+    assert out["plan"]["team"] == 16 and out["design"] == d.to_dict()  # the team and the design of the reference
+    assert out["eslv_m_s"] == rovsim.evaluate(d, m).eslv and f"team 16 of {tmp_path}" in out["eslv_source"]

@@ -313,8 +313,9 @@ def test_cli_reports_run_errors_without_traceback(capsys, study):
     assert main(["run", "mars_viking1", "--teams", "1", "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "already holds a rovsim run" in err and "Traceback" not in err
-    assert main(["run", "mars_viking1", "--map-window", "-1", "--quiet"]) == 2
-    assert "--map-window -1.0 is not allowed" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:
+        main(["run", "mars_viking1", "--map-window", "-1 m", "--quiet"])
+    assert e.value.code == 2 and "'-1 m': a length must be finite and > 0" in capsys.readouterr().err
 
 
 # ----------------------------------------------------------------------------
@@ -510,3 +511,10 @@ def test_cli_says_so_and_exits_3_when_nothing_finished(capsys, tmp_path, monkeyp
     assert doc["unfinished_teams"]["1"] == {"n_unfinished": 3, "n": 3, "reasons": {"blocked": 3}}
     assert _entry(doc, 1)["simulation"]["completion_time_s"]["mean"] is None  # undefined, not 0 or inf
     assert "**No replicate of any team finished**" in (out / "summary.md").read_text()
+    # --json prints run.json itself on standard output (same exit status)
+    rc = main(["run", "mars_viking1", "--set", "tasks.n_paths=2", "--set", "tasks.sites_per_path=3", "--teams", "1",
+               "--starts", "1", "--replicates", "2", "--executor", "serial", "--no-figures", "--out", str(tmp_path / "j"),
+               "--json"])
+    cap = capsys.readouterr()
+    assert rc == 3 and json.loads(cap.out) == json.loads((tmp_path / "j" / "run.json").read_text())
+    assert "no replicate of any team finished" in cap.err

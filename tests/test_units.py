@@ -73,10 +73,10 @@ def test_dimension_of_fractional_power_units():
 @pytest.mark.parametrize(
     "text,dim,match",
     [
-        ("0.3 m", u.PRESSURE, "dimension"),
+        ("0.3 m", u.PRESSURE, r"'0.3 m' is a length \(m, cm, mm, km, in, ft\), not a pressure \(Pa, kPa, psi\)"),
         ("0.3 psu", u.PRESSURE, "unknown unit 'psu'"),
         ("psi", u.PRESSURE, "number"),
-        ("0.3", u.PRESSURE, "dimension 1"),
+        ("0.3", u.PRESSURE, r"is a plain number, not a pressure"),
         ("1 lbf/", u.FORCE, "empty denominator"),
     ],
 )

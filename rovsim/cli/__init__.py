@@ -23,12 +23,14 @@ def _command_modules():
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from rovsim.cli._common import plain_help
+
     parser = argparse.ArgumentParser(prog="rovsim", description="Design teams of planetary rovers (ESLV/CESLV) and simulate their missions.")
     parser.add_argument("--version", action="version", version=f"rovsim {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in _command_modules():
         mod = importlib.import_module(f"rovsim.cli.{name}")
-        p = sub.add_parser(name.replace("_", "-"), help=mod.HELP, description=getattr(mod, "__doc__", None) or mod.HELP,
+        p = sub.add_parser(name.replace("_", "-"), help=mod.HELP, description=plain_help(getattr(mod, "__doc__", None) or mod.HELP),
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)

@@ -26,6 +26,67 @@ def int_at_least(lo: int):
     return parse
 
 
+def quantity_type(dim, what: str):
+    """An argparse ``type`` reading a positive, finite quantity of dimension ``dim`` with its unit, into SI.
+
+    ``what`` names it in messages (``"a length"``).  A bare number is refused: ``12`` could be metres or
+    kilometres, so every length option wants ``12km``, ``500 m``, ``2 cm``, ``0.5 in``, ...
+    """
+
+    def parse(text: str) -> float:
+        import argparse
+
+        from rovsim.io.units import UnitError, example_unit, to_si
+
+        try:
+            v = to_si(text, dim)
+        except UnitError as exc:
+            raise argparse.ArgumentTypeError(f"{exc}; write {what} with its unit, e.g. 2{example_unit(dim)} "
+                                             f"or '2 {example_unit(dim)}'") from None
+        if not (math.isfinite(v) and v > 0):
+            raise argparse.ArgumentTypeError(f"{text!r}: {what} must be finite and > 0")
+        return v
+
+    parse.__name__ = what
+    return parse
+
+
+def length_type():
+    """:func:`quantity_type` for lengths (m, cm, mm, km, in, ft)."""
+    from rovsim.io.units import LENGTH
+
+    return quantity_type(LENGTH, "a length")
+
+
+#: Help text of every ``--design`` option.
+DESIGN_HELP = ("a named design (thesis-table-4.3), a design TOML file, or a result reference RESULTS_DIR:TEAM "
+               "(e.g. out/mars:16, team 16's optimal design in out/mars; RESULTS_DIR alone: its best team)")
+
+
+def add_design_argument(parser, required: bool = True, default=None, extra: str = "") -> None:
+    """``--design FILE_OR_NAME_OR_REF`` (:func:`rovsim.io.design_files.resolve_design`)."""
+    parser.add_argument("--design", required=required, default=default, metavar="DESIGN", help=DESIGN_HELP + extra)
+
+
+def add_team_argument(parser, help: str, required: bool = False, default=None) -> None:
+    """``--team N`` (an integer >= 1), the same spelling in every sub-command."""
+    parser.add_argument("--team", type=int_at_least(1), required=required, default=default, metavar="N", help=help)
+
+
+def add_seed_argument(parser, help: str) -> None:
+    """``--seed SEED`` (an integer >= 0, default 0), the same spelling in every sub-command."""
+    parser.add_argument("--seed", type=int_at_least(0), default=0, metavar="SEED", help=help)
+
+
+def plain_help(text: str) -> str:
+    """A docstring for ``--help``: reStructuredText markup (````x````, ```x```, ``:func:`x```) as plain text."""
+    import re
+
+    text = re.sub(r":[a-z]+:`~?([^`]+)`", r"\1", text)
+    text = re.sub(r"``([^`]+)``", r"\1", text)
+    return re.sub(r"`([^`]+)`", r"\1", text)
+
+
 def add_mission_arguments(parser) -> None:
     """MISSION positional argument and repeatable ``--set KEY=VALUE``."""
     parser.add_argument("mission", metavar="MISSION", help="mission TOML file (or a name in missions/, e.g. mars_viking1)")

@@ -8,27 +8,33 @@ HELP = "evaluate one robot design on a mission (margins, masses, ESLV, CESLV)"
 
 
 def add_arguments(p) -> None:
-    from rovsim.cli._common import add_mission_arguments
+    from rovsim.cli._common import add_design_argument, add_mission_arguments, add_team_argument
 
     add_mission_arguments(p)
-    p.add_argument("--design", required=True, metavar="FILE_OR_NAME", help="design TOML file, or a named design (thesis-table-4.3)")
-    p.add_argument("--team", type=int, default=1, metavar="N", help="team size r for CESLV and the mass constraint (default 1)")
+    add_design_argument(p)
+    add_team_argument(p, "team size r for CESLV and the mass constraint (default: the team of a result reference, else 1)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
 
 
 def run(args) -> int:
     from rovsim.model import evaluation as ev
-    from rovsim.model.robot import named_design
+    from rovsim.io.design_files import resolve_design
     from rovsim.io.units import DEG, LBM
     from rovsim.cli._common import load_mission_from_args, print_json
 
     mission = load_mission_from_args(args)
-    design = named_design(args.design)
-    e = ev.evaluate(design, mission, team=args.team)
+    choice = resolve_design(args.design, team=args.team)
+    design = choice.design
+    team = args.team if args.team is not None else (choice.team or 1)
+    e = ev.evaluate(design, mission, team=team)
     if args.json:
         print_json(e.to_dict())
         return 0
-    print(f"mission {mission.name}  design {args.design}  team {e.team}")
+    print(f"mission {mission.name}  design {choice.source}  team {e.team}")
+    if not e.feasible:
+        # the verdict first: the speeds below describe a design that breaks these constraints
+        print(f"  INFEASIBLE for a team of {e.team}: violates {', '.join(e.violated)} "
+              "(the speeds below are those of a design that cannot be built or driven as specified)")
     print(f"  nominal velocity {e.nominal_velocity:.4f} m/s   ESLV {e.eslv:.4f} m/s   CESLV {e.ceslv:.4f} m/s"
           + ("" if e.eslv_finite else "   (K_m >= 1: no finite ESLV)"))
     print(f"  K_c {e.K_c['total']:.4f} (" + ", ".join(f"{k} {v:.4f}" for k, v in e.K_c.items() if k != 'total') + ")")

@@ -29,19 +29,20 @@ def _speed(text):
 
 
 def add_arguments(p) -> None:
-    from rovsim.cli._common import add_mission_arguments
+    from rovsim.cli._common import add_design_argument, add_mission_arguments, length_type
 
     add_mission_arguments(p)
-    p.add_argument("--design", required=True, metavar="FILE_OR_NAME", help="design TOML file, or a named design (thesis-table-4.3)")
+    add_design_argument(p)
     p.add_argument("--shape", choices=_SHAPES + ("all",), default="all", help="obstacle shape to bisect (default all)")
     p.add_argument("--speed", type=_speed, default="nominal", metavar="nominal|creep|M_S",
                    help="approach speed: the design's nominal v = 2(2h+L), creep (0.01 m/s), or a value in m/s")
     p.add_argument("--torque-cap", type=float, default=None, metavar="N_M",
                    help="motor torque cap per axle [N m] (default: the traction torque r F_thrust(W); inf = unlimited)")
     p.add_argument("--mu", type=float, default=None, metavar="MU", help="wheel-obstacle friction (default: the mission's)")
-    p.add_argument("--ditch-depth", type=float, default=None, metavar="M", help="finite ditch depth [m] (default: infinitely deep)")
+    p.add_argument("--ditch-depth", type=length_type(), default=None, metavar="LENGTH",
+                   help="finite ditch depth with its unit, e.g. 30cm (default: infinitely deep)")
     p.add_argument("--dt", type=float, default=None, metavar="S", help="time step [s] (default 1/240, at most 1/120)")
-    p.add_argument("--tol", type=float, default=1e-3, metavar="M", help="bisection tolerance [m] (default 0.001)")
+    p.add_argument("--tol", type=length_type(), default=1e-3, metavar="LENGTH", help="bisection tolerance with its unit (default 1mm)")
     p.add_argument("--cache", default=None, metavar="DIR", help="on-disk cache directory for the limits")
     p.add_argument("--calibrate-delays", action="store_true", help="measure delays vs size and print the t* --set values")
     p.add_argument("--calibrate-for", choices=("analytic", "physics"), default="analytic",
@@ -55,14 +56,15 @@ def run(args) -> int:
     import math
 
     from rovsim.runtime.progress import progress_bar
-    from rovsim.model.robot import named_design
+    from rovsim.io.design_files import resolve_design
     from rovsim.physics import limits as lm
     from rovsim.physics.physics import PhysicsSettings
     from rovsim.physics.statics import app_b_limits
     from rovsim.cli._common import load_mission_from_args, print_json
 
     mission = load_mission_from_args(args)
-    design = named_design(args.design)
+    choice = resolve_design(args.design)
+    design = choice.design
     kw = {"speed": args.speed}
     if args.torque_cap is not None:
         kw["torque_cap"] = args.torque_cap
@@ -104,7 +106,7 @@ def run(args) -> int:
         print_json(out)
         return 0
     speed = next(iter(limits.values())).speed
-    print(f"mission {mission.name}  design {args.design}  approach speed {speed:.4g} m/s  (pymunk side view)")
+    print(f"mission {mission.name}  design {choice.source}  approach speed {speed:.4g} m/s  (pymunk side view)")
     what = {"bump": "bump height", "rock": "rock diameter", "ditch": "ditch length"}
     for sh, r in limits.items():
         extra = "" if r.bounded else "  (no failure found: lower bound)"

@@ -2,11 +2,15 @@
 and compare the simulated completion times with the thesis's CESLV estimate (a) and
 the plan-aware estimate (b).
 
-Writes into --out DIR: summary.md (the tables), run.json (the tradespace JSON with a
-"simulation" block per team; `rovsim explore DIR` reads it), run.csv, tradespace.json,
-sim/team_XX/ (every replicate, resumable with --resume), completion_vs_team.png,
-gantt_team_XX.png/.csv (one replicate of the best team) and map_team_XX.png/.json
-(a map-mode replicate of the first --map-window metres of every route).
+Writes into --out DIR: summary.md (the answer first: the fastest simulated team, how
+sure, its design file; then the tables), run.json (the tradespace JSON with a
+"simulation" block per team and both best_team_simulated and best_team_ceslv;
+`rovsim explore DIR` reads it), run.csv, tradespace.json, designs/team_XX.toml (every
+optimal design; or use --design DIR:XX), sim/team_XX/ (every replicate, resumable with
+--resume), completion_vs_team.png, mission_map_team_XX.png (every robot's route),
+gantt_team_XX.png/.csv (one replicate of the best team), map_team_XX.png/.json (a
+map-mode replicate of the first --map-window of every route) and the tradespace
+figures (fig_4_4_ceslv.png, fig_4_5_wheel_ratio.png, fig_4_6_obstacles.png, masses.png).
 
 Exit status: 0 when replicates finished, 3 when no replicate of any team finished
 (blocked, diverged, ...; the files are still written and say why), 2 for bad input.
@@ -36,12 +40,6 @@ def _teams(text: str):
         raise argparse.ArgumentTypeError(f"{text!r}: {exc}; write team sizes like '8,11,12,16' or '1-20'") from None
 
 
-def _nonneg(text: str) -> int:
-    from rovsim.cli._common import int_at_least
-
-    return int_at_least(0)(text)
-
-
 def _positive(text: str) -> int:
     from rovsim.cli._common import int_at_least
 
@@ -51,7 +49,7 @@ def _positive(text: str) -> int:
 def add_arguments(p) -> None:
     from rovsim.cli._common import add_executor_arguments
     from rovsim.study.run import DEFAULT_REPLICATES, RUN_PLANNERS, TRAVERSABILITY_SOURCES
-    from rovsim.cli._common import add_mission_arguments
+    from rovsim.cli._common import add_mission_arguments, add_seed_argument, length_type
 
     add_mission_arguments(p)
     p.add_argument("--teams", type=_teams, default=None, metavar="SIZES",
@@ -65,14 +63,15 @@ def add_arguments(p) -> None:
     p.add_argument("--planner", choices=RUN_PLANNERS, default="makespan",
                    help="the plan that is simulated (default makespan); the natural plan is always reported too")
     p.add_argument("--out", metavar="DIR", default=None, help="output directory (default: run_<mission name>)")
-    p.add_argument("--seed", type=_nonneg, default=0, help="root seed of optimizer starts, planner and simulation (default 0)")
+    add_seed_argument(p, "root seed of optimizer starts, planner and simulation (default 0)")
     p.add_argument("--starts", type=_positive, default=16, metavar="N", help="optimizer starts per team size (default 16)")
     p.add_argument("--traversability", choices=TRAVERSABILITY_SOURCES, default="analytic",
                    help="crossing limits simulated: analytic (the design's own h, L, θ_up, θ_dn; the thesis's) or "
                         "physics (pymunk side-view bump/rock/ditch limits per design, seconds per design, cached in "
                         "DIR/physics_limits)")
-    p.add_argument("--map-window", type=float, default=2.0, metavar="M",
-                   help="metres of every route driven in the map figure (default 2; map mode costs grow steeply with it)")
+    p.add_argument("--map-window", type=length_type(), default=2.0, metavar="LENGTH",
+                   help="length of every route driven in the map figure, with its unit (default 2m; map mode costs grow "
+                        "steeply with it)")
     p.add_argument("--map-seconds", type=float, default=30.0, metavar="S",
                    help="time budget of the map figure's replicate; it is left out with a note when exceeded (default 30)")
     p.add_argument("--no-figures", action="store_true", help="tables and JSON/CSV only")

@@ -2,8 +2,9 @@
 and report CESLV, ESLV, the design, the masses and the active constraints of each team size.
 
 With ``--out DIR`` it writes DIR/tradespace.json (schema rovsim.tradespace/1,
-docs/optimizer.md), DIR/tradespace.csv and figures like the thesis's Figs. 4.4,
-4.5 and 4.6.  ``--json`` prints the JSON document instead of the table.
+docs/optimizer.md), DIR/tradespace.csv, figures like the thesis's Figs. 4.4,
+4.5 and 4.6, and every optimal design as DIR/designs/team_XX.toml (use it with
+--design DIR:XX).  ``--json`` prints the JSON document instead of the table.
 A team size with no feasible design is listed with the constraints that block
 it; if no team size is feasible the command exits with status 2."""
 
@@ -24,7 +25,9 @@ def add_study_arguments(p) -> None:
     """--teams, --starts, --seed, --out, --json, --quiet (shared with the sensitivity command)."""
     p.add_argument("--teams", default=None, metavar="SIZES", help="team sizes, e.g. 1-20 or 8,11,12 (default: the mission's budget.team_sizes)")
     p.add_argument("--starts", type=int, default=16, metavar="N", help="seeded Sobol starts per team size (default 16)")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the starts (default 0)")
+    from rovsim.cli._common import add_seed_argument
+
+    add_seed_argument(p, "seed of the starts (default 0)")
     p.add_argument("--out", default=None, metavar="DIR", help="write JSON, CSV and figures into DIR")
     p.add_argument("--json", action="store_true", help="print the JSON document instead of a table")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -97,14 +100,18 @@ def run(args) -> int:
         ts = run_tradespace(mission, teams, starts=args.starts, seed=args.seed, progress=bar,
                             strategy_b=not args.no_strategy_b)
     if args.out:
+        from rovsim.io.design_files import write_design_files
+
         paths = ts.write(args.out)
         figs = write_tradespace_figures(ts, args.out)
+        designs = write_design_files(ts.to_dict()["teams"], args.out)
     if args.json:
         print_json(ts.to_dict())
     else:
         print_table(ts)
         if args.out:
-            print(f"wrote {paths['json']}, {paths['csv']} and {len(figs)} figures in {args.out}")
+            print(f"wrote {paths['json']}, {paths['csv']}, {len(figs)} figures and {len(designs)} design files "
+                  f"(designs/team_XX.toml) in {args.out}")
     if ts.best is None:
         lines = [t.message for t in ts.teams.values()]
         raise InfeasibleError("no team size has a feasible design:\n  " + "\n  ".join(lines))

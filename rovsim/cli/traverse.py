@@ -22,21 +22,6 @@ from __future__ import annotations
 HELP = "Monte Carlo traverses of a design (thesis or map mode): simulated vs analytic ESLV and per-class delays"
 
 
-def _distance(text: str) -> float:
-    import argparse
-    import math
-
-    from rovsim.io.units import LENGTH, UnitError, to_si
-
-    try:
-        v = to_si(text, LENGTH)
-    except UnitError as exc:
-        raise argparse.ArgumentTypeError(f"{text!r}: {exc}; write a length with its unit, e.g. 12km or '500 m'") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"{text!r}: the distance must be finite and > 0")
-    return v
-
-
 def _count(text: str, lo: int) -> int:
     from rovsim.cli._common import int_at_least
 
@@ -44,11 +29,11 @@ def _count(text: str, lo: int) -> int:
 
 
 def add_arguments(p) -> None:
-    from rovsim.cli._common import add_mission_arguments
+    from rovsim.cli._common import add_design_argument, add_mission_arguments, add_seed_argument, length_type
 
     add_mission_arguments(p)
-    p.add_argument("--design", required=True, metavar="FILE_OR_NAME", help="design TOML file, or a named design (thesis-table-4.3)")
-    p.add_argument("--distance", type=_distance, default=12000.0, metavar="LENGTH",
+    add_design_argument(p)
+    p.add_argument("--distance", type=length_type(), default=12000.0, metavar="LENGTH",
                    help="straight-line length of each leg, with unit (default 12km)")
     p.add_argument("--replicates", type=lambda s: _count(s, 1), default=100, metavar="N", help="number of replicates (default 100)")
     p.add_argument("--mode", choices=("thesis", "map"), default="thesis",
@@ -56,7 +41,7 @@ def add_arguments(p) -> None:
     p.add_argument("--traversability", choices=("analytic", "physics"), default="analytic",
                    help="cross/avoid limits: the design's own h, L (analytic, default) or the pymunk side-view limits (physics)")
     p.add_argument("--cache", default=None, metavar="DIR", help="on-disk cache for the physics limits")
-    p.add_argument("--seed", type=lambda s: _count(s, 0), default=0, help="root seed; replicate i uses SeedSequence(seed).spawn child i (default 0)")
+    add_seed_argument(p, "root seed; replicate i uses SeedSequence(seed).spawn child i (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
 
@@ -125,6 +110,7 @@ def run(args) -> int:
     import sys
 
     from rovsim.io.design_files import resolve_design
+    from rovsim.runtime.progress import progress_bar
     from rovsim.sim import traverse as tv
     from rovsim.sim.traversability import Traversability
     from rovsim.cli._common import load_mission_from_args, print_json
@@ -138,9 +124,11 @@ def run(args) -> int:
         trav = physics_traversability(design, mission, cache_dir=args.cache)
     else:
         trav = Traversability.analytic(design)
-    progress = False if (args.quiet or args.json) else None
     sim = tv.simulate_thesis if args.mode == "thesis" else tv.simulate_map
-    batch = sim(design, mission, args.distance, args.replicates, rng=args.seed, traversability=trav, progress=progress)
+    # rovsim's own bar (a sensible width when the terminal reports none), fed replicate by replicate
+    with progress_bar(args.replicates, desc=f"{args.mode} traverse", quiet=args.quiet or args.json) as bar:
+        batch = sim(design, mission, args.distance, args.replicates, rng=args.seed, traversability=trav, progress=False,
+                    on_result=lambda i, r: bar.update(1))
     ref = tv.analytic_reference(design, mission, trav)
     s = summarize(batch, ref)
     if args.json:

@@ -83,7 +83,9 @@ class _Spec:
     default: Any = None  # if not None the field is optional
     doc: str = ""
 
-    def allowed(self) -> str:
+    def allowed(self, dim=None) -> str:
+        """What the field accepts, in words; ``dim`` is the resolved dimension of a quantity whose unit depends
+        on other fields (k_c, k_phi)."""
         if self.kind == "choice":
             return "one of " + ", ".join(repr(c) for c in self.choices)
         if self.kind == "bool":
@@ -97,7 +99,9 @@ class _Spec:
             parts.append(f"{'<' if self.hi_open else '<='} {self.hi:g}")
         rng = " and ".join(parts) if parts else "any finite value"
         if self.kind == "q":
-            return f"a finite quantity {rng} (in SI) with unit of dimension {self._dimstr()}"
+            d = dim if dim is not None else (None if callable(self.dim) else self.dim)
+            what = u.describe(d) if d is not None else "a quantity whose unit depends on soil.n (docs: README, Mission files)"
+            return f"{what}, finite and {rng} in SI units" if parts else f"{what}, finite"
         if self.kind == "int":
             return f"an integer {rng}"
         return f"a finite number {rng}"
@@ -661,7 +665,8 @@ def _read_section(sec: str, raw: Any, problems: list, si: bool = False) -> dict 
                 continue
             if isinstance(value, (int, float)) and not isinstance(value, bool):
                 problems.append(
-                    (fname, f"{value!r} has no unit; write it as a string with a unit of dimension {dim}, e.g. \"{value} <unit>\"")
+                    (fname, f"{value!r} has no unit; write {u.describe(dim)} as a string with its unit, "
+                            f"e.g. \"{value} {u.example_unit(dim)}\"")
                 )
                 continue
             try:
@@ -670,7 +675,7 @@ def _read_section(sec: str, raw: Any, problems: list, si: bool = False) -> dict 
                 problems.append((fname, f"{value!r}: {exc}"))
                 continue
             if not check_range(spec, v):
-                problems.append((fname, f"{value!r} (= {v:g} SI) is out of range; must be {spec.allowed()}"))
+                problems.append((fname, f"{value!r} (= {v:g} SI) is out of range; must be {spec.allowed(dim)}"))
                 continue
             out[name] = v
         elif spec.kind == "num" and si and isinstance(value, np.ndarray):
@@ -708,13 +713,15 @@ def _read_section(sec: str, raw: Any, problems: list, si: bool = False) -> dict 
     return out
 
 
-def mission_from_dict(raw: dict, source: str = "<mission>", overrides=(), si: bool = False) -> Mission:
+def mission_from_dict(raw: dict, source: str = "<mission>", overrides=(), si: bool = False, problems=()) -> Mission:
     """Validate a raw (TOML-decoded) mission dict and build a :class:`Mission`.
 
     With ``si=True`` a quantity may be a plain number, read as SI (what
     :meth:`Mission.replace` passes); otherwise it must carry its unit.
+    ``problems`` are ``(field, message)`` pairs found before (bad ``--set`` keys); they are reported
+    together with every problem of the file in one :class:`MissionError`.
     """
-    problems: list[tuple[str, str]] = []
+    problems: list[tuple[str, str]] = list(problems)
     if not isinstance(raw, dict):
         raise MissionError(source, [("<file>", "top level must be a table")])
     for key in raw:
@@ -762,7 +769,7 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, parsed
 
 
-def _apply_overrides(raw: dict, overrides, source: str) -> dict:
+def _apply_overrides(raw: dict, overrides, source: str) -> tuple:
     import copy
 
     raw = copy.deepcopy(raw)
@@ -788,9 +795,7 @@ def _apply_overrides(raw: dict, overrides, source: str) -> dict:
             if k == base or (_unit_suffix_key(k, [base]) is not None):
                 del target[k]
         target[name] = value
-    if problems:
-        raise MissionError(source, problems)
-    return raw
+    return raw, problems
 
 
 def load_mission(path: str | Path, overrides=()) -> Mission:
@@ -827,8 +832,8 @@ def load_mission(path: str | Path, overrides=()) -> Mission:
             raise MissionError(source, [(k, f"given twice, at lines {a} and {b}; keep one") for k, a, b in dup]) from None
         raise MissionError(source, [("<file>", f"not valid TOML: {exc}")]) from None
     ovr = [parse_override(o) if isinstance(o, str) else tuple(o) for o in overrides]
-    over_raw = _apply_overrides(raw, ovr, source)
-    m = mission_from_dict(over_raw, source=source, overrides=ovr)
+    over_raw, set_problems = _apply_overrides(raw, ovr, source)
+    m = mission_from_dict(over_raw, source=source, overrides=ovr, problems=set_problems)
     if not ovr:
         return m
     try:

@@ -168,12 +168,67 @@ def parse_quantity(text: str) -> tuple[float, Dim]:
     return value * factor, dim
 
 
+#: Names and example units of the dimensions rovsim reads, for messages: (dimension, name, units).
+_DIM_WORDS = (
+    (ONE, "a plain number", ()),
+    (LENGTH, "a length", ("m", "cm", "mm", "km", "in", "ft")),
+    (MASS, "a mass", ("kg", "g", "lb")),
+    (TIME, "a time", ("s", "min", "h")),
+    (ANGLE, "an angle", ("deg", "rad")),
+    (FORCE, "a force", ("N", "kN", "lbf")),
+    (PRESSURE, "a pressure", ("Pa", "kPa", "psi")),
+    (POWER, "a power", ("W", "kW")),
+    (ENERGY, "an energy", ("J", "W*h")),
+    (SPEED, "a speed", ("m/s", "km/h", "in/s")),
+    (ACCEL, "an acceleration", ("m/s^2", "ft/s^2")),
+    (DENSITY, "a density", ("kg/m^3", "lb/ft^3")),
+    (UNIT_WEIGHT, "a unit weight", ("N/m^3", "lbf/ft^3")),
+    (FREQ, "a rate", ("1/s", "1/min")),
+    (AREAL_DENSITY, "a number per area", ("1/m^2", "1/ft^2")),
+    (LINEAR_DENSITY, "a number per length", ("1/m", "1/ft")),
+    (SPECIFIC_ENERGY, "an energy per mass", ("J/kg", "W*h/kg")),
+    (IRRADIANCE, "an irradiance", ("W/m^2",)),
+    (MASS_PER_AREA, "a mass per area", ("kg/m^2", "lb/ft^2")),
+    (MASS_PER_POWER, "a mass per power", ("kg/W", "kg/kW")),
+)
+
+
+def _si_expression(dim: Dim) -> str:
+    """The dimension as an SI unit expression: ``"N/m^2.7"`` for force per length^2.7, else ``"kg*m^-1*s^-2"``."""
+    if abs(dim.kg - 1) < 1e-12 and abs(dim.s + 2) < 1e-12 and abs(dim.rad) < 1e-12:
+        e = dim.m - 1.0  # N * m^e
+        if abs(e) < 1e-12:
+            return "N"
+        return f"N/m^{-e:g}" if e < 0 else f"N*m^{e:g}"
+    return str(dim)
+
+
+def describe(dim: Dim) -> str:
+    """A dimension in words with its usual units: ``"a pressure (Pa, kPa, psi)"``.
+
+    Dimensions without a name (e.g. k_c's N/m^(n+1)) read ``"a quantity in N/m^2.7 (or any unit of that dimension)"``.
+    """
+    for d, name, units in _DIM_WORDS:
+        if d.close(dim):
+            return f"{name} ({', '.join(units)})" if units else name
+    return f"a quantity in {_si_expression(dim)} (or any unit of that dimension)"
+
+
+def example_unit(dim: Dim) -> str:
+    """A unit to show in an example value of dimension ``dim`` (``"psi"`` for a pressure, ``"N/m^2.7"``, ...)."""
+    for d, _, units in _DIM_WORDS:
+        if d.close(dim) and units:
+            return units[-1] if d is PRESSURE else units[0]
+    return _si_expression(dim)
+
+
 def to_si(text: str, expected: Dim) -> float:
     """Convert a quantity string to SI, checking it has dimension ``expected``.
 
-    Raises :class:`UnitError` naming the expected and received dimensions.
+    Raises :class:`UnitError` naming, in words, the expected and received dimensions
+    (``"'3 kg' is a mass (kg, g, lb), not a length (m, cm, mm, km, in, ft)"``).
     """
     value, dim = parse_quantity(text)
     if not dim.close(expected):
-        raise UnitError(f"{text!r} has dimension {dim}, expected {expected}")
+        raise UnitError(f"{text!r} is {describe(dim)}, not {describe(expected)}")
     return value
