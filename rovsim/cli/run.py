@@ -104,7 +104,7 @@ def run(args) -> int:
 
     from rovsim.cli._common import executor_options_from_args
     from rovsim.study.run import RunError, RunOptions, run_study
-    from rovsim.cli._common import load_mission_from_args, print_json
+    from rovsim.cli._common import load_mission_from_args
 
     mission = load_mission_from_args(args)
     opts = executor_options_from_args(args)
@@ -119,8 +119,8 @@ def run(args) -> int:
     _map_warning(mission, options)
     result = run_study(mission, options, out=out, executor=opts, progress=not (args.quiet or args.json))
     status = 0 if result.any_finished else NOTHING_FINISHED
-    if args.json:
-        print_json(result.to_dict())
+    if args.json:  # exactly the run.json written (the report's own wall time is not in it)
+        sys.stdout.write((out / "run.json").read_text(encoding="utf-8"))
         if status:
             print(f"rovsim run: no replicate of any team finished; see {out}/summary.md", file=sys.stderr)
         return status
