@@ -278,7 +278,7 @@ def failures(tmp_path_factory):
     """One run with simulations where the fastest team (12, also the highest CESLV) had 3 of 16 replicates
     blocked and team 11 had every replicate blocked: the simulated best team is then 10, not 12."""
     import rovsim
-    from rovsim import explore as ex
+    from rovsim.report import explore as ex
 
     root = tmp_path_factory.mktemp("failures")
     m = rovsim.load_mission("mars_viking1", overrides=[("terrain.slope_sigma", "20 deg")])
@@ -385,8 +385,15 @@ def test_series_of_one_run_differ_in_colour_and_near_zero_margins_get_no_percent
     p.select_option("#compare-a", "0:9")
     p.select_option("#compare-b", "1:11")
     rows = p.eval_on_selector_all('#compare-table tr[data-key^="margins."]',
-                                  "rs => rs.map(r => [r.querySelector('td.a').dataset.si, r.querySelector('td.b').dataset.si, r.querySelector('td.d').textContent])")
-    for a, b, d in rows:
+                                  "rs => rs.map(r => [r.dataset.key.slice(8), r.querySelector('td.a').dataset.si, r.querySelector('td.b').dataset.si, r.querySelector('td.d').textContent])")
+    A, B = _team(site["runs"][0], 9), _team(site["runs"][1], 11)
+    near = 0
+    for key, a, b, d in rows:
         a, b = float(a), float(b)
+        na, nb = A["normalized_margins"][key], B["normalized_margins"][key]
+        if min(abs(na), abs(nb)) < 1e-3:  # a near-zero (active) margin: the absolute difference only
+            near += 1
+            assert "%" not in d and d != "—", (key, d)
         if "%" in d:  # a percentage only where A is not near zero next to B
             assert abs(a) >= 0.01 * max(abs(a), abs(b))
+    assert near > 0  # the designs have active constraints, so the rule was exercised

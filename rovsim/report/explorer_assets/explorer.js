@@ -689,10 +689,11 @@
     });
     var A = state.cmp[0] && findTeam(state.cmp[0][0], state.cmp[0][1]), B = state.cmp[1] && findTeam(state.cmp[1][0], state.cmp[1][1]);
     if (!A || !B) { body.appendChild(el("p", { "class": "hint", text: "Choose two designs." })); return; }
-    function row(key, label, a, b, show) {
+    function row(key, label, a, b, show, absolute) {
       var d = isNum(a) && isNum(b) ? b - a : null;
-      // A percentage only where A is not near zero next to B: for a margin of 1e-10 against 0.5 it would read "5e11 %".
-      var rel = isNum(d) && a !== 0 && Math.abs(a) >= 0.01 * Math.max(Math.abs(a), Math.abs(b)) ? d / Math.abs(a) : null;
+      // A percentage only where A is not near zero next to B (for a margin of 1e-10 against 0.5 it would read
+      // "5e11 %"), and never for quantities whose zero is meaningful (near-zero, i.e. active, margins): absolute only.
+      var rel = !absolute && isNum(d) && a !== 0 && Math.abs(a) >= 0.01 * Math.max(Math.abs(a), Math.abs(b)) ? d / Math.abs(a) : null;
       var differs = isNum(d) && d !== 0 && (!isNum(rel) || Math.abs(rel) > 0.01);
       var dtext = "—";
       if (isNum(d)) {
@@ -745,7 +746,9 @@
     (META.constraints || []).forEach(function (c) {
       var aAct = (A.active_constraints || []).indexOf(c.key) >= 0, bAct = (B.active_constraints || []).indexOf(c.key) >= 0;
       if (get(A, ["margins", c.key]) === undefined && get(B, ["margins", c.key]) === undefined) return;
-      rows.push(row("margins." + c.key, c.label + (aAct || bAct ? " *" + (aAct ? "A" : "") + (bAct ? "B" : "") : ""), get(A, ["margins", c.key]), get(B, ["margins", c.key]), function (x) { return fmtMargin(x, c.unit); }));
+      var na = get(A, ["normalized_margins", c.key]), nb = get(B, ["normalized_margins", c.key]);
+      var nearZero = (isNum(na) && Math.abs(na) < 1e-3) || (isNum(nb) && Math.abs(nb) < 1e-3);  // 0.1 % of its scale
+      rows.push(row("margins." + c.key, c.label + (aAct || bAct ? " *" + (aAct ? "A" : "") + (bAct ? "B" : "") : ""), get(A, ["margins", c.key]), get(B, ["margins", c.key]), function (x) { return fmtMargin(x, c.unit); }, nearZero));
     });
     body.appendChild(el("table", { id: "compare-table" }, [
       el("thead", null, el("tr", null, [el("th", { text: "quantity" }), el("th", { "class": "num", text: "A: " + designLabel(state.cmp[0][0], state.cmp[0][1]) }), el("th", { "class": "num", text: "B: " + designLabel(state.cmp[1][0], state.cmp[1][1]) }), el("th", { "class": "num", text: "B − A" })])),
