@@ -112,6 +112,12 @@ def test_cli_tradespace_writes_files_and_figures(mission_path, tmp_path, capsys)
         f = out / name
         assert f.exists() and f.stat().st_size > 0, name
     assert (out / "fig_4_4_ceslv.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # the optimum as a design file: read back by the ordinary reader, the JSON's design exactly
+    from rovsim.model.robot import RobotDesign
+
+    e12 = next(t for t in doc["teams"] if t["team"] == 12)
+    if e12["feasible"]:
+        assert RobotDesign.from_file(out / "designs" / "team_12.toml").to_dict() == e12["design"]
 
 
 @pytest.mark.parametrize(
@@ -120,11 +126,16 @@ def test_cli_tradespace_writes_files_and_figures(mission_path, tmp_path, capsys)
         (["--teams", "0-3"], "--teams"),
         (["--teams", "x"], "--teams"),
         (["--starts", "0"], "--starts"),
-        (["--seed", "-1"], "--seed"),
         (["--set", "terrain.nonsense=3"], "nonsense"),
         (["--set", "budget.mass_budget=-3 kg"], "mass_budget"),
     ],
 )
+def test_cli_tradespace_negative_seed_is_refused(mission_path, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["tradespace", str(mission_path), "--quiet", "--seed", "-1"])
+    assert e.value.code == 2 and "argument --seed: -1 is not allowed: it must be >= 0" in capsys.readouterr().err
+
+
 def test_cli_tradespace_bad_options(mission_path, extra, needle, capsys):
     rc = main(["tradespace", str(mission_path), "--quiet", *extra])
     assert rc == 2
