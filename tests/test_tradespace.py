@@ -120,6 +120,12 @@ def test_cli_tradespace_writes_files_and_figures(mission_path, tmp_path, capsys)
         assert RobotDesign.from_file(out / "designs" / "team_12.toml").to_dict() == e12["design"]
 
 
+def test_cli_tradespace_negative_seed_is_refused(mission_path, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["tradespace", str(mission_path), "--quiet", "--seed", "-1"])
+    assert e.value.code == 2 and "argument --seed: -1 is not allowed: it must be >= 0" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize(
     "extra, needle",
     [
@@ -130,12 +136,6 @@ def test_cli_tradespace_writes_files_and_figures(mission_path, tmp_path, capsys)
         (["--set", "budget.mass_budget=-3 kg"], "mass_budget"),
     ],
 )
-def test_cli_tradespace_negative_seed_is_refused(mission_path, capsys):
-    with pytest.raises(SystemExit) as e:
-        main(["tradespace", str(mission_path), "--quiet", "--seed", "-1"])
-    assert e.value.code == 2 and "argument --seed: -1 is not allowed: it must be >= 0" in capsys.readouterr().err
-
-
 def test_cli_tradespace_bad_options(mission_path, extra, needle, capsys):
     rc = main(["tradespace", str(mission_path), "--quiet", *extra])
     assert rc == 2
