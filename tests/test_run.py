@@ -66,7 +66,7 @@ def test_files_are_written(study):
 
 
 def test_every_optimal_design_is_written_as_a_design_file(study):
-    from rovsim.io.design_files import resolve_design
+    from rovsim.report.designs import resolve_design
     from rovsim.model.robot import RobotDesign
 
     res, out, doc = study

@@ -64,7 +64,7 @@ DESIGN_HELP = ("a named design (thesis-table-4.3), a design TOML file, or a resu
 
 
 def add_design_argument(parser, required: bool = True, default=None, extra: str = "") -> None:
-    """``--design FILE_OR_NAME_OR_REF`` (:func:`rovsim.io.design_files.resolve_design`)."""
+    """``--design FILE_OR_NAME_OR_REF`` (:func:`rovsim.report.designs.resolve_design`)."""
     parser.add_argument("--design", required=required, default=default, metavar="DESIGN", help=DESIGN_HELP + extra)
 
 

@@ -18,7 +18,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from rovsim.model import evaluation as ev
-    from rovsim.io.design_files import resolve_design
+    from rovsim.report.designs import resolve_design
     from rovsim.io.units import DEG, LBM
     from rovsim.cli._common import load_mission_from_args, print_json
 

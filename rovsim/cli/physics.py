@@ -56,7 +56,7 @@ def run(args) -> int:
     import math
 
     from rovsim.runtime.progress import progress_bar
-    from rovsim.io.design_files import resolve_design
+    from rovsim.report.designs import resolve_design
     from rovsim.physics import limits as lm
     from rovsim.physics.physics import PhysicsSettings
     from rovsim.physics.statics import app_b_limits

@@ -43,7 +43,7 @@ def run(args) -> int:
     from rovsim.planning.plan import format_stops, make_plan
     from rovsim.runtime.seeds import planner_seed
     from rovsim.planning.predict import predict
-    from rovsim.io.design_files import resolve_design
+    from rovsim.report.designs import resolve_design
     from rovsim.io.mission import MissionError
     from rovsim.cli._common import load_mission_from_args, print_json
 

@@ -100,7 +100,7 @@ def run(args) -> int:
         ts = run_tradespace(mission, teams, starts=args.starts, seed=args.seed, progress=bar,
                             strategy_b=not args.no_strategy_b)
     if args.out:
-        from rovsim.io.design_files import write_design_files
+        from rovsim.report.designs import write_design_files
 
         paths = ts.write(args.out)
         figs = write_tradespace_figures(ts, args.out)

@@ -109,7 +109,7 @@ NOTHING_FINISHED = 3
 def run(args) -> int:
     import sys
 
-    from rovsim.io.design_files import resolve_design
+    from rovsim.report.designs import resolve_design
     from rovsim.runtime.progress import progress_bar
     from rovsim.sim import traverse as tv
     from rovsim.sim.traversability import Traversability

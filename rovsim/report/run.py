@@ -16,7 +16,7 @@
     The optimizer's result alone (``rovsim.tradespace/1``) and the Figs.
     4.4-4.6 analogues and subsystem masses (:mod:`rovsim.report_tradespace`).
 ``designs/team_XX.toml``
-    Every optimal design in the design-file format (:mod:`rovsim.io.design_files`).
+    Every optimal design in the design-file format (:mod:`rovsim.report.designs`).
 ``completion_vs_team.png``
     Completion time against team size: every team's distribution (box plot
     of the finished replicates), the mean with its 95 % CI, predictions (a)
@@ -148,7 +148,7 @@ def write_report(result, out) -> dict:
     Returns a dict name -> path of the files written.
     """
     from rovsim.io.jsonout import dumps
-    from rovsim.io.design_files import write_design_files
+    from rovsim.report.designs import write_design_files
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
