@@ -105,7 +105,7 @@ def study(cfg, seed=0, executor="process", workers=None, progress=True) -> dict:
     from rovsim.io.mission import MISSIONS_DIR, load_mission
     from rovsim.runtime.parallel import ExecutorOptions
     from rovsim.planning.predict import predict
-    from rovsim.study.run import CompletionStats, optimise, plan_team, simulate_plan, team_seed
+    from rovsim.study.run import CompletionStats, optimise, plan_team, simulate_plan, status_names, team_seed
 
     mission = load_mission(MISSIONS_DIR / "mars_viking1.toml")
     ex = ExecutorOptions(executor=executor, workers=workers, progress=progress)
@@ -121,9 +121,9 @@ def study(cfg, seed=0, executor="process", workers=None, progress=True) -> dict:
                 plan, natural = plan_team(m, r, td.eslv, planner, seed)
                 if progress:
                     print(f"sampling {T:g} min, {planner} plan, team {r}", file=sys.stderr, flush=True)
-                times, _ = simulate_plan(m, td.design, plan, replicates=cfg["replicates"], seed=team_seed(seed, r),
-                                         executor=ex, progress=progress)
-                s = CompletionStats.from_times(times)
+                times, recs = simulate_plan(m, td.design, plan, replicates=cfg["replicates"], seed=team_seed(seed, r),
+                                            executor=ex, progress=progress)
+                s = CompletionStats.from_times(times, status_names([rec["status_code"] for rec in recs]))
                 p = predict(plan, td.eslv)
                 stats[(T, planner, r)] = s
                 rows.append({
@@ -138,8 +138,10 @@ def study(cfg, seed=0, executor="process", workers=None, progress=True) -> dict:
     for T in cfg["sample_times_min"]:
         for planner in PLANNERS:
             here = {r: stats[(T, planner, r)] for r in feasible}
-            best = min(here, key=lambda r: (here[r].mean, r))
-            v = {"sample_time_min": T, "planner": planner, "fastest_team": best, "fastest_mean_s": here[best].mean,
+            done = [r for r in here if here[r].all_finished]  # a team with unfinished replicates is never the fastest
+            best = min(done, key=lambda r: (here[r].mean, r)) if done else None
+            v = {"sample_time_min": T, "planner": planner, "fastest_team": best,
+                 "fastest_mean_s": None if best is None else here[best].mean,
                  "ceslv_choice": max(feasible, key=lambda r: ts.teams[r].ceslv)}
             for a, b in ((11, 12), (8, 16), (11, 16), (12, 16)):
                 if a in here and b in here:
@@ -262,7 +264,8 @@ def write_outputs(doc: dict, outdir: Path) -> None:
     L.append("## Verdicts")
     L.append("")
     for v in doc["verdicts"]:
-        parts = [f"fastest team {v['fastest_team']} ({v['fastest_mean_s'] / HOUR:.3f} h)"]
+        parts = [f"fastest team {v['fastest_team']} ({v['fastest_mean_s'] / HOUR:.3f} h)" if v["fastest_team"] is not None
+                 else "no team finished every replicate: no fastest team"]
         for key, label in (("diff_11_minus_12_s", "11 − 12"), ("diff_8_minus_16_s", "8 − 16")):
             if key in v:
                 parts.append(f"{label}: {_fmt_diff(v[key])}")

@@ -81,6 +81,14 @@ def _stat(stats, value, digits: int = 2) -> str:
     return fmt_hours(value, digits) if stats.defined and math.isfinite(float(value)) else UNDEFINED
 
 
+def _ci_hours(lo, hi, digits: int = 2) -> str:
+    """A confidence interval in hours with enough decimals (at least ``digits``, at most 6) for its ends to differ."""
+    d = digits
+    while d < 6 and fmt_hours(lo, d) == fmt_hours(hi, d):
+        d += 1
+    return f"{fmt_hours(lo, d)}–{fmt_hours(hi, d)}"
+
+
 def _pct(x) -> str:
     x = float(x)
     return "–" if not math.isfinite(x) else f"{100.0 * x:+.1f} %"
@@ -226,7 +234,8 @@ def _answer(result, out_name: str) -> list:
     else:
         s = teams[best].stats
         lines.append(f"- Fastest team in the simulation: **team {best}**, mean completion time {_stat(s, s.mean)} h "
-                     f"(95 % CI {_stat(s, s.ci95_low, 3)}–{_stat(s, s.ci95_high, 3)} h; 90 % of its missions took "
+                     f"(95 % CI {_ci_hours(s.ci95_low, s.ci95_high, 3) if math.isfinite(s.ci95_low) else UNDEFINED} h; "
+                     "90 % of its missions took "
                      f"{_stat(s, s.p5)}–{_stat(s, s.p95)} h; {s.n} replicates, all finished).")
         lines.append(f"- Its design: `designs/team_{best:02d}.toml`; other commands take it as "
                      f"`--design {out_name}/designs/team_{best:02d}.toml` or `--design {out_name}:{best}`.")
@@ -358,7 +367,7 @@ def write_summary(result, path, figures=None) -> None:
         tr = result.teams[r]
         p, s, e = tr.predictions, tr.stats, tr.errors()
         fin = f"{s.n_finished} of {s.n}" + ("" if s.all_finished else f" ({s.reasons_text()})")
-        ci = UNDEFINED if not (s.defined and math.isfinite(s.ci95_low)) else f"{fmt_hours(s.ci95_low)}–{fmt_hours(s.ci95_high)}"
+        ci = UNDEFINED if not (s.defined and math.isfinite(s.ci95_low)) else _ci_hours(s.ci95_low, s.ci95_high)
         pp = UNDEFINED if not s.defined else f"{fmt_hours(s.p5)}–{fmt_hours(s.p95)}"
         L.append(f"| {r} | {tr.plan.planner} ({tr.plan.variant}) | {tr.plan.distances.max() / 1000:.1f} | {fmt_hours(p.ceslv_paths.time)} "
                  f"| {fmt_hours(p.ceslv_plan.time)} | {fmt_hours(p.plan.time)} | {fmt_hours(tr.natural_prediction.time)} "
