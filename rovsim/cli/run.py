@@ -2,11 +2,18 @@
 and compare the simulated completion times with the thesis's CESLV estimate (a) and
 the plan-aware estimate (b).
 
-Writes into --out DIR: summary.md (the tables), run.json (the tradespace JSON with a
-"simulation" block per team; `rovsim explore DIR` reads it), run.csv, tradespace.json,
-sim/team_XX/ (every replicate, resumable with --resume), completion_vs_team.png,
-gantt_team_XX.png/.csv (one replicate of the best team) and map_team_XX.png/.json
-(a map-mode replicate of the first --map-window metres of every route).
+Writes into --out DIR: summary.md (the answer first: the fastest simulated team, how
+sure, its design file; then the tables), run.json (the tradespace JSON with a
+"simulation" block per team and both best_team_simulated and best_team_ceslv;
+`rovsim explore DIR` reads it), run.csv, tradespace.json, designs/team_XX.toml (every
+optimal design; or use --design DIR:XX), sim/team_XX/ (every replicate, resumable with
+--resume), completion_vs_team.png, mission_map_team_XX.png (every robot's route),
+gantt_team_XX.png/.csv (one replicate of the best team), map_team_XX.png/.json (a
+map-mode replicate of the first --map-window of every route) and the tradespace
+figures (fig_4_4_ceslv.png, fig_4_5_wheel_ratio.png, fig_4_6_obstacles.png, masses.png).
+
+Exit status: 0 when replicates finished, 3 when no replicate of any team finished
+(blocked, diverged, ...; the files are still written and say why), 2 for bad input.
 
 Defaults (all team sizes of the mission, 16 starts, 100 thesis-mode replicates per
 team, local process pool) finish in a few minutes on 2 cores; see
@@ -33,12 +40,6 @@ def _teams(text: str):
         raise argparse.ArgumentTypeError(f"{text!r}: {exc}; write team sizes like '8,11,12,16' or '1-20'") from None
 
 
-def _nonneg(text: str) -> int:
-    from rovsim.cli._common import int_at_least
-
-    return int_at_least(0)(text)
-
-
 def _positive(text: str) -> int:
     from rovsim.cli._common import int_at_least
 
@@ -48,7 +49,7 @@ def _positive(text: str) -> int:
 def add_arguments(p) -> None:
     from rovsim.cli._common import add_executor_arguments
     from rovsim.study.run import DEFAULT_REPLICATES, RUN_PLANNERS, TRAVERSABILITY_SOURCES
-    from rovsim.cli._common import add_mission_arguments
+    from rovsim.cli._common import add_mission_arguments, add_seed_argument, length_type
 
     add_mission_arguments(p)
     p.add_argument("--teams", type=_teams, default=None, metavar="SIZES",
@@ -62,17 +63,19 @@ def add_arguments(p) -> None:
     p.add_argument("--planner", choices=RUN_PLANNERS, default="makespan",
                    help="the plan that is simulated (default makespan); the natural plan is always reported too")
     p.add_argument("--out", metavar="DIR", default=None, help="output directory (default: run_<mission name>)")
-    p.add_argument("--seed", type=_nonneg, default=0, help="root seed of optimizer starts, planner and simulation (default 0)")
+    add_seed_argument(p, "root seed of optimizer starts, planner and simulation (default 0)")
     p.add_argument("--starts", type=_positive, default=16, metavar="N", help="optimizer starts per team size (default 16)")
     p.add_argument("--traversability", choices=TRAVERSABILITY_SOURCES, default="analytic",
                    help="crossing limits simulated: analytic (the design's own h, L, θ_up, θ_dn; the thesis's) or "
                         "physics (pymunk side-view bump/rock/ditch limits per design, seconds per design, cached in "
                         "DIR/physics_limits)")
-    p.add_argument("--map-window", type=float, default=2.0, metavar="M",
-                   help="metres of every route driven in the map figure (default 2; map mode costs grow steeply with it)")
+    p.add_argument("--map-window", type=length_type(), default=2.0, metavar="LENGTH",
+                   help="length of every route driven in the map figure, with its unit (default 2m; map mode costs grow "
+                        "steeply with it)")
     p.add_argument("--map-seconds", type=float, default=30.0, metavar="S",
                    help="time budget of the map figure's replicate; it is left out with a note when exceeded (default 30)")
     p.add_argument("--no-figures", action="store_true", help="tables and JSON/CSV only")
+    p.add_argument("--json", action="store_true", help="print run.json on standard output instead of the table")
     add_executor_arguments(p)
 
 
@@ -88,8 +91,15 @@ def _map_warning(mission, options) -> None:
           file=sys.stderr)
 
 
+def _h(stats, value, digits=3) -> str:
+    import math
+
+    return f"{value / 3600:.{digits}f}" if stats.defined and math.isfinite(value) else "undefined"
+
+
 def run(args) -> int:
     import math
+    import sys
     from pathlib import Path
 
     from rovsim.cli._common import executor_options_from_args
@@ -107,19 +117,42 @@ def run(args) -> int:
                          traversability=args.traversability, map_seconds=args.map_seconds)
     out = Path(args.out) if args.out else Path(f"run_{mission.name}")
     _map_warning(mission, options)
-    result = run_study(mission, options, out=out, executor=opts, progress=not args.quiet)
+    result = run_study(mission, options, out=out, executor=opts, progress=not (args.quiet or args.json))
+    status = 0 if result.any_finished else NOTHING_FINISHED
+    if args.json:  # exactly the run.json written (the report's own wall time is not in it)
+        sys.stdout.write((out / "run.json").read_text(encoding="utf-8"))
+        if status:
+            print(f"rovsim run: no replicate of any team finished; see {out}/summary.md", file=sys.stderr)
+        return status
     print(f"rovsim run {mission.name}: {len(result.teams)} team(s) simulated, {options.replicates} {options.mode}-mode "
-          f"replicates each, {options.traversability} crossing limits; results in {out}/ (summary.md, run.json, run.csv)")
+          f"replicates each, {options.traversability} crossing limits; results in {out}/ (summary.md, run.json, run.csv, "
+          "designs/)")
     skipped = [r for r in sorted(result.tradespace.teams) if r not in result.teams]
     if skipped:
         print(f"  not simulated (no feasible design): team(s) {', '.join(map(str, skipped))}")
-    print(f"  {'r':>3}  {'CESLV m/s':>9}  {'(a) h':>7}  {'(b) h':>7}  {'sim mean h':>10}  {'95% CI h':>15}")
+    print(f"  {'r':>3}  {'CESLV m/s':>9}  {'(a) h':>7}  {'(b) h':>7}  {'sim mean h':>10}  {'95% CI h':>17}  finished")
     for r in sorted(result.teams):
         t = result.teams[r]
         s = t.stats
+        ci = "undefined" if not (s.defined and math.isfinite(s.ci95_low)) else f"{s.ci95_low / 3600:.3f}-{s.ci95_high / 3600:.3f}"
+        fin = f"{s.n_finished}/{s.n}" + ("" if s.all_finished else f" ({s.reasons_text()})")
         print(f"  {r:3d}  {t.ceslv:9.3f}  {t.predictions.ceslv_paths.time / 3600:7.2f}  {t.predictions.plan.time / 3600:7.2f}  "
-              f"{s.mean / 3600:10.3f}  {s.ci95_low / 3600:7.3f}-{s.ci95_high / 3600:7.3f}")
-    print(f"  lowest simulated mean completion time: team {result.best_team}")
+              f"{_h(s, s.mean):>10}  {ci:>17}  {fin}")
+    b, cb = result.best_team, result.best_team_ceslv
+    if b is not None:
+        s = result.teams[b].stats
+        print(f"  fastest in the simulation: team {b}, {_h(s, s.mean)} h (95% CI {_h(s, s.ci95_low)}-{_h(s, s.ci95_high)} h);"
+              f" its design: {out / 'designs' / f'team_{b:02d}.toml'} (or --design {out}:{b})")
+    elif result.any_finished:
+        print("  no simulated best team: no team finished every one of its replicates")
+    else:
+        print("  no replicate of any team finished: every simulated completion time is undefined")
+    if cb is not None:
+        print(f"  highest CESLV (the thesis's choice): team {cb}" + (" (the same team)" if cb == b else ""))
     for n in result.notes:
         print(f"  note: {n}")
-    return 0
+    return status
+
+
+#: Exit status of ``rovsim run`` when no replicate of any team finished (the results are still written).
+NOTHING_FINISHED = 3
