@@ -14,11 +14,8 @@ Measures, in one process (so "per core"):
 3. the baseline: the same traverse written as a straightforward Python loop
    per event with the standard library's ``random`` (exponential gaps and
    sizes, a Gaussian per patch, the same cascade), events per second;
-4. map mode (:func:`rovsim.sim.traverse.map_replicate`): seconds per km for a
-   leg at the Viking Lander 1 density, (a) the Table 4.3 design, (b) the same
-   robot with geometric limits h = L = d_w (it crosses most rocks), and (c) the
-   Table 4.3 design at L = 1 m^-2; plus the cost of the 2D contact checks
-   (numpy index vs pymunk segment queries on the same scene).
+4. the cost of the 2D contact checks (numpy index vs pymunk segment queries
+   on the same scene).  Map mode's leg planner: ``benchmarks/map_planner.py``.
 
 Speeds vary with machine load; the ratios are what is reported.
 """
@@ -109,16 +106,6 @@ def python_baseline(design, mission, D, n):
     return ev / dt, ev, dt, D / float(np.mean(times))
 
 
-def map_leg(design, mission, D, trav=None, **kw):
-    from rovsim.sim.traverse import map_replicate
-
-    t0 = time.perf_counter()
-    r = map_replicate(design, mission, D, 11, trav, **kw)
-    dt = time.perf_counter() - t0
-    return {"wall_s": dt, "s_per_km": dt / (D / 1000.0), "status": r.status, "eslv": r.eslv, "info": r.info,
-            "avoided": sum(r.counts[c] for c in ("usm", "dsm", "bm", "dm"))}
-
-
 def contact_cost():
     """A map-agent-sized scene: 5000 discs, 500 thick segments; build and query times of each index."""
     import pymunk  # noqa: F401  (imports outside the timed regions)
@@ -164,7 +151,6 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
 
     import rovsim
-    from rovsim.sim.traversability import Traversability
 
     mission = rovsim.load_mission(rovsim.io.mission.MISSIONS_DIR / "mars_viking1.toml")
     design = rovsim.named_design("thesis-table-4.3")
@@ -185,22 +171,7 @@ def main(argv=None) -> int:
     print(f"python loop (stdlib random): {py / 1e6:.2f} M events/s ({ev_py} events, {dt_py:.2f} s)  ESLV {eslv_py:.4f}")
     print(f"  engine / python loop = {eng / py:.1f} x   engine / exponential ceiling = {eng / ceil:.2f}")
 
-    D = 1000.0 if a.quick else 12000.0
-    m1 = mission.replace(**{"terrain.bump_L": 1.0, "terrain.ditch_L": 1.0})
-    capable = Traversability(design.theta_up, design.theta_dn, design.d_w, design.d_w)
-    out["map"] = {
-        "table43_viking1": map_leg(design, mission, D, max_band=16.0),
-        "geometric_limits_viking1": map_leg(design, mission, D, capable, max_band=16.0),
-        "table43_L1": map_leg(design, m1, D, max_band=16.0),
-        "leg_m": D,
-    }
-    for k, r in out["map"].items():
-        if isinstance(r, dict) and r["status"] != "ok":
-            print(f"map mode {k:26s}: declared {r['status']} after {r['wall_s']:.2f} s (no s/km: the leg was not driven;"
-                  f" growth rounds {r['info'].get('growth_rounds')}, band escalations {r['info'].get('band_escalations')})")
-        elif isinstance(r, dict):
-            print(f"map mode {k:26s}: {r['wall_s']:.2f} s for {D / 1000:g} km = {r['s_per_km']:.3f} s/km  status {r['status']}"
-                  f"  ESLV {r['eslv']:.4f}  detour groups {r['info'].get('groups')}  growth rounds {r['info'].get('growth_rounds')}")
+    # map mode (the leg planner) has its own benchmark: benchmarks/map_planner.py
     out["contact"] = contact_cost()
     c = out["contact"]
     print(f"contact checks ({c['discs']} discs, {c['segments']} thick segments): k-d tree {c['kdtree_us_per_segment']:.1f} us/segment,"

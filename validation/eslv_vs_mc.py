@@ -108,7 +108,7 @@ def run(outdir: Path, quick=False, seed=0, quiet=False, map_budget=60.0):
     else:
         thesis_D, thesis_n, map_D, map_n = 1000.0, 200, 200.0, 12
     # map mode: a leg whose blocked region reaches 16 m sideways is declared "blocked" (see docs/simulator.md)
-    map_kw = {"max_band": 16.0}
+    map_kw = {}
     rows, pc_rows = [], []
     all_cases = cases(mission, design, quick)
     for k, (name, m, trav) in enumerate(all_cases):

@@ -41,6 +41,12 @@ def add_arguments(p) -> None:
     p.add_argument("--traversability", choices=("analytic", "physics"), default="analytic",
                    help="cross/avoid limits: the design's own h, L (analytic, default) or the pymunk side-view limits (physics)")
     p.add_argument("--cache", default=None, metavar="DIR", help="on-disk cache for the physics limits")
+    p.add_argument("--corridor", type=_distance, default=None, metavar="LENGTH",
+                   help="map mode: half-width W of the corridor round each leg's line, with unit (default 25m)")
+    p.add_argument("--knowledge", choices=("full", "sensing"), default="full",
+                   help="map mode: the robot knows the whole map (full) or only what came within --sensing-radius (sensing)")
+    p.add_argument("--sensing-radius", type=_distance, default=None, metavar="LENGTH",
+                   help="map mode with --knowledge sensing: sensing radius, with unit (default 3m, a Mars rover's hazard cameras)")
     add_seed_argument(p, "root seed; replicate i uses SeedSequence(seed).spawn child i (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
@@ -63,6 +69,7 @@ def summarize(batch, ref) -> dict:
     ``unfinished_reasons`` counts the replicates that did not finish by status.
     """
     from rovsim.model.eslv import CLASSES
+    from rovsim.sim.results import z_score
 
     est = batch.eslv()
     n_ok = int(est.get("n") or 0)
@@ -81,15 +88,15 @@ def summarize(batch, ref) -> dict:
         N, N_se, T, T_se = (_finite(v) for v in (N, N_se, T, T_se))
         classes[c] = {
             "N_per_m": N, "N_se": N_se, "N_table_3_4": ref["N"][c],
-            "N_z": (N - ref["N"][c]) / N_se if N is not None and N_se and N_se > 0 else None,
+            "N_z": z_score(N, ref["N"][c], N_se),
             "T_hat_s": T, "T_hat_se": T_se, "T_hat_table_3_4": ref["T_hat"][c],
-            "T_hat_z": (T - ref["T_hat"][c]) / T_se if T is not None and T_se and T_se > 0 else None,
+            "T_hat_z": z_score(T, ref["T_hat"][c], T_se),
             "count_mean": _finite(e.get("count_mean")),
         }
     eslv = _finite(est.get("eslv")) if defined else None
     lo, hi = (_finite(est.get("lo")), _finite(est.get("hi"))) if defined else (None, None)
     se = _finite(est.get("se")) if defined else None
-    z = (eslv - ref["eslv"]) / se if eslv is not None and se and se > 0 else None
+    z = z_score(eslv, ref["eslv"], se)
     return {
         "eslv_sim_m_s": eslv, "eslv_ci95_m_s": [lo, hi], "eslv_se_m_s": se,
         "eslv_analytic_m_s": ref["eslv"], "eslv_z": z, "n_ok": n_ok, "n_not_ok": len(statuses) - n_ok,
@@ -124,11 +131,19 @@ def run(args) -> int:
         trav = physics_traversability(design, mission, cache_dir=args.cache)
     else:
         trav = Traversability.analytic(design)
+    kw = {}
+    if args.mode == "map":
+        from rovsim.sim.planner import DEFAULT_SENSING_RADIUS, PlannerOptions
+
+        opts = {} if args.corridor is None else {"corridor": args.corridor}
+        if args.knowledge == "sensing":
+            opts["sensing_radius"] = args.sensing_radius or DEFAULT_SENSING_RADIUS
+        kw["planner"] = PlannerOptions(**opts)
     sim = tv.simulate_thesis if args.mode == "thesis" else tv.simulate_map
     # rovsim's own bar (a sensible width when the terminal reports none), fed replicate by replicate
     with progress_bar(args.replicates, desc=f"{args.mode} traverse", quiet=args.quiet or args.json) as bar:
         batch = sim(design, mission, args.distance, args.replicates, rng=args.seed, traversability=trav, progress=False,
-                    on_result=lambda i, r: bar.update(1))
+                    on_result=lambda i, r: bar.update(1), **kw)
     ref = tv.analytic_reference(design, mission, trav)
     s = summarize(batch, ref)
     if args.json:

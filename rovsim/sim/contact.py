@@ -35,6 +35,7 @@ __all__ = [
     "Path2D",
     "point_segment_distance",
     "point_arc_distance",
+    "ranges_to_pairs",
     "discs_touching_path",
     "DiscIndex",
 ]
@@ -202,7 +203,7 @@ class Path2D:
 _FIELDS = ("kind", "x0", "y0", "x1", "y1", "cx", "cy", "r", "a0", "a1", "owner")
 
 
-def _ranges_to_pairs(starts, stops):
+def ranges_to_pairs(starts, stops):
     """Flatten ranges [starts[i], stops[i]) into (row i, column j) index pairs."""
     counts = np.maximum(stops - starts, 0)
     total = int(counts.sum())
@@ -277,7 +278,7 @@ def discs_touching_path(path: Path2D, cx, cy, R, tol: float = 0.0, axis_y: float
         rmax = float(Rt.max())
         starts = np.searchsorted(xs, xmin - rmax, side="left")
         stops = np.searchsorted(xs, xmax + rmax, side="right")
-        rows, cols = _ranges_to_pairs(starts, stops)
+        rows, cols = ranges_to_pairs(starts, stops)
         if rows.size:
             j = order[cols]
             keep = ~hit[j] & (cy[j] > ymin[rows] - Rt[j]) & (cy[j] < ymax[rows] + Rt[j]) & (cx[j] > xmin[rows] - Rt[j]) & (cx[j] < xmax[rows] + Rt[j])

@@ -29,7 +29,7 @@ Modes
     ``route="legs"`` drives every leg as its own traverse, and gives the
     per-leg timeline (the Gantt chart of ``rovsim run``).
 ``"map"``
-    Leg by leg with :func:`rovsim.sim.traverse.traverse_leg` across ONE
+    Leg by leg with :func:`rovsim.sim.map_agent.traverse_leg` across ONE
     :class:`rovsim.sim.sampling.TerrainMap` per replicate, shared by the whole
     team, so robots that drive the same ground meet the same rocks, ditches
     and slope cells.  Map mode is slow, and its cost grows much faster than
@@ -59,14 +59,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rovsim.model.eslv import CLASSES
 from rovsim.io.mission import Mission, RovsimError
-from rovsim.planning.plan import Leg, TeamPlan
+from rovsim.model.eslv import CLASSES
 from rovsim.model.robot import RobotDesign
+from rovsim.planning.plan import Leg, TeamPlan
 from rovsim.runtime import seeds
+from rovsim.sim.map_agent import traverse_leg
+from rovsim.sim.planner import PlannerOptions
 from rovsim.sim.sampling import TerrainMap
+from rovsim.sim.thesis_engine import thesis_replicate
 from rovsim.sim.traversability import Traversability
-from rovsim.sim.traverse import thesis_replicate, traverse_leg
 
 __all__ = [
     "MODES",
@@ -124,6 +126,9 @@ class MissionParams:
     max_extra_factor : float
         Thesis mode: a traverse whose detour cascade passes this many times
         its distance is stopped as "diverged" (K_m >= 1) [-].
+    planner : PlannerOptions or None
+        Map mode: corridor half-width, resolution and the other options of the
+        leg planner (:mod:`rovsim.sim.planner`); None: its defaults.
     """
 
     plan: TeamPlan
@@ -134,6 +139,7 @@ class MissionParams:
     route: str = "whole"
     window: float | None = None
     max_extra_factor: float = 100.0
+    planner: PlannerOptions | None = None
 
     def __post_init__(self):
         problems = []
@@ -154,6 +160,8 @@ class MissionParams:
                             f"not {type(self.traversability).__name__}")
         if self.window is not None and not (isinstance(self.window, (int, float)) and math.isfinite(self.window) and self.window > 0):
             problems.append(f"window {self.window!r} must be None or a finite length > 0 [m]")
+        if self.planner is not None and not isinstance(self.planner, PlannerOptions):
+            problems.append(f"planner must be a rovsim.sim.planner.PlannerOptions or None, not {type(self.planner).__name__}")
         f = self.max_extra_factor
         if isinstance(f, bool) or not (isinstance(f, (int, float)) and math.isfinite(f) and f > 0):
             problems.append(f"max_extra_factor {f!r} must be a finite number > 0")
@@ -401,11 +409,15 @@ def _leg_by_leg(params: MissionParams, j: int, legs, child, tmap, record_tracks:
     counts, delays = _zero_counts()
     t = travel = sampling = planned = driven = 0.0
     status, segments, tracks, n = "ok", [], [], 0
+    pos = None  # map mode: where the robot stands (a site is reached anywhere within the planner's site radius)
     for k, leg in enumerate(legs):
         seed = seeds.child(child, 2, j, k)
         if params.mode == "map":
-            r = traverse_leg(params.design, params.mission, (leg.x0, leg.y0), (leg.x1, leg.y1), tmap,
-                             params.traversability, seed, record_tracks)
+            start = (leg.x0, leg.y0) if pos is None else pos
+            r = traverse_leg(params.design, params.mission, start, (leg.x1, leg.y1), tmap, params.traversability,
+                             record_tracks, planner=params.planner)
+            if r.status == "ok":
+                pos = tuple(r.info["end_xy"])
             if record_tracks and r.track is not None:
                 tracks.append(np.asarray(r.track))
         elif leg.length > 0.0:

@@ -13,12 +13,9 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from rovsim.io.mission import RovsimError
 from rovsim.sim import traverse as tv
-from rovsim.sim.contact import point_arc_distance, point_segment_distance, ARC
 from rovsim.sim.sampling import TerrainMap, replicate_seeds
 from rovsim.sim.traversability import Traversability
 
@@ -80,7 +77,8 @@ def test_thesis_mode_diverges_cleanly_when_Km_at_least_1(mission, table43):
     assert ref["K_m"] >= 1.0 and not ref["finite"]
     batch = tv.simulate_thesis(table43, mission, 20.0, 3, rng=0, traversability=trav, max_extra_factor=20.0, progress=False)
     assert set(batch.status.tolist()) == {"diverged"} and np.all(np.isinf(batch.time))
-    assert batch.eslv()["eslv"] == 0.0 and batch.eslv()["n_not_ok"] == 3
+    est = batch.eslv()
+    assert est["eslv"] is None and est["lo"] is None and est["n_not_ok"] == 3 and est["not_finished"] == {"diverged": 3}
 
 
 def test_thesis_mode_same_seed_same_numbers_and_spawned_streams(mission, table43):
@@ -110,20 +108,22 @@ def test_zero_obstacle_terrain_takes_exactly_D_over_v(mission, table43):
     r = tv.thesis_replicate(table43, m, 1234.5, 1)
     assert r.time == pytest.approx(1234.5 / v, rel=1e-15) and r.distance == 1234.5
     tmap = TerrainMap.for_design(m, 1, table43)
-    rm = tv.traverse_leg(table43, m, (10.0, -3.0), (310.0, 397.0), tmap)
-    # 500 m leg (3-4-5 triangle); pieces sum to the straight line up to float rounding
+    rm = tv.traverse_leg(table43, m, (10.0, -3.0), (130.0, 157.0), tmap)
+    # 200 m leg (3-4-5 triangle); pieces sum to the straight line up to float rounding
     assert rm.status == "ok"
-    assert rm.distance == pytest.approx(500.0, rel=1e-12)
-    assert rm.time == pytest.approx(500.0 / v, rel=1e-12)
+    assert rm.distance == pytest.approx(200.0, rel=1e-12)
+    assert rm.time == pytest.approx(200.0 / v, rel=1e-12)
     assert sum(rm.counts[c] for c in ("usm", "dsm", "bc", "bm", "dc", "dm")) == 0
 
 
 def test_map_mode_contact_counts_match_poisson_rate(mission, table43):
-    # no rock is blocked (limits far above any sampled size) and no slope is avoided: the footprint
-    # sweeps the straight line, so the number of bumps touched is Poisson with mean L (c + 1/s) D (Eq. 2.5)
+    # no rock is blocked (limits far above any sampled size), no slope is avoided and crossing or
+    # climbing costs nothing (t* = k = 0): the straight line is the fastest path, the footprint
+    # sweeps it, so the number of bumps touched is Poisson with mean L (c + 1/s) D (Eq. 2.5)
     trav = Traversability(1.5, 1.5, 5.0, 5.0)
-    m = mission.replace(**{"terrain.slope_sigma": math.radians(5)})
-    D = 1500.0
+    m = mission.replace(**{"terrain.slope_sigma": math.radians(5), "delays.t_star_bump": 0.0, "delays.t_star_ditch": 0.0,
+                           "delays.k_slope": 0.0})
+    D = 300.0
     lam = m.terrain.bump_L * (table43.C + 2 * table43.b_w + 1.0 / m.terrain.bump_s)
     r = tv.map_replicate(table43, m, D, 5, trav)
     assert r.distance == pytest.approx(D, rel=1e-12)
@@ -142,17 +142,24 @@ def test_map_mode_contact_counts_match_poisson_rate(mission, table43):
 
 
 def test_map_same_ground_same_obstacles_and_reverse_sees_opposite_slope(mission, table43):
-    trav = Traversability(1.5, 1.5, 5.0, 5.0)  # straight line both ways: the same cells and rocks
-    A, B = (3.0, 4.0), (203.0, -96.0)
+    trav = Traversability(1.5, 1.5, 5.0, 5.0)  # straight line both ways (nothing costs): the same cells and rocks
+    mission = mission.replace(**{"delays.t_star_bump": 0.0, "delays.t_star_ditch": 0.0, "delays.k_slope": 0.0})
+    A, B = (3.0, 4.0), (43.0, -26.0)
     shared = TerrainMap.for_design(mission, 77, table43)
     r1 = tv.traverse_leg(table43, mission, A, B, shared, trav)
     r2 = tv.traverse_leg(table43, mission, A, B, shared, trav)  # one robot driving twice
     r3 = tv.traverse_leg(table43, mission, A, B, TerrainMap.for_design(mission, 77, table43), trav)  # another robot, same seed
     assert r1.counts == r2.counts == r3.counts and r1.time == r2.time == r3.time
-    back = tv.traverse_leg(table43, mission, B, A, shared, trav)
-    assert back.counts["bc"] == r1.counts["bc"] and back.counts["dc"] == r1.counts["dc"]
-    # every cell climbed one way is descended the other way
-    assert back.counts["usc"] == r1.counts["dsc"] and back.counts["dsc"] == r1.counts["usc"]
+    # the same straight line driven both ways meets the same discs and sees every slope reversed
+    from rovsim.sim.legparams import leg_params
+    from rovsim.sim.map_agent import audit_track
+
+    p = leg_params(table43, mission, trav)
+    fwd = audit_track(p, shared, np.array([A, B]), A, B)
+    back = audit_track(p, shared, np.array([B, A]), B, A)
+    for k in fwd.crossed:
+        assert sorted(fwd.crossed[k]) == sorted(back.crossed[k])
+    np.testing.assert_allclose(np.sort(fwd.pitch), np.sort(-back.pitch), rtol=0, atol=1e-12)
     other = tv.traverse_leg(table43, mission, A, B, TerrainMap.for_design(mission, 78, table43), trav)
     assert other.counts != r1.counts
 
@@ -162,57 +169,16 @@ def test_map_mode_low_density_runs_and_is_reproducible(mission, table43):
     a = tv.simulate_map(table43, m, 60.0, 3, rng=4, progress=False)
     b = tv.simulate_map(table43, m, 60.0, 3, rng=4, progress=False)
     assert np.array_equal(a.time, b.time) and set(a.status.tolist()) == {"ok"}
-    assert np.all(a.distance >= a.straight_distance)  # detours never shorten a leg
-    # rocks avoided: Poisson with mean N_bm (Table 3.4, per metre driven) x distance driven (about 17 here); within 4 sigma,
-    # which also keeps the count above zero, so detours round rocks did happen
-    mu = tv.analytic_reference(table43, m)["N"]["bm"] * float(a.distance.sum())
-    assert abs(int(a.counts["bm"].sum()) - mu) < 4.0 * math.sqrt(mu) and mu > 16.0
+    assert np.all(a.distance >= a.straight_distance - 1e-9)  # detours never shorten a leg
+    # rocks avoided (map mode counts what the straight line A -> B cuts): Poisson with mean N_bm (Table 3.4,
+    # per metre of line) x the straight distance, about 17 here; within 4 sigma, which also keeps the count
+    # above zero, so the robot did drive round rocks (the few discs covering A or B are not counted: < 1 sigma)
+    mu = tv.analytic_reference(table43, m)["N"]["bm"] * float(a.straight_distance.sum())
+    assert abs(int(a.counts["bm"].sum()) - mu) < 4.0 * math.sqrt(mu) and mu > 10.0
     r = tv.map_replicate(table43, m, 60.0, replicate_seeds(4, 3)[1], record_track=True)
     assert r.time == a.time[1] and r.track is not None and r.track.shape[1] == 2
     np.testing.assert_allclose(r.track[0], [0.0, 0.0], atol=1e-9)
-    np.testing.assert_allclose(np.hypot(*r.track[-1]), 60.0, rtol=1e-9)
-
-
-# ----------------------------------------------------------------------------
-# Detour geometry
-# ----------------------------------------------------------------------------
-def test_semicircle_detour_is_thesis_eq_3_3():
-    # a disc of radius R centred on the line, left at (-R, 0), rejoined at (R, 0): the outline is a
-    # semicircle, extra = πR - 2R = (π-2)y/2 with y = 2R (Eq. 3.3), exactly
-    R = 0.37
-    path, extra = tv.detour_envelope([0.0], [0.0], [R])
-    assert extra == pytest.approx((math.pi - 2.0) * R, rel=1e-12)
-    # the taut string over a semicircle is the semicircle, drawn as a tangent polygon with 6° corners:
-    # longer by tan(δ/2)/(δ/2) - 1 ≈ δ²/12 = 9.1e-4 of πR
-    _, extra_t = tv.detour_envelope([0.0], [0.0], [R], detour="taut")
-    assert math.pi * R < extra_t + 2 * R < math.pi * R * (1 + 1e-3)
-
-
-def _clearance(path, t, d, R):
-    out = np.full(t.size, np.inf)
-    for i in range(path.n):
-        if path.kind[i] == ARC:
-            dist = point_arc_distance(t, d, path.cx[i], path.cy[i], path.r[i], path.a0[i], path.a1[i])
-        else:
-            dist = point_segment_distance(t, d, path.x0[i], path.y0[i], path.x1[i], path.y1[i])
-        out = np.minimum(out, dist)
-    return out - R
-
-
-@settings(max_examples=60, deadline=None)
-@given(st.lists(st.tuples(st.floats(-3, 3), st.floats(-1.0, 1.0), st.floats(0.05, 1.0)), min_size=1, max_size=8),
-       st.sampled_from(["hug", "taut"]), st.sampled_from([0, 1, -1]))
-def test_detour_never_shorter_and_clears_every_disc(discs, mode, side):
-    t, d, R = (np.array(v) for v in zip(*discs))
-    path, extra = tv.detour_envelope(t, d, R, side=side, detour=mode)
-    lo, hi = float(np.min(t - R)), float(np.max(t + R))
-    assert extra >= -1e-12  # never shorter than the straight line lo -> hi
-    assert path.length == pytest.approx(extra + (hi - lo), rel=1e-9, abs=1e-12)
-    # the robot's centre never enters a disc (1e-9 m: float tolerance of the tangent points)
-    assert np.all(_clearance(path, t, d, R) >= -1e-9)
-    # it starts and ends on the line at lo and hi
-    assert abs(path.x0[0] - lo) < 1e-9 and abs(path.y0[0]) < 1e-9
-    assert abs(path.x1[-1] - hi) < 1e-9 and abs(path.y1[-1]) < 1e-9
+    assert np.hypot(*(r.track[-1] - 60.0 * np.array([math.cos(r.info["heading_rad"]), math.sin(r.info["heading_rad"])]))) <= 2.0
 
 
 # ----------------------------------------------------------------------------
@@ -230,9 +196,8 @@ def test_bad_input_gives_clear_errors(mission, table43):
         (lambda: tv.traverse_leg(table43, mission, (0, 0), (1, float("nan")), tmap), "end_xy"),
         (lambda: tv.traverse_leg(table43, mission, (0, 0, 0), (1, 1), tmap), "start_xy"),
         (lambda: tv.traverse_leg(table43, mission, (0, 0), (1, 1), "map"), "terrain_map"),
-        (lambda: tv.traverse_leg(table43, mission, (0, 0), (1, 1), tmap, detour="zigzag"), "detour"),
-        (lambda: tv.traverse_leg(table43, mission, (0, 0), (1, 1), tmap, band=0.0), "band"),
-        (lambda: tv.detour_envelope([0.0], [0.0], [1.0], detour="zigzag"), "detour"),
+        (lambda: tv.traverse_leg(table43, mission, (0, 0), (1, 1), tmap, planner=tv.PlannerOptions(corridor=0.0)), "corridor"),
+        (lambda: tv.traverse_leg(table43, mission, (0, 0), (1, 1), tmap, planner="wide"), "planner"),
     ]
     for fn, field in cases:
         with pytest.raises(RovsimError, match=field):

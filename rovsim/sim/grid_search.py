@@ -1,0 +1,491 @@
+"""Compiled kernels of the map-mode planner: rasterising obstacles, the grid search,
+exact segment checks and string pulling.
+
+The planner (:mod:`rovsim.sim.planner`) works in the leg frame (t along A -> B,
+d to the left) on a square grid of side ``h``: node (i, j) is the point
+t = t0 + i h, d = d0 + j h of a window.  Nodes are joined to 32
+neighbours (the 8 of the unit square, the 8 knight moves, the (3, 1) and
+(3, 2) families), so a grid path already turns in steps of at most 18.4 deg
+before it is string-pulled.
+
+Safety of every grid edge is proved, not assumed: each node carries its
+clearance c = min over keep-out discs of (distance to the centre - radius),
+capped at ``cap`` >= 2 h.  An edge p-q of length l is used only if
+c(p) + c(q) > l: the two balls of radius c(p) and c(q) round its ends then
+cover the whole segment, so no point of it lies inside a keep-out disc.  This
+is conservative near a disc by at most l/2 (half a grid edge), the "stated
+resolution" of the planner.  Slopes: an edge in grid direction k is used only
+if every slope cell its bounding box touches allows heading k (the bit k of
+the cell's mask), again conservative; the string-pulled path is re-checked
+exactly, segment by segment, against every slope cell it crosses.
+
+numba compiles these kernels on first use (cached on disk next to this
+module, so later processes load them in well under a second).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "DIRS",
+    "DIR_LEN",
+    "stamp_clearance",
+    "stamp_cost",
+    "slope_masks",
+    "dijkstra",
+    "segment_disc_ok",
+    "segment_slope",
+    "string_pull",
+]
+
+#: The 32 grid moves (di, dj): unit square neighbours, knight moves, then the (3, 1) and (3, 2)
+#: families; the largest gap between move headings is 18.4 deg (between (1, 0) and (3, 1)), so a
+#: narrow cone of allowed headings on a steep slope cell (pitch and roll limits) is still reachable.
+DIRS = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1),
+                 (2, 1), (1, 2), (-1, 2), (-2, 1), (-2, -1), (-1, -2), (1, -2), (2, -1),
+                 (3, 1), (1, 3), (-1, 3), (-3, 1), (-3, -1), (-1, -3), (1, -3), (3, -1),
+                 (3, 2), (2, 3), (-2, 3), (-3, 2), (-3, -2), (-2, -3), (2, -3), (3, -2)], dtype=np.int64)
+#: Their lengths in grid units.
+DIR_LEN = np.hypot(DIRS[:, 0], DIRS[:, 1])
+
+
+@njit(cache=True)
+def stamp_clearance(clr, t0, d0, h, dt, dd, R, cap):
+    """Lower ``clr`` (ni, nj) to min(distance - R) over keep-out discs (t, d, R), capped at ``cap`` [m]."""
+    ni, nj = clr.shape
+    for k in range(dt.size):
+        reach = R[k] + cap
+        i0 = max(0, int(math.floor((dt[k] - reach - t0) / h)))
+        i1 = min(ni - 1, int(math.ceil((dt[k] + reach - t0) / h)))
+        j0 = max(0, int(math.floor((dd[k] - reach - d0) / h)))
+        j1 = min(nj - 1, int(math.ceil((dd[k] + reach - d0) / h)))
+        for i in range(i0, i1 + 1):
+            x = t0 + i * h - dt[k]
+            for j in range(j0, j1 + 1):
+                y = d0 + j * h - dd[k]
+                c = math.sqrt(x * x + y * y) - R[k]
+                if c < clr[i, j]:
+                    clr[i, j] = c
+
+
+@njit(cache=True)
+def stamp_cost(gam, t0, d0, h, dt, dd, R, density):
+    """Add ``density`` [s/m] to ``gam`` (ni, nj) at the nodes inside each crossable disc (t, d, R)."""
+    ni, nj = gam.shape
+    for k in range(dt.size):
+        i0 = max(0, int(math.ceil((dt[k] - R[k] - t0) / h)))
+        i1 = min(ni - 1, int(math.floor((dt[k] + R[k] - t0) / h)))
+        j0 = max(0, int(math.ceil((dd[k] - R[k] - d0) / h)))
+        j1 = min(nj - 1, int(math.floor((dd[k] + R[k] - d0) / h)))
+        r2 = R[k] * R[k]
+        for i in range(i0, i1 + 1):
+            x = t0 + i * h - dt[k]
+            for j in range(j0, j1 + 1):
+                y = d0 + j * h - dd[k]
+                if x * x + y * y < r2:
+                    gam[i, j] += density[k]
+
+
+def slope_masks(g, ux, uy, theta_up, theta_dn, theta_cs):
+    """Bit k of the mask of a cell with slope vector g is set when heading k is allowed there.
+
+    Heading u (unit vector, world frame) on a cell with slope vector g [rad]
+    has pitch g·u and roll |g × u| (the small-angle components of the slope
+    along and across the heading): allowed when -θ_dn <= g·u <= θ_up and
+    |g × u| <= θ_cs (Eqs. B.1-B.3 limits).  Vectorised over cells; returns uint32.
+    """
+    g = np.asarray(g, float).reshape(-1, 2)
+    pitch = g[:, :1] * ux[None, :] + g[:, 1:] * uy[None, :]
+    roll = np.abs(g[:, :1] * uy[None, :] - g[:, 1:] * ux[None, :])
+    ok = (pitch <= theta_up) & (pitch >= -theta_dn) & (roll <= theta_cs)
+    return (ok.astype(np.uint32) << np.arange(ux.size, dtype=np.uint32)[None, :]).sum(axis=1).astype(np.uint32)
+
+
+@njit(cache=True)
+def _cell_of(t, d, ax, ay, ex, ey, a, cx0, cy0):
+    x = ax + t * ex - d * ey
+    y = ay + t * ey + d * ex
+    return int(math.floor(x / a)) - cx0, int(math.floor(y / a)) - cy0
+
+
+@njit(cache=True)
+def segment_disc_ok(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, bt0, bd0, bs, nbt, nbd):
+    lo_t = min(p0t, p1t)
+    hi_t = max(p0t, p1t)
+    lo_d = min(p0d, p1d)
+    hi_d = max(p0d, p1d)
+    b0 = max(0, int(math.floor((lo_t - bt0) / bs)) - 1)
+    b1 = min(nbt - 1, int(math.floor((hi_t - bt0) / bs)) + 1)
+    c0 = max(0, int(math.floor((lo_d - bd0) / bs)) - 1)
+    c1 = min(nbd - 1, int(math.floor((hi_d - bd0) / bs)) + 1)
+    sx = p1t - p0t
+    sy = p1d - p0d
+    den = sx * sx + sy * sy
+    for b in range(b0, b1 + 1):
+        for c in range(c0, c1 + 1):
+            bb = b * nbd + c
+            for q in range(bstart[bb], bstart[bb + 1]):
+                k = bitems[q]
+                qx = dt[k] - p0t
+                qy = dd[k] - p0d
+                s = 0.0
+                if den > 0.0:
+                    s = (qx * sx + qy * sy) / den
+                    if s < 0.0:
+                        s = 0.0
+                    elif s > 1.0:
+                        s = 1.0
+                rx = qx - s * sx
+                ry = qy - s * sy
+                if rx * rx + ry * ry < R[k] * R[k]:
+                    return False
+    return True
+
+
+@njit(cache=True)
+def segment_slope(p0t, p0d, p1t, p1d, gvec, geo, theta_up, theta_dn, theta_cs, climb_k, check):
+    """Walk the world-frame slope cells crossed by a move; return (ok, climb cost [s]).
+
+    Exact: every cell the open segment passes through is visited (Amanatides-Woo
+    traversal), its pitch g·u and roll |g × u| compared with the limits.
+    """
+    ax, ay, ex, ey, a = geo[3], geo[4], geo[5], geo[6], geo[7]
+    cx0 = int(geo[8])
+    cy0 = int(geo[9])
+    nx = gvec.shape[0]
+    ny = gvec.shape[1]
+    x0 = ax + p0t * ex - p0d * ey
+    y0 = ay + p0t * ey + p0d * ex
+    x1 = ax + p1t * ex - p1d * ey
+    y1 = ay + p1t * ey + p1d * ex
+    dx = x1 - x0
+    dy = y1 - y0
+    ln = math.sqrt(dx * dx + dy * dy)
+    if ln == 0.0:
+        return True, 0.0
+    ux = dx / ln
+    uy = dy / ln
+    ix = int(math.floor(x0 / a))
+    iy = int(math.floor(y0 / a))
+    jx = int(math.floor(x1 / a))
+    jy = int(math.floor(y1 / a))
+    stx = 1 if dx > 0 else -1
+    sty = 1 if dy > 0 else -1
+    if dx != 0.0:
+        nxt = ((ix + (1 if dx > 0 else 0)) * a - x0) / dx
+        dlx = a / abs(dx)
+    else:
+        nxt = np.inf
+        dlx = np.inf
+    if dy != 0.0:
+        nyt = ((iy + (1 if dy > 0 else 0)) * a - y0) / dy
+        dly = a / abs(dy)
+    else:
+        nyt = np.inf
+        dly = np.inf
+    s = 0.0
+    cost = 0.0
+    steps = abs(jx - ix) + abs(jy - iy) + 2
+    for _ in range(steps):
+        s_end = min(nxt, nyt, 1.0)
+        lx = ix - cx0
+        ly = iy - cy0
+        if lx < 0 or ly < 0 or lx >= nx or ly >= ny:
+            return False, 0.0
+        gx = gvec[lx, ly, 0]
+        gy = gvec[lx, ly, 1]
+        pitch = gx * ux + gy * uy
+        if check:
+            roll = abs(gx * uy - gy * ux)
+            if pitch > theta_up or pitch < -theta_dn or roll > theta_cs:
+                return False, 0.0
+        if pitch > 0.0:
+            cost += climb_k * pitch * (s_end - s) * ln
+        if s_end >= 1.0:
+            break
+        s = s_end
+        if nxt <= nyt:
+            ix += stx
+            nxt += dlx
+        else:
+            iy += sty
+            nyt += dly
+    return True, cost
+
+
+@njit(cache=True)
+def _push(hk, hv, n, key, val):
+    i = n
+    hk[i] = key
+    hv[i] = val
+    while i > 0:
+        up = (i - 1) >> 1
+        if hk[up] <= hk[i]:
+            break
+        hk[up], hk[i] = hk[i], hk[up]
+        hv[up], hv[i] = hv[i], hv[up]
+        i = up
+    return n + 1
+
+
+@njit(cache=True)
+def _pop(hk, hv, n):
+    key = hk[0]
+    val = hv[0]
+    n -= 1
+    hk[0] = hk[n]
+    hv[0] = hv[n]
+    i = 0
+    while True:
+        l = 2 * i + 1
+        if l >= n:
+            break
+        r = l + 1
+        m = l
+        if r < n and hk[r] < hk[l]:
+            m = r
+        if hk[i] <= hk[m]:
+            break
+        hk[m], hk[i] = hk[i], hk[m]
+        hv[m], hv[i] = hv[i], hv[m]
+        i = m
+    return key, val, n
+
+
+@njit(cache=True)
+def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo, discs, bstart, bitems,
+             bgeo, lim):
+    """Multi-source Dijkstra on a window grid; returns (cost, parent direction).
+
+    Parameters
+    ----------
+    clr, gam : ndarray (ni, nj)
+        Clearance [m] and crossing-delay density [s/m] of each node.
+    masks, gvec : ndarray
+        Allowed-heading bit masks (nx, ny) and slope vectors (nx, ny, 2) [rad]
+        of the slope cells covering the window (local cell indices).
+    cell : ndarray (2, ni, nj) int32
+        Local slope cell indices of each node.
+    geo, lim : ndarray
+        Window geometry (t0, d0, h, ax, ay, ex, ey, a, cx0, cy0) and the
+        limits (θ_up, θ_dn, θ_cs) [rad], for the exact checks of moves that
+        pass close to a disc or cross a slope cell boundary.
+    discs, bstart, bitems, bgeo : ndarray
+        Keep-out discs (3, n): t, d, R [m] and their bucket grid.
+    seeds : ndarray of int64
+        Flat node indices (i nj + j) of the sources; ``seed_cost`` their costs [s].
+    wxy : ndarray (32, 2)
+        World-frame displacement of each grid move [m].
+    inv_v : float
+        1 / v [s/m].
+    climb_k : float
+        k / (v θ_up) [s/m]: delay per metre climbed (Eq. 3.5).
+
+    Returns
+    -------
+    cost : ndarray (ni, nj) float64
+        Cost to come [s] (inf: not reached).
+    par : ndarray (ni, nj) int8
+        Direction index of the move that reached the node (-1: a source; -2: not reached).
+    """
+    ni, nj = clr.shape
+    t0, d0, h = geo[0], geo[1], geo[2]
+    dt, dd, R = discs[0], discs[1], discs[2]
+    bt0, bd0, bs = bgeo[0], bgeo[1], bgeo[2]
+    nbt = int(bgeo[3])
+    nbd = int(bgeo[4])
+    cost = np.full((ni, nj), np.inf)
+    par = np.full((ni, nj), -2, np.int8)
+    done = np.zeros((ni, nj), np.bool_)
+    cap = 1024
+    hk = np.empty(cap)
+    hv = np.empty(cap, np.int64)
+    n = 0
+    for s in range(seeds.size):
+        i = seeds[s] // nj
+        j = seeds[s] % nj
+        if seed_cost[s] < cost[i, j]:
+            cost[i, j] = seed_cost[s]
+            par[i, j] = -1
+            if n >= cap:
+                cap *= 2
+                hk2 = np.empty(cap)
+                hv2 = np.empty(cap, np.int64)
+                hk2[:n] = hk[:n]
+                hv2[:n] = hv[:n]
+                hk, hv = hk2, hv2
+            n = _push(hk, hv, n, seed_cost[s], seeds[s])
+    nd = dirs.shape[0]
+    while n > 0:
+        c, u, n = _pop(hk, hv, n)
+        i = u // nj
+        j = u % nj
+        if done[i, j]:
+            continue
+        done[i, j] = True
+        cp = clr[i, j]
+        pxc = cell[0, i, j]
+        pyc = cell[1, i, j]
+        for k in range(nd):
+            i2 = i + dirs[k, 0]
+            j2 = j + dirs[k, 1]
+            if i2 < 0 or i2 >= ni or j2 < 0 or j2 >= nj or done[i2, j2]:
+                continue
+            c2 = clr[i2, j2]
+            ln = dir_len[k]
+            if c2 <= 0.0:
+                continue
+            if cp + c2 <= ln:  # the end balls do not cover the move: check it exactly
+                if not segment_disc_ok(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, dt, dd, R, bstart, bitems,
+                                       bt0, bd0, bs, nbt, nbd):
+                    continue
+            qxc = cell[0, i2, j2]
+            qyc = cell[1, i2, j2]
+            if qxc == pxc and qyc == pyc:
+                if (masks[pxc, pyc] & (np.uint32(1) << np.uint32(k))) == 0:
+                    continue
+            else:  # crosses a slope cell boundary: every cell crossed must allow the heading
+                ok, _ = segment_slope(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, gvec, geo, lim[0], lim[1], lim[2],
+                                      0.0, True)
+                if not ok:
+                    continue
+            w = ln * (inv_v + 0.5 * (gam[i, j] + gam[i2, j2]))
+            dz = gvec[pxc, pyc, 0] * wxy[k, 0] + gvec[pxc, pyc, 1] * wxy[k, 1]
+            if dz > 0.0:
+                w += climb_k * dz
+            nc = c + w
+            if nc < cost[i2, j2]:
+                cost[i2, j2] = nc
+                par[i2, j2] = k
+                if n >= cap:
+                    cap *= 2
+                    hk2 = np.empty(cap)
+                    hv2 = np.empty(cap, np.int64)
+                    hk2[:n] = hk[:n]
+                    hv2[:n] = hv[:n]
+                    hk, hv = hk2, hv2
+                n = _push(hk, hv, n, nc, np.int64(i2 * nj + j2))
+    return cost, par
+
+
+@njit(cache=True)
+def _seg_gamma(p0t, p0d, p1t, p1d, gam, t0, d0, h):
+    """Crossing-delay cost of a move: ∫ Γ ds with Γ sampled at nearest nodes every h/2 [s]."""
+    ni, nj = gam.shape
+    dx = p1t - p0t
+    dy = p1d - p0d
+    ln = math.sqrt(dx * dx + dy * dy)
+    n = max(1, int(math.ceil(2.0 * ln / h)))
+    tot = 0.0
+    for q in range(n):
+        f = (q + 0.5) / n
+        i = int(round((p0t + f * dx - t0) / h))
+        j = int(round((p0d + f * dy - d0) / h))
+        i = min(max(i, 0), ni - 1)
+        j = min(max(j, 0), nj - 1)
+        tot += gam[i, j]
+    return tot * ln / n
+
+
+@njit(cache=True)
+def string_pull(pt, pd, gam, gvec, geo, dt, dd, R, bstart, bitems, bgeo, lim, inv_v, climb_k, max_look):
+    """Any-angle smoothing of a grid path (leg frame points ``pt``, ``pd``).
+
+    From each anchor the path jumps to the farthest later vertex (at most
+    ``max_look`` ahead) whose straight move is exactly clear of the keep-out
+    discs and within the slope limits at its own heading, and whose cost
+    (length / v + crossing-delay field + climb) is not above that of the grid
+    path it replaces.  Returns the indices of the kept vertices.
+    """
+    n = pt.size
+    t0, d0, h = geo[0], geo[1], geo[2]
+    bt0, bd0, bs = bgeo[0], bgeo[1], bgeo[2]
+    nbt = int(bgeo[3])
+    nbd = int(bgeo[4])
+    theta_up, theta_dn, theta_cs = lim[0], lim[1], lim[2]
+    # cost of each grid move, cumulated
+    cum = np.zeros(n)
+    for q in range(1, n):
+        ln = math.sqrt((pt[q] - pt[q - 1]) ** 2 + (pd[q] - pd[q - 1]) ** 2)
+        ok, cl = segment_slope(pt[q - 1], pd[q - 1], pt[q], pd[q], gvec, geo, theta_up, theta_dn, theta_cs, climb_k, False)
+        cum[q] = cum[q - 1] + ln * inv_v + _seg_gamma(pt[q - 1], pd[q - 1], pt[q], pd[q], gam, t0, d0, h) + cl
+    keep = np.zeros(n, np.int64)
+    m = 0
+    keep[m] = 0
+    m += 1
+    i = 0
+    while i < n - 1:
+        best = i + 1
+        for j in range(min(n - 1, i + max_look), i + 1, -1):
+            if not segment_disc_ok(pt[i], pd[i], pt[j], pd[j], dt, dd, R, bstart, bitems, bt0, bd0, bs, nbt, nbd):
+                continue
+            ok, cl = segment_slope(pt[i], pd[i], pt[j], pd[j], gvec, geo, theta_up, theta_dn, theta_cs, climb_k, True)
+            if not ok:
+                continue
+            ln = math.sqrt((pt[j] - pt[i]) ** 2 + (pd[j] - pd[i]) ** 2)
+            c = ln * inv_v + _seg_gamma(pt[i], pd[i], pt[j], pd[j], gam, t0, d0, h) + cl
+            if c <= cum[j] - cum[i] + 1e-12:
+                best = j
+                break
+        keep[m] = best
+        m += 1
+        i = best
+    return keep[:m]
+
+
+def bucket_discs(x, y, side):
+    """Bucket grid of disc centres: (geometry [x0, y0, side, nbx, nby], CSR start, item order)."""
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    if x.size == 0:
+        return np.array([0.0, 0.0, side, 1, 1]), np.zeros(2, np.int64), np.zeros(0, np.int64)
+    x0, y0 = float(x.min()) - side, float(y.min()) - side
+    nbx = int((x.max() - x0) // side) + 2
+    nby = int((y.max() - y0) // side) + 2
+    b = ((x - x0) // side).astype(np.int64) * nby + ((y - y0) // side).astype(np.int64)
+    order = np.argsort(b, kind="stable")
+    start = np.searchsorted(b[order], np.arange(nbx * nby + 1))
+    return np.array([x0, y0, side, nbx, nby], float), start.astype(np.int64), order.astype(np.int64)
+
+
+@njit(cache=True)
+def discs_touched(px, py, cx, cy, R, bstart, bitems, bgeo):
+    """Flags of the discs (centre, radius R) that some segment of the polyline (px, py) comes closer to than R.
+
+    ``bgeo``, ``bstart``, ``bitems``: the bucket grid of :func:`bucket_discs`
+    (side >= the largest R).  Exact point-segment distances.
+    """
+    hit = np.zeros(cx.size, np.bool_)
+    x0, y0, bs = bgeo[0], bgeo[1], bgeo[2]
+    nbx = int(bgeo[3])
+    nby = int(bgeo[4])
+    for s in range(px.size - 1):
+        ax, ay, bx, by = px[s], py[s], px[s + 1], py[s + 1]
+        i0 = max(0, int(math.floor((min(ax, bx) - x0) / bs)) - 1)
+        i1 = min(nbx - 1, int(math.floor((max(ax, bx) - x0) / bs)) + 1)
+        j0 = max(0, int(math.floor((min(ay, by) - y0) / bs)) - 1)
+        j1 = min(nby - 1, int(math.floor((max(ay, by) - y0) / bs)) + 1)
+        sx = bx - ax
+        sy = by - ay
+        den = sx * sx + sy * sy
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                bb = i * nby + j
+                for q in range(bstart[bb], bstart[bb + 1]):
+                    k = bitems[q]
+                    if hit[k]:
+                        continue
+                    qx = cx[k] - ax
+                    qy = cy[k] - ay
+                    f = 0.0
+                    if den > 0.0:
+                        f = min(1.0, max(0.0, (qx * sx + qy * sy) / den))
+                    rx = qx - f * sx
+                    ry = qy - f * sy
+                    if rx * rx + ry * ry < R[k] * R[k]:
+                        hit[k] = True
+    return hit

@@ -1,0 +1,720 @@
+"""Minimum-time planner for one map-mode leg A -> B inside a corridor.
+
+The robot's centre must stay (y + C + 2 b_w)/2 from the centre of every rock
+or ditch larger than its y* (a keep-out disc); crossable ones cost their
+Eq. (3.2) delay; each move is judged on the slope cells it crosses by its own
+heading (pitch g·u against θ_up / θ_dn, roll |g × u| against the crosshill
+limit θ_cs of Eq. B.3); climbing costs the Eq. (3.5) delay by height climbed.
+
+Search (:mod:`rovsim.sim.grid_search`): a 32-connected grid of side h in the
+leg frame, searched window by window along the corridor (a receding horizon):
+each window runs Dijkstra from the robot's committed position over
+[t - back, t + window + lookahead] x a lateral band; the path to the best node
+of the window's far edge (cost + straight time to B) is committed up to
+t + window and string-pulled.  The band is widened (x2, up to the corridor
+half-width W) when no far node is reachable or the path touches the band's
+edge.  When even the full corridor width fails, an exact cut test decides:
+Dijkstra seeded from *every* free node of the window's back edge; if that
+cannot reach the far edge (or B), no path through the corridor exists at this
+resolution and the leg is "blocked" (reason "corridor"; "goal" when the far
+edge is reachable but B is not); otherwise the committed path is backed up
+window by window (doubling) until the search gets through, and the leg is
+"blocked" with reason "start" only when the search from A itself fails.
+Blocking is therefore decided by exhausting the reachable grid set, never by
+a search budget.
+
+In the crossing-delay field the Eq. (3.2) delay of a crossable disc is spread
+over its inflated area as δ / (πR/2) per metre of path (πR/2 is the mean chord
+of a disc of radius R for straight lines at random offsets), so the search
+sees the expected delay of a path; the traverse's reported time charges each
+disc touched by the final path exactly once (:mod:`rovsim.sim.map_agent`).
+
+Units: lengths [m], times [s], angles [rad].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rovsim.sim import grid_search as gs
+from rovsim.sim.legparams import LegParams, TraverseError
+from rovsim.sim.sampling import BUMP, TerrainMap
+
+#: Default sensing radius [m] of the limited-perception mode: of the order of the range of a Mars
+#: rover's hazard cameras (the MER and Curiosity hazard-avoidance maps reach about 3 m ahead).
+DEFAULT_SENSING_RADIUS = 3.0
+
+__all__ = ["DEFAULT_SENSING_RADIUS", "PlannerOptions", "Blocked", "LegPlan", "PlanStats", "LegFrame", "MapSource", "DiscSource", "LegPlanner", "plan_leg", "plan_on_discs"]
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """Options of the leg planner.
+
+    Attributes
+    ----------
+    corridor : float
+        Half-width W of the corridor round the line A -> B [m].  Default 25 m,
+        by measurement at the Viking Lander 1 density (``benchmarks/map_planner.py``):
+        on 1 km legs the optimal paths wander 7-25 m off the line (a lateral
+        offset costs almost nothing: 25 m over 1 km lengthens the leg by
+        0.03 %), and with W = 25 m vs 60 m the measured legs finish alike
+        (1 km, Table 4.3, seed 3: ESLV 0.776 vs 0.767 m/s).  A narrower
+        corridor blocks legs (10 m does at this density); a wider one costs
+        search time only where the band must widen.
+    resolution : float or None
+        Grid side h [m]; None: width / 10 (8 cm for the Table 4.3 design, 11 cm for the 12-robot optimum).
+        Passages narrower than the footprint plus about h/2 on each side may
+        be missed (the conservative edge test, see :mod:`rovsim.sim.grid_search`).
+    window, lookahead : float
+        Committed length per search window and the extra length searched
+        beyond it [m].
+    band : float
+        Initial half-width of a window's lateral band round the robot [m].
+    back : float
+        Length searched behind the robot's position [m].
+    site_radius : float
+        A site (A or B) is reached anywhere within this distance [m]: rocks
+        often ring a point at this density, and a robot sent to sample a site
+        stops where it can.  The straight approach from the stopping point to
+        the site is charged as driven (its length / v), so an empty map still
+        gives D / v exactly.
+    site_radius_max : float
+        When the site is enclosed (no path reaches any point within the site
+        radius) the radius is doubled up to this value [m] before the leg is
+        declared "blocked" with reason "start" or "goal".  At the Viking
+        Lander 1 density pockets of free ground ringed by rocks are common
+        for the Table 4.3 design (its keep-out discs cover about 58 % of the
+        ground); a mission planner would move such a site by a few metres.
+    sensing_radius : float or None
+        None: full knowledge of the map.  Otherwise the robot knows only what
+        came within this distance [m] of where it has been (see
+        :mod:`rovsim.sim.map_agent`).
+    max_look : int
+        String pulling tries shortcuts over at most this many grid vertices.
+    """
+
+    corridor: float = 25.0
+    resolution: float | None = None
+    window: float = 30.0
+    lookahead: float = 8.0
+    band: float = 4.0
+    back: float = 2.0
+    site_radius: float = 2.0
+    site_radius_max: float = 8.0
+    sensing_radius: float | None = None
+    max_look: int = 160
+
+    def validated(self) -> "PlannerOptions":
+        for name in ("corridor", "window", "lookahead", "band", "back", "site_radius", "site_radius_max"):
+            val = getattr(self, name)
+            if not (isinstance(val, (int, float)) and np.isfinite(val) and val > 0):
+                raise TraverseError(f"planner option {name} = {val!r} must be a finite length > 0 [m]")
+        for name in ("resolution", "sensing_radius"):
+            val = getattr(self, name)
+            if val is not None and not (isinstance(val, (int, float)) and np.isfinite(val) and val > 0):
+                raise TraverseError(f"planner option {name} = {val!r} must be a finite length > 0 [m] or None")
+        if not (isinstance(self.max_look, int) and self.max_look >= 2):
+            raise TraverseError(f"planner option max_look = {self.max_look!r} must be an integer >= 2")
+        return self
+
+
+@dataclass(frozen=True)
+class Blocked:
+    """Why and where a leg is blocked.
+
+    Attributes
+    ----------
+    reason : str
+        "corridor" (no path crosses the corridor), "start" (A is enclosed),
+        "goal" (B is enclosed), "trapped" (limited perception: the robot has
+        driven to a place it cannot leave, e.g. down a slope it cannot climb back).
+    t, d : float
+        Farthest point reached, leg frame [m].
+    x, y : float
+        The same point, world frame [m].
+    """
+
+    reason: str
+    t: float
+    d: float
+    x: float
+    y: float
+
+
+@dataclass
+class PlanStats:
+    """Work done by the planner (for benchmarks and diagnostics)."""
+
+    windows: int = 0
+    widenings: int = 0
+    backups: int = 0
+    cut_tests: int = 0
+    nodes: int = 0
+    max_band: float = 0.0
+    max_excursion: float = 0.0
+    site_growths: int = 0
+
+
+@dataclass
+class LegPlan:
+    """A planned leg: world vertices of the any-angle path, or why it is blocked."""
+
+    points: np.ndarray
+    status: str
+    blocked: Blocked | None
+    resolution: float
+    stats: PlanStats = field(default_factory=PlanStats)
+
+
+# ----------------------------------------------------------------------------
+# A search window
+# ----------------------------------------------------------------------------
+@dataclass
+class Scene:
+    """Obstacles and slope cells of a region, leg frame (what one window searches)."""
+
+    kt: np.ndarray  # keep-out disc centres t, d [m] and radii [m]
+    kd: np.ndarray
+    kR: np.ndarray
+    ct: np.ndarray  # crossable discs: centres, radii [m], Eq. (3.2) delay [s]
+    cd: np.ndarray
+    cR: np.ndarray
+    cdelay: np.ndarray
+    gvec: np.ndarray  # slope vectors (nx, ny, 2) [rad] of cells cx0.., cy0..
+    cx0: int
+    cy0: int
+    kid: np.ndarray | None = None  # map ids of the keep-out and crossable discs
+    cid: np.ndarray | None = None
+
+
+class LegFrame:
+    """Leg frame of A -> B: t along the leg, d to its left."""
+
+    def __init__(self, A, B):
+        self.A = np.asarray(A, float)
+        self.B = np.asarray(B, float)
+        delta = self.B - self.A
+        self.D = float(np.hypot(*delta))
+        self.heading = math.atan2(delta[1], delta[0]) if self.D > 0 else 0.0
+        self.ex, self.ey = math.cos(self.heading), math.sin(self.heading)
+
+    def to_leg(self, x, y):
+        dx = np.asarray(x) - self.A[0]
+        dy = np.asarray(y) - self.A[1]
+        return dx * self.ex + dy * self.ey, -dx * self.ey + dy * self.ex
+
+    def to_world(self, t, d):
+        t = np.asarray(t, float)
+        d = np.asarray(d, float)
+        return self.A[0] + t * self.ex - d * self.ey, self.A[1] + t * self.ey + d * self.ex
+
+
+class MapSource:
+    """Obstacles and slopes of a :class:`TerrainMap` as seen by one design, leg frame.
+
+    Rocks and ditches whose keep-out disc covers A or B are dropped: the robot
+    stands at A at the start and at B at the end, so nothing lies under it there.
+    """
+
+    def __init__(self, p: LegParams, tmap: TerrainMap, frame: LegFrame):
+        self.p = p
+        self.map = tmap
+        self.frame = frame
+        self.a = tmap.slope_cell
+        self.reach = 0.5 * p.width + max(tmap.reach(BUMP), tmap.reach(1))
+
+    def load(self, t_lo, t_hi, d_lo, d_hi, margin):
+        """Discs whose inflated radius reaches the rectangle grown by ``margin``, and the slope cells over it."""
+        f = self.frame
+        dc = 0.5 * (d_lo + d_hi)
+        a = np.array(f.to_world(t_lo, dc), float)
+        b = np.array(f.to_world(t_hi, dc), float)
+        obs = self.map.obstacles_near_segment(a, b, 0.5 * (d_hi - d_lo) + margin + self.reach)
+        t, d = f.to_leg(obs["x"], obs["y"])
+        R = 0.5 * (obs["diameter"] + self.p.width)
+        at_ends = (t * t + d * d < R * R) | ((t - f.D) ** 2 + d * d < R * R)
+        limit = np.where(obs["kind"] == BUMP, self.p.bump_limit, self.p.ditch_limit)
+        keep_out = (obs["diameter"] > limit) & ~at_ends
+        cross = ~(obs["diameter"] > limit) & ~at_ends
+        tstar = np.where(obs["kind"] == BUMP, self.p.t_star_bump, self.p.t_star_ditch)
+        delay = tstar * obs["diameter"] / limit  # Eq. (3.2)
+        # slope cells over the rectangle (+ margin), world frame
+        cx, cy = f.to_world(np.array([t_lo - margin, t_lo - margin, t_hi + margin, t_hi + margin]),
+                            np.array([d_lo - margin, d_hi + margin, d_lo - margin, d_hi + margin]))
+        cx0, cx1 = int(math.floor(cx.min() / self.a)) - 1, int(math.floor(cx.max() / self.a)) + 1
+        cy0, cy1 = int(math.floor(cy.min() / self.a)) - 1, int(math.floor(cy.max() / self.a)) + 1
+        ix, iy = np.meshgrid(np.arange(cx0, cx1 + 1), np.arange(cy0, cy1 + 1), indexing="ij")
+        g = self.map.slope_vectors(ix.ravel(), iy.ravel()).reshape(ix.shape + (2,))
+        return Scene(t[keep_out], d[keep_out], R[keep_out], t[cross], d[cross], R[cross], delay[cross], g, cx0, cy0,
+                     obs["id"][keep_out], obs["id"][cross])
+
+
+class Window:
+    """Rasterised search window (grid of side h, nodes on the global leg-frame lattice)."""
+
+    def __init__(self, planner: "LegPlanner", i_lo, i_hi, j_lo, j_hi, scene: Scene):
+        h = planner.h
+        self.i_lo, self.j_lo = i_lo, j_lo
+        self.ni, self.nj = i_hi - i_lo + 1, j_hi - j_lo + 1
+        self.t0, self.d0 = i_lo * h, j_lo * h
+        self.scene = scene
+        self._buckets = None
+        p = planner.p
+        cap = 2.5 * h
+        self.clr = np.full((self.ni, self.nj), cap)
+        gs.stamp_clearance(self.clr, self.t0, self.d0, h, scene.kt, scene.kd, scene.kR, cap)
+        self.gam = np.zeros((self.ni, self.nj))
+        if scene.ct.size:
+            gs.stamp_cost(self.gam, self.t0, self.d0, h, scene.ct, scene.cd, scene.cR, scene.cdelay / (0.5 * math.pi * scene.cR))
+        self.masks = gs.slope_masks(scene.gvec.reshape(-1, 2), planner.ux, planner.uy, p.theta_up, p.theta_dn,
+                                    p.theta_cs).reshape(scene.gvec.shape[:2])
+        f = planner.frame
+        self.geo = np.array([self.t0, self.d0, h, f.A[0], f.A[1], f.ex, f.ey, planner.a, scene.cx0, scene.cy0], float)
+        ti = self.t0 + h * np.arange(self.ni)[:, None]
+        dj = self.d0 + h * np.arange(self.nj)[None, :]
+        x, y = f.to_world(ti, dj)
+        self.cell = np.stack([np.floor(x / planner.a).astype(np.int32) - scene.cx0,
+                              np.floor(y / planner.a).astype(np.int32) - scene.cy0])
+
+    def search(self, planner, seeds, seed_cost):
+        if self._buckets is None:
+            self._buckets = self.buckets()
+        bgeo, start, items = self._buckets
+        s = self.scene
+        cost, par = gs.dijkstra(self.clr, self.gam, self.masks, s.gvec, self.cell, seeds, seed_cost,
+                                gs.DIRS, planner.dir_len, planner.wxy, 1.0 / planner.p.v, planner.climb_k, self.geo,
+                                np.stack([s.kt, s.kd, s.kR]), start, items, bgeo, planner.lim)
+        planner.stats.nodes += int(np.isfinite(cost).sum())
+        return cost, par
+
+    def node(self, i, j):
+        return (i - self.i_lo) * self.nj + (j - self.j_lo)
+
+    def backtrack(self, par, li, lj):
+        """Grid path (local indices) from a source to node (li, lj)."""
+        ii, jj = [li], [lj]
+        while True:
+            k = par[li, lj]
+            if k < 0:
+                break
+            li -= gs.DIRS[k, 0]
+            lj -= gs.DIRS[k, 1]
+            ii.append(li)
+            jj.append(lj)
+        return np.array(ii[::-1], np.int64), np.array(jj[::-1], np.int64)
+
+    def buckets(self):
+        s = self.scene
+        return gs.bucket_discs(s.kt, s.kd, max(0.5, float(s.kR.max()) if s.kR.size else 0.5))
+
+    def string_pull(self, planner, ti, tj):
+        """Any-angle vertices (leg frame) of the grid path (local indices ti, tj)."""
+        h = planner.h
+        pt = self.t0 + ti * h
+        pd = self.d0 + tj * h
+        if self._buckets is None:
+            self._buckets = self.buckets()
+        bgeo, start, items = self._buckets
+        s = self.scene
+        lim = planner.lim
+        keep = gs.string_pull(pt, pd, self.gam, s.gvec, self.geo, s.kt, s.kd, s.kR, start, items, bgeo, lim,
+                              1.0 / planner.p.v, planner.climb_k, planner.opts.max_look)
+        return ti[keep], tj[keep]
+
+
+# ----------------------------------------------------------------------------
+# The planner
+# ----------------------------------------------------------------------------
+class Sensed:
+    """What a robot with a sensing radius r has seen: every place within r of a point it stopped at.
+
+    A disc is known once its keep-out (or contact) radius reaches within r of
+    such a point; a slope cell once it comes within r.  Unknown ground is
+    planned on as free and flat.  A move shorter than r from the last stop
+    therefore only meets known discs and cells: what the robot drives is
+    checked against the true map.
+    """
+
+    def __init__(self, radius: float):
+        self.r = radius
+        self.pts = []  # leg-frame stops (t, d)
+        self.known = set()  # map ids of the discs seen
+
+    def add(self, t, d):
+        self.pts.append((float(t), float(d)))
+
+    def _near(self, t, d, R):
+        P = self.pts_window
+        out = np.zeros(t.size, bool)
+        for k in range(0, P.shape[0], 256):
+            Q = P[k:k + 256]
+            out |= (np.hypot(t[:, None] - Q[None, :, 0], d[:, None] - Q[None, :, 1]) - R[:, None] <= self.r).any(axis=1)
+        return out
+
+    def filter(self, scene: Scene, planner: "LegPlanner", t_lo: float, t_hi: float) -> Scene:
+        P = np.asarray(self.pts)
+        reach = self.r + planner.margin + planner.source.reach
+        P = P[(P[:, 0] >= t_lo - reach) & (P[:, 0] <= t_hi + reach)]
+        self.pts_window = P
+        for ids, t, d, R in ((scene.kid, scene.kt, scene.kd, scene.kR), (scene.cid, scene.ct, scene.cd, scene.cR)):
+            if ids.size:
+                new = self._near(t, d, R)
+                self.known.update(ids[new].tolist())
+        kk = np.fromiter((i in self.known for i in scene.kid.tolist()), bool, scene.kid.size)
+        kc = np.fromiter((i in self.known for i in scene.cid.tolist()), bool, scene.cid.size)
+        # slope cells: known when the square comes within r of a stop (distance from a point to a square)
+        nx, ny = scene.gvec.shape[:2]
+        a = planner.a
+        ix, iy = np.meshgrid(np.arange(nx) + scene.cx0, np.arange(ny) + scene.cy0, indexing="ij")
+        wx, wy = planner.frame.to_world(P[:, 0], P[:, 1])
+        known = np.zeros(ix.shape, bool)
+        for px, py in zip(np.atleast_1d(wx), np.atleast_1d(wy)):
+            dx = np.maximum(np.maximum(ix * a - px, px - (ix + 1) * a), 0.0)
+            dy = np.maximum(np.maximum(iy * a - py, py - (iy + 1) * a), 0.0)
+            known |= dx * dx + dy * dy <= self.r * self.r
+        g = np.where(known[..., None], scene.gvec, 0.0)
+        return Scene(scene.kt[kk], scene.kd[kk], scene.kR[kk], scene.ct[kc], scene.cd[kc], scene.cR[kc], scene.cdelay[kc], g,
+                     scene.cx0, scene.cy0, scene.kid[kk], scene.cid[kc])
+
+
+class LegPlanner:
+    """Plans one leg (full knowledge of ``source``)."""
+
+    def __init__(self, p: LegParams, source, frame: LegFrame, opts: PlannerOptions):
+        self.p = p
+        self.source = source
+        self.frame = frame
+        self.opts = opts
+        self.a = source.a
+        D = frame.D
+        h0 = opts.resolution if opts.resolution is not None else p.width / 10.0
+        n = max(1, int(math.ceil(D / h0)))
+        self.h = D / n if D > 0 else h0  # B is a grid node
+        self.iB = n
+        self.J = int(math.floor(opts.corridor / self.h))  # |j| <= J
+        self.i_min = -int(math.ceil(p.width / self.h))
+        self.i_max = n - self.i_min
+        ang = np.arctan2(gs.DIRS[:, 1], gs.DIRS[:, 0]) + frame.heading
+        self.ux, self.uy = np.cos(ang), np.sin(ang)
+        self.dir_len = gs.DIR_LEN * self.h
+        self.wxy = np.stack([self.dir_len * self.ux, self.dir_len * self.uy], axis=1)
+        self.lim = np.array([p.theta_up, p.theta_dn, p.theta_cs])
+        self.climb_k = p.k_slope / (p.v * p.theta_up)  # Eq. (3.5): delay per metre climbed
+        self.stats = PlanStats()
+        self.margin = p.width + 3.0 * self.h
+        self.site_r = [float(opts.site_radius), float(opts.site_radius)]
+        self.sensed = None if opts.sensing_radius is None else Sensed(float(opts.sensing_radius))
+
+    # -- windows ----------------------------------------------------------------
+    def window(self, i_lo, i_hi, j_lo, j_hi) -> Window:
+        h = self.h
+        scene = self.source.load(i_lo * h, i_hi * h, j_lo * h, j_hi * h, self.margin)
+        if self.sensed is not None:
+            scene = self.sensed.filter(scene, self, i_lo * h, i_hi * h)
+        self.stats.windows += 1
+        return Window(self, i_lo, i_hi, j_lo, j_hi, scene)
+
+    def _blocked(self, reason, win: Window, cost) -> Blocked:
+        fin = np.nonzero(np.isfinite(cost))
+        if fin[0].size:
+            k = int(np.argmax(fin[0]))
+            t = win.t0 + fin[0][k] * self.h
+            d = win.d0 + fin[1][k] * self.h
+        else:
+            t, d = win.t0, 0.0
+        x, y = self.frame.to_world(t, d)
+        return Blocked(reason, float(t), float(d), float(x), float(y))
+
+    def plan(self) -> LegPlan:
+        if self.sensed is not None:
+            return self.plan_sensing()
+        o = self.opts
+        h = self.h
+        wi = max(1, int(round(o.window / h)))
+        la = max(1, int(round(o.lookahead / h)))
+        bk = max(1, int(round(o.back / h)))
+        b0 = max(2, int(round(o.band / h)))
+        pts_i, pts_j = [0], [0]  # committed vertices (global lattice indices)
+        marks = [0]
+        b = b0
+        need_hi = 0
+        backs = 1
+        finished = False
+        while not finished:
+            iP, jP = pts_i[-1], pts_j[-1]
+            i_lo = max(self.i_min, iP - bk)
+            i_hi = min(self.i_max, max(iP + wi + la, need_hi))
+            final = i_hi >= self.iB + bk or i_hi == self.i_max
+            if final:
+                i_hi = min(self.i_max, max(i_hi, self.iB + bk))
+            j_lo, j_hi = max(-self.J, jP - b), min(self.J, jP + b)
+            if final:  # the band must hold B (j = 0)
+                j_lo, j_hi = max(-self.J, min(j_lo, -b0)), min(self.J, max(j_hi, b0))
+            full = j_lo == -self.J and j_hi == self.J
+            win = self.window(i_lo, i_hi, j_lo, j_hi)
+            self.stats.max_band = max(self.stats.max_band, 0.5 * (j_hi - j_lo) * h)
+            if len(pts_i) == 1:  # the start site: any free node within the site radius
+                seeds, scost = self._site_nodes(win, 0)
+            else:
+                seeds, scost = np.array([win.node(iP, jP)], np.int64), np.zeros(1)
+            cost, par = win.search(self, seeds, scost)
+            target = None
+            if final:
+                gn, gc = self._site_nodes(win, self.iB)
+                tot = cost.ravel()[gn] + gc
+                if np.any(np.isfinite(tot)):
+                    k = int(gn[np.argmin(tot)])
+                    target = (k // win.nj, k % win.nj)
+            else:
+                col = cost[-1]
+                if np.any(np.isfinite(col)):
+                    jj = np.arange(win.nj) + win.j_lo
+                    rest = np.hypot((self.iB - i_hi) * h, jj * h) / self.p.v
+                    target = (win.ni - 1, int(np.argmin(col + rest)))
+            if target is None:
+                if not full:
+                    b *= 2
+                    self.stats.widenings += 1
+                    continue
+                # exact cut test: can anything crossing the window's back edge get through?
+                self.stats.cut_tests += 1
+                free0 = np.nonzero(win.clr[0] > 0.0)[0]
+                cc, _ = win.search(self, free0.astype(np.int64), np.zeros(free0.size))
+                far_ok = bool(np.any(np.isfinite(cc[-1])))
+                if final:
+                    gn, _ = self._site_nodes(win, self.iB)
+                    got = bool(np.any(np.isfinite(cc.ravel()[gn])))
+                else:
+                    got = far_ok
+                if not got:
+                    reason = "goal" if (final and far_ok) else "corridor"
+                    if reason == "goal" and self._grow_site(1):
+                        continue
+                    return self._result(pts_i, pts_j, "blocked", self._blocked(reason, win, cc))
+                if len(marks) <= 1:
+                    if self._grow_site(0):
+                        continue
+                    return self._result(pts_i, pts_j, "blocked", self._blocked("start", win, cost))
+                # back up the committed path and search again from further back
+                self.stats.backups += 1
+                k = min(backs, len(marks) - 1)
+                cut = marks[-1 - k]
+                del marks[len(marks) - k:]
+                del pts_i[cut + 1:]
+                del pts_j[cut + 1:]
+                need_hi = i_hi + la
+                backs *= 2
+                continue
+            ti, tj = win.backtrack(par, *target)
+            edge = (np.any(tj == 0) and j_lo > -self.J) or (np.any(tj == win.nj - 1) and j_hi < self.J)
+            if edge:
+                b *= 2
+                self.stats.widenings += 1
+                continue
+            if not final:
+                gi = ti + win.i_lo
+                stop = int(np.argmax(gi > iP + wi)) if np.any(gi > iP + wi) else ti.size
+                ti, tj = ti[:max(stop, 2)], tj[:max(stop, 2)]
+            si, sj = win.string_pull(self, ti, tj)
+            if len(pts_i) == 1:
+                pts_i[0], pts_j[0] = int(si[0] + win.i_lo), int(sj[0] + win.j_lo)
+            finished = final
+            pts_i.extend((si[1:] + win.i_lo).tolist())
+            pts_j.extend((sj[1:] + win.j_lo).tolist())
+            self.stats.max_excursion = max(self.stats.max_excursion, float(np.abs(tj + win.j_lo).max() * h))
+            marks.append(len(pts_i) - 1)
+            b = max(b0, b // 2)
+            if pts_i[-1] >= need_hi:
+                need_hi = 0
+                backs = 1
+        return self._result(pts_i, pts_j, "ok", None)
+
+    def plan_sensing(self) -> LegPlan:
+        """Limited perception: plan on what has been seen, drive at most the sensing radius, look again, replan.
+
+        "Blocked" means the known map already proves that no path exists: the
+        search over the whole known corridor (behind the robot too, since it
+        may drive back) reaches neither the goal nor unseen ground beyond.
+        """
+        o = self.opts
+        h = self.h
+        sens = self.sensed
+        la = max(1, int(round((sens.r + o.lookahead) / h)))
+        b0 = max(2, int(round(o.band / h)))
+        pts_i, pts_j = [0], [0]
+        b = b0
+        bk = max(1, int(round(o.back / h)))
+        sens.add(0.0, 0.0)
+        started = False
+        need_hi = 0  # after a dead end, every later window must reach past it (no receding-horizon oscillation)
+        stuck_at = None
+        while True:
+            iP, jP = pts_i[-1], pts_j[-1]
+            i_lo = max(self.i_min, iP - bk)
+            i_hi = min(self.i_max, max(iP + la, need_hi))
+            final = i_hi >= self.iB + max(1, int(round(o.back / h))) or i_hi == self.i_max
+            if final:
+                i_hi = min(self.i_max, max(i_hi, self.iB + max(1, int(round(o.back / h)))))
+            j_lo, j_hi = max(-self.J, jP - b), min(self.J, jP + b)
+            if final:
+                j_lo, j_hi = max(-self.J, min(j_lo, -b0)), min(self.J, max(j_hi, b0))
+            full = j_lo == -self.J and j_hi == self.J
+            win = self.window(i_lo, i_hi, j_lo, j_hi)
+            self.stats.max_band = max(self.stats.max_band, 0.5 * (j_hi - j_lo) * h)
+            if not started:
+                seeds, scost = self._site_nodes(win, 0)
+            else:
+                seeds, scost = np.array([win.node(iP, jP)], np.int64), np.zeros(1)
+            cost, par = win.search(self, seeds, scost)
+            target = None
+            goal = False
+            if self.iB <= i_hi:
+                gn, gc = self._site_nodes(win, self.iB)
+                tot = cost.ravel()[gn] + gc
+                if np.any(np.isfinite(tot)):
+                    k = int(gn[np.argmin(tot)])
+                    target = (k // win.nj, k % win.nj)
+                    goal = True
+            if target is None and not final:
+                col = cost[-1]
+                if np.any(np.isfinite(col)):
+                    jj = np.arange(win.nj) + win.j_lo
+                    rest = np.hypot((self.iB - i_hi) * h, jj * h) / self.p.v
+                    target = (win.ni - 1, int(np.argmin(col + rest)))
+            if target is None:
+                if not full:
+                    b *= 2
+                    self.stats.widenings += 1
+                    continue
+                if i_lo > self.i_min:  # search further back: the robot may have to drive back out
+                    bk *= 2
+                    need_hi = max(need_hi, i_hi)
+                    stuck_at = iP if stuck_at is None else max(stuck_at, iP)
+                    self.stats.backups += 1
+                    continue
+                self.stats.cut_tests += 1
+                # from where the robot stands nothing leads on: it is enclosed (it drove in over slopes it
+                # cannot drive back down, or the start site is ringed), or the corridor is cut
+                reason = "start" if len(pts_i) == 1 else "trapped"
+                if final and np.any(np.isfinite(cost[-1])):
+                    reason = "goal"
+                if reason in ("start", "goal") and self._grow_site(0 if reason == "start" else 1):
+                    bk = max(1, int(round(o.back / h)))
+                    continue
+                return self._result(pts_i, pts_j, "blocked", self._blocked(reason, win, cost))
+            ti, tj = win.backtrack(par, *target)
+            edge = (np.any(tj == 0) and j_lo > -self.J) or (np.any(tj == win.nj - 1) and j_hi < self.J)
+            if edge:
+                b *= 2
+                self.stats.widenings += 1
+                continue
+            if not started:  # the robot starts at the best point of the start site: look from there first
+                started = True
+                pts_i[0], pts_j[0] = int(ti[0] + win.i_lo), int(tj[0] + win.j_lo)
+                if pts_i[0] != 0 or pts_j[0] != 0:
+                    sens.add(pts_i[0] * h, pts_j[0] * h)
+                    continue
+            # drive at most the sensing radius along the plan (every move of it lies in seen ground)
+            seg = np.hypot(np.diff(ti), np.diff(tj)) * h
+            cum = np.concatenate([[0.0], np.cumsum(seg)])
+            stop = int(np.searchsorted(cum, 0.999 * sens.r, side="right"))  # nodes 0..stop-1 lie within r of the stop
+            done = goal and stop >= ti.size
+            ti, tj = ti[:max(stop, 2)], tj[:max(stop, 2)]
+            si, sj = win.string_pull(self, ti, tj)
+            pts_i.extend((si[1:] + win.i_lo).tolist())
+            pts_j.extend((sj[1:] + win.j_lo).tolist())
+            self.stats.max_excursion = max(self.stats.max_excursion, float(np.abs(tj + win.j_lo).max() * h))
+            sens.add(pts_i[-1] * h, pts_j[-1] * h)
+            b = max(b0, b // 2)
+            if stuck_at is None or pts_i[-1] > need_hi:
+                bk = max(1, int(round(o.back / h)))
+                stuck_at = None
+                need_hi = 0
+            if done:
+                return self._result(pts_i, pts_j, "ok", None)
+
+    def _result(self, pi, pj, status, blocked) -> LegPlan:
+        t = np.asarray(pi, float) * self.h
+        d = np.asarray(pj, float) * self.h
+        x, y = self.frame.to_world(t, d)
+        pts = np.stack([np.atleast_1d(x), np.atleast_1d(y)], axis=1)
+        if pi[0] == 0 and pj[0] == 0:
+            pts[0] = self.frame.A  # exactly A (the node is A up to rounding)
+        if status == "ok" and pi[-1] == self.iB and pj[-1] == 0:
+            pts[-1] = self.frame.B
+        return LegPlan(pts, status, blocked, self.h, self.stats)
+
+    def _grow_site(self, which) -> bool:
+        """Double the start (0) or goal (1) site radius, up to ``site_radius_max``; False when already there."""
+        if self.site_r[which] >= self.opts.site_radius_max:
+            return False
+        self.site_r[which] = min(2.0 * self.site_r[which], self.opts.site_radius_max)
+        self.stats.site_growths += 1
+        return True
+
+    def _site_nodes(self, win: Window, i_site):
+        """Free nodes of ``win`` within the site radius of site (i_site, 0), and their approach cost |n - site| / v."""
+        r = self.site_r[0 if i_site == 0 else 1]
+        h = self.h
+        k = int(math.floor(r / h))
+        ii, jj = np.meshgrid(np.arange(i_site - k, i_site + k + 1), np.arange(-k, k + 1), indexing="ij")
+        dist = h * np.hypot(ii - i_site, jj)
+        li, lj = ii - win.i_lo, jj - win.j_lo
+        ok = (dist <= r) & (li >= 0) & (li < win.ni) & (lj >= 0) & (lj < win.nj)
+        li, lj, dist = li[ok], lj[ok], dist[ok]
+        ok = win.clr[li, lj] > 0.0
+        # the search charges the approach twice its driving time, so that the site itself is
+        # preferred whenever it can be reached; the traverse charges it once (as driven)
+        return (li[ok] * win.nj + lj[ok]).astype(np.int64), 2.0 * dist[ok] / self.p.v
+
+
+def plan_leg(p: LegParams, tmap: TerrainMap, A, B, opts: PlannerOptions | None = None) -> LegPlan:
+    """Minimum-time path A -> B on ``tmap`` with full knowledge (see the module docstring)."""
+    opts = (opts or PlannerOptions()).validated()
+    frame = LegFrame(A, B)
+    if frame.D == 0.0:
+        return LegPlan(np.array([frame.A, frame.B]), "ok", None, float("nan"))
+    return LegPlanner(p, MapSource(p, tmap, frame), frame, opts).plan()
+
+
+class DiscSource:
+    """A constructed scene in place of a :class:`TerrainMap`: keep-out discs on flat ground.
+
+    Parameters
+    ----------
+    frame : LegFrame
+    centers : array_like (n, 2)
+        Disc centres, world frame [m].
+    radii : array_like (n,)
+        Keep-out radii of the robot's centre [m] (rock radius + half the footprint).
+    slope_cell : float
+        Side of the (flat) slope cells [m].
+    """
+
+    def __init__(self, frame: LegFrame, centers, radii, slope_cell: float = 1.0):
+        self.frame = frame
+        c = np.asarray(centers, float).reshape(-1, 2)
+        self.t, self.d = frame.to_leg(c[:, 0], c[:, 1])
+        self.R = np.asarray(radii, float).reshape(-1)
+        self.a = float(slope_cell)
+
+    def load(self, t_lo, t_hi, d_lo, d_hi, margin):
+        f = self.frame
+        cx, cy = f.to_world(np.array([t_lo - margin, t_lo - margin, t_hi + margin, t_hi + margin]),
+                            np.array([d_lo - margin, d_hi + margin, d_lo - margin, d_hi + margin]))
+        cx0, cx1 = int(math.floor(cx.min() / self.a)) - 1, int(math.floor(cx.max() / self.a)) + 1
+        cy0, cy1 = int(math.floor(cy.min() / self.a)) - 1, int(math.floor(cy.max() / self.a)) + 1
+        g = np.zeros((cx1 - cx0 + 1, cy1 - cy0 + 1, 2))
+        z = np.zeros(0)
+        return Scene(self.t, self.d, self.R, z, z, z, z, g, cx0, cy0, np.arange(self.t.size), np.zeros(0, np.int64))
+
+
+def plan_on_discs(p: LegParams, A, B, centers, radii, opts: PlannerOptions | None = None) -> LegPlan:
+    """Plan A -> B among keep-out discs on flat ground (constructed scenes, for tests and figures)."""
+    opts = (opts or PlannerOptions()).validated()
+    frame = LegFrame(A, B)
+    return LegPlanner(p, DiscSource(frame, centers, radii), frame, opts).plan()
