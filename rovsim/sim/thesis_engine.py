@@ -37,8 +37,11 @@ def analytic_reference(design, mission, traversability=None) -> dict:
     trav = check_traversability(traversability, design)
     p = leg_params(design, mission, trav)
     t = mission.terrain
-    cls = es.obstacle_classes(p.v, p.patch, p.width, p.theta_up, p.theta_dn, t.slope_sigma, p.bump_limit, p.ditch_limit,
-                              t.bump_L, t.bump_s, t.ditch_L, t.ditch_s, p.k_slope, p.t_star_bump, p.t_star_ditch, t.slope_mean)
+    cls = es.obstacle_classes(
+        v=p.v, patch=p.patch, width=p.width, theta_up=p.theta_up, theta_dn=p.theta_dn, slope_sigma=t.slope_sigma,
+        h=p.bump_limit, L=p.ditch_limit, bump_L=t.bump_L, bump_s=t.bump_s, ditch_L=t.ditch_L, ditch_s=t.ditch_s,
+        k_slope=p.k_slope, t_star_bump=p.t_star_bump, t_star_ditch=p.t_star_ditch, slope_mean=t.slope_mean,
+    )
     res = es.eslv(p.v, cls)
     return {
         "nominal_velocity": p.v,
