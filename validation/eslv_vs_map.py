@@ -124,8 +124,8 @@ def summary(rows) -> str:
                       and r["eslv_lo"] <= r["eslv_analytic"] <= r["eslv_hi"]]
             off = [(r["L"], r["ratio"]) for r in sel if r["ratio"] is not None and r["L"] not in within]
             blocked = [(r["L"], r["blocked_fraction"]) for r in sel if r["blocked_fraction"] > 0]
-            s = f"* {d}, {k} knowledge: the analytic ESLV lies inside the simulated 95 % CI at L = " + (
-                ", ".join(f"{x:g}" for x in within) if within else "no density") + "."
+            s = f"* {d}, {k} knowledge: the analytic ESLV lies inside the simulated 95 % CI " + (
+                "at L = " + ", ".join(f"{x:g}" for x in within) if within else "at no density of the sweep") + "."
             if off:
                 s += " Elsewhere the ratio simulated/analytic is " + ", ".join(f"{q:.3f} at L = {x:g}" for x, q in off) + "."
             if blocked:

@@ -200,3 +200,18 @@ def test_limited_perception_is_safe_reproducible_and_order_free(mission, table43
             # knowing less never helps: the full-knowledge plan is the optimum of the same cost the
             # sensing robot pays, up to the search's expected-delay field (5 % allowance)
             assert s.time >= 0.95 * f.time
+
+
+def test_low_density_map_eslv_lies_between_the_closed_form_and_v(mission, table43):
+    # L = 0.25 per m², no crossing or climbing cost (t* = k = 0) and practically flat ground: map mode's
+    # time is its driven length / v.  The thesis charges every keep-out rock the line meets a semicircle
+    # (Eq. 3.3); the planner's tangent detours are never longer, so analytic ESLV <= map ESLV <= v
+    # (the stated geometry of the difference); 4 SE of slack on the lower side
+    m = mission.replace(**{"terrain.bump_L": 0.25, "terrain.ditch_L": 0.25, "terrain.slope_sigma": 1e-6,
+                           "delays.t_star_bump": 0.0, "delays.t_star_ditch": 0.0, "delays.k_slope": 0.0})
+    b = tv.simulate_map(table43, m, 80.0, 4, rng=11, progress=False)
+    ref = tv.analytic_reference(table43, m)
+    est = b.eslv()
+    assert est["n"] == 4
+    assert est["eslv"] + 4 * est["se"] >= ref["eslv"]
+    assert est["eslv"] <= ref["nominal_velocity"] * (1 + 1e-12)
