@@ -88,8 +88,8 @@ def main(argv=None) -> int:
     out["windowed_60m"] = win
     print(f"baseline: one Dijkstra over the {2 * full.corridor:g} m corridor of a {Lb:g} m leg: {base['s_per_km']:.1f} s/km "
           f"(status {base['status']}, driven/straight {base['tortuosity']})")
-    print(f"windowed planner, same leg: {win['s_per_km']:.1f} s/km  -> {base['s_per_km'] / win['s_per_km']:.1f} x faster"
-          f" (driven/straight {win['tortuosity']})")
+    print(f"windowed planner, same leg: {win['s_per_km']:.1f} s/km; baseline time / windowed time = "
+          f"{base['s_per_km'] / win['s_per_km']:.2f} (driven/straight {win['tortuosity']})")
 
     # 3-4: the designs
     out["legs"] = {}
