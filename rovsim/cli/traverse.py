@@ -41,11 +41,11 @@ def add_arguments(p) -> None:
     p.add_argument("--traversability", choices=("analytic", "physics"), default="analytic",
                    help="cross/avoid limits: the design's own h, L (analytic, default) or the pymunk side-view limits (physics)")
     p.add_argument("--cache", default=None, metavar="DIR", help="on-disk cache for the physics limits")
-    p.add_argument("--corridor", type=_distance, default=None, metavar="LENGTH",
+    p.add_argument("--corridor", type=length_type(), default=None, metavar="LENGTH",
                    help="map mode: half-width W of the corridor round each leg's line, with unit (default 25m)")
     p.add_argument("--knowledge", choices=("full", "sensing"), default="full",
                    help="map mode: the robot knows the whole map (full) or only what came within --sensing-radius (sensing)")
-    p.add_argument("--sensing-radius", type=_distance, default=None, metavar="LENGTH",
+    p.add_argument("--sensing-radius", type=length_type(), default=None, metavar="LENGTH",
                    help="map mode with --knowledge sensing: sensing radius, with unit (default 3m, a Mars rover's hazard cameras)")
     add_seed_argument(p, "root seed; replicate i uses SeedSequence(seed).spawn child i (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
