@@ -119,3 +119,84 @@ def test_stress_scales_with_weight():
     a = ch.slope_stress(W, B, eps, zcg, zch, bc, hc, 0.7)
     b = ch.slope_stress(2 * W, B, eps, zcg, zch, bc, hc, 0.7)
     assert float(b) == pytest.approx(2 * float(a), rel=RTOL)
+
+
+# ----------------------------------------------------------------------------
+# Downhill stress: which axle carries the worst moment (docs/thesis-notes.md)
+# ----------------------------------------------------------------------------
+def _beam_by_statics(W, B, eps, zcg, zch, theta):
+    """Free-body balance of the robot on a signed slope θ, solved with numpy.linalg.solve,
+    then the chassis bending-moment diagram at its four corner points.
+
+    Body frame: x forward along the slope, y slope-normal; contacts at (±B/2, 0),
+    beam at height zch, CoG at (ε, zcg).  Unknowns R1, R2, T1, T2 (normal and
+    tangential ground forces on the front and rear axles); equations ΣF_x, ΣF_y,
+    ΣM about the rear contact, and the thesis's quasi-static assumption that each
+    axle's resultant is vertical (T_i = R_i tan θ, so W_f = R_1/cos θ, C.3).
+    The moment at a section x_s is the sum of the moments about (x_s, zch) of the
+    external loads ahead of it (rigid wheel struts and CoG mast)."""
+    gx, gy = -W * math.sin(theta), -W * math.cos(theta)
+    A = np.array([
+        [0.0, 0.0, 1.0, 1.0],  # ΣF_x: T1 + T2 + gx = 0
+        [1.0, 1.0, 0.0, 0.0],  # ΣF_y: R1 + R2 + gy = 0
+        [B, 0.0, 0.0, 0.0],  # ΣM about rear contact (-B/2, 0): R1 B + (ε + B/2) gy - zcg gx = 0
+        [-math.tan(theta), 0.0, 1.0, 0.0],  # T1 = R1 tan θ
+    ])
+    rhs = np.array([-gx, -gy, -(eps + 0.5 * B) * gy + zcg * gx, 0.0])
+    R1, R2, T1, T2 = np.linalg.solve(A, rhs)
+    loads = [((0.5 * B, 0.0), (T1, R1)), ((-0.5 * B, 0.0), (T2, R2)), ((eps, zcg), (gx, gy))]
+
+    def moment(xs):
+        return sum((px - xs) * fy - (py - zch) * fx for (px, py), (fx, fy) in loads if px > xs)
+
+    d = 1e-9
+    return dict(R1=R1, R2=R2, front_joint=moment(0.5 * B - d), cog_front=moment(eps + d),
+                cog_rear=moment(eps - d), rear_joint=moment(-0.5 * B + d))
+
+
+TABLE43_LIKE = dict(W=120.1, B=0.7102, eps=0.1112, zcg=0.2914, zch=0.2152)  # Table 4.3 geometry (axle reading), SI
+
+
+@pytest.mark.parametrize("theta_dn", [0.2, 0.5, 0.6964])
+def test_downhill_axle_carries_the_worst_moment(theta_dn):
+    g = TABLE43_LIKE
+    beam = _beam_by_statics(g["W"], g["B"], g["eps"], g["zcg"], g["zch"], -theta_dn)
+    # The solve reproduces B.4/B.5 at -θ_dn, and the downhill (front) axle is the heavier one.
+    R1, R2 = (g["W"] / g["B"] * ((0.5 * g["B"] + g["eps"]) * math.cos(theta_dn) + g["zcg"] * math.sin(theta_dn)),
+              g["W"] / g["B"] * ((0.5 * g["B"] - g["eps"]) * math.cos(theta_dn) - g["zcg"] * math.sin(theta_dn)))
+    assert beam["R1"] == pytest.approx(R1, rel=1e-12) and beam["R2"] == pytest.approx(R2, rel=1e-12)
+    assert R1 > R2
+    # Across the CoG the moment jumps by the couple of the along-slope weight, W sinθ (zcg - zch):
+    couple = g["W"] * math.sin(theta_dn) * (g["zcg"] - g["zch"])
+    assert beam["cog_rear"] - beam["cog_front"] == pytest.approx(-couple, rel=1e-6)
+    # The largest moment of the diagram is on the downhill axle's side of the CoG.
+    pts = {k: abs(beam[k]) for k in ("front_joint", "cog_front", "cog_rear", "rear_joint")}
+    assert max(pts, key=pts.get) in ("front_joint", "cog_front")
+    # "downhill_axle" (C.10 on the downhill axle, magnitudes) bounds every point of the diagram;
+    # "mirrored_uphill" (the uphill axle) falls below it near the tipping limit θ_dn = 0.6964 rad.
+    bc_, hc_ = 0.00826, 0.01224
+    area = bc_ * hc_
+    ax = max(R1, R2) * math.tan(theta_dn) / area  # C.5/C.6: W_f sinθ = R1 tanθ
+    worst = 6 * max(pts.values()) / (bc_ * hc_**2) + ax
+    down = float(ch.downhill_stress(g["W"], g["B"], g["eps"], g["zcg"], g["zch"], bc_, hc_, theta_dn, "downhill_axle"))
+    mirrored = float(ch.downhill_stress(g["W"], g["B"], g["eps"], g["zcg"], g["zch"], bc_, hc_, theta_dn, "mirrored_uphill"))
+    assert down >= worst
+    if theta_dn > 0.69:
+        assert mirrored < worst
+
+
+def test_downhill_axle_stress_hand_evaluation():
+    th = 0.6
+    c, s, t = math.cos(th), math.sin(th), math.tan(th)
+    R1 = W / B * ((0.5 * B + eps) * c + zcg * s)  # B.4 at -θ: the downhill front axle
+    R2 = W / B * ((0.5 * B - eps) * c - zcg * s)  # B.5 at -θ
+    Wf, Wr = R1 / c, R2 / c  # C.3, C.4
+    ax = max(Wf * s, Wr * s) / (bc * hc)  # C.5, C.6
+    M = R1 * zch * t + Wf * (0.5 * B - eps) + 0.5 * W * (zcg - zch) * s  # |C.8| + W_f(B/2 - ε) + |C.7|
+    got = float(ch.downhill_stress(W, B, eps, zcg, zch, bc, hc, th, "downhill_axle"))
+    assert got == pytest.approx(6 * M / (bc * hc * hc) + ax, rel=RTOL)
+    # mirrored reading: the uphill equations with ε -> -ε
+    assert float(ch.downhill_stress(W, B, eps, zcg, zch, bc, hc, th, "mirrored_uphill")) == pytest.approx(
+        float(ch.slope_stress(W, B, -eps, zcg, zch, bc, hc, th)), rel=RTOL)
+    with pytest.raises(ValueError, match="downhill_stress reading"):
+        ch.downhill_stress(W, B, eps, zcg, zch, bc, hc, th, "uphill")

@@ -229,6 +229,12 @@ class ModelOptions:
     solar_oversizing: str = "one_plus"  #: "one_plus": area x (1+s); "literal": x s (Eq. 2.19)
     ditch_moment_c32: str = "cos"  #: "cos" (erratum 20) or "sin" (as printed)
     bump_stability: str = "both"  #: "both": tip-over over either axle; "front": B.9 as printed
+    soil_thrust: str = "printed"  #: Eq. (A.1) "printed" (rear-of-patch shear, optimistic) or "janosi_hanamoto" (patch average)
+    downhill_stress: str = "downhill_axle"  #: C.10 on the downhill axle (statics) or "mirrored_uphill" (uphill axle)
+    slope_wheel_loads: str = "axle"  #: wheel loads of the slope resistance and sinkage limit: "axle" (B.4/B.5) or "equal" (W cos θ̄/4)
+    wheel_soil: str = "bekker"  #: wheel-soil layer: "bekker" (App. A closed forms) or "wong_reece" (stress integration)
+    wong_reece_c1: float = 0.43  #: θ_m = (c1 + c2 s) θ1, Wong & Reece (1967) [-]
+    wong_reece_c2: float = 0.32  #: [-]
 
 
 @dataclass(frozen=True)
@@ -514,6 +520,12 @@ FIELD_SPECS: dict[str, tuple[type, dict[str, _Spec]]] = {
             "solar_oversizing": CHOICE("one_plus", "literal", default="one_plus"),
             "ditch_moment_c32": CHOICE("cos", "sin", default="cos"),
             "bump_stability": CHOICE("both", "front", default="both"),
+            "soil_thrust": CHOICE("printed", "janosi_hanamoto", default="printed"),
+            "downhill_stress": CHOICE("downhill_axle", "mirrored_uphill", default="downhill_axle"),
+            "slope_wheel_loads": CHOICE("axle", "equal", default="axle"),
+            "wheel_soil": CHOICE("bekker", "wong_reece", default="bekker"),
+            "wong_reece_c1": NUM(lo=0, hi=1, default=0.43),
+            "wong_reece_c2": NUM(lo=0, hi=1, default=0.32),
         },
     ),
     "tasks": (

@@ -22,6 +22,7 @@ from rovsim.model.mechanics import AxleForces, slope_axle_loads
 __all__ = [
     "bending_stress",
     "slope_stress",
+    "downhill_stress",
     "crosshill_stress",
     "bump_stress",
     "ditch_stress",
@@ -48,9 +49,8 @@ def slope_stress(W, B, eps, z_cg, z_chassis, b_c, h_c, theta):
               + \frac{\max(W_f, W_r)\sin\theta}{b_ch_c}
 
     with W_f = R_1/cosθ, W_r = R_2/cosθ (C.3, C.4), M_w = (W/2)(z_cg - z_ch) sinθ
-    (C.7) and M_f = R_1 z_ch tanθ (C.8).  The downhill stress (for which the
-    thesis prints no equations) is this function with θ = θ_dn and ε → -ε: a
-    robot driving down a slope is the mirror image of one driving up it.
+    (C.7) and M_f = R_1 z_ch tanθ (C.8).  The downhill stress, for which the
+    thesis prints no equations, is :func:`downhill_stress`.
 
     Parameters
     ----------
@@ -74,6 +74,51 @@ def slope_stress(W, B, eps, z_cg, z_chassis, b_c, h_c, theta):
     Mf = R1 * z_chassis * np.tan(theta)  # Eq. (C.8)
     Mmax = Mf + Wf * (0.5 * B - eps) + Mw  # Eq. (C.10)
     return bending_stress(Mmax, b_c, h_c) + np.maximum(sig_front, sig_rear)  # Eq. (C.1)
+
+
+def downhill_stress(W, B, eps, z_cg, z_chassis, b_c, h_c, theta_dn, reading="downhill_axle"):
+    r"""Chassis stress driving down a slope of magnitude θ_dn, C.1-C.10 applied downhill [Pa].
+
+    The thesis prints the uphill analysis only (C.3-C.10).  Its bending
+    moment at the CoG is taken on the side of the *front* axle,
+    M_f + W_f (B/2 - ε) + M_w.  The beam statics (docs/thesis-notes.md,
+    "Downhill chassis stress") show that on any slope the moment on the
+    downhill side of the CoG exceeds the uphill side's by the couple
+    W sinθ (z_cg - z_ch) of the weight's along-slope component, and that the
+    downhill axle is also the heavier one.  So the worst moment on a downhill
+    run is on the downhill axle's side.
+
+    Parameters
+    ----------
+    W, B, eps, z_cg, z_chassis, b_c, h_c : numeric
+        As in :func:`slope_stress` [N], [m].
+    theta_dn : numeric
+        Downhill slope magnitude [rad].
+    reading : {"downhill_axle", "mirrored_uphill"}
+        ``"downhill_axle"`` (default): C.10 for a robot facing downhill,
+        with the front (downhill, heavier) axle's reaction R_1 of B.4 at
+        -θ_dn and its arm B/2 - ε, each of M_f, W_f(B/2 - ε) and M_w taken as
+        a magnitude (as the uphill C.10 adds them).  With their signs the
+        braking traction's M_f would cancel most of the moment and the result
+        would fall below the moment the beam carries at the downhill axle's
+        joint (docs/thesis-notes.md).  ``"mirrored_uphill"``: the uphill
+        analysis mirrored (θ → θ_dn, ε → -ε), which puts the moment on the
+        uphill axle (arm B/2 + ε), nearly unloaded near the tipping limit.
+    """
+    if reading == "downhill_axle":
+        th = np.asanyarray(theta_dn, dtype=float)
+        c, s, t = np.cos(th), np.sin(th), np.tan(th)
+        R1, R2 = slope_axle_loads(W, B, eps, z_cg, -th)  # Eqs. (B.4), (B.5) at -θ_dn: R1 is the downhill axle
+        Wf, Wr = R1 / c, R2 / c  # Eqs. (C.3), (C.4)
+        area = b_c * h_c
+        sig_axial = np.maximum(np.abs(Wf * s), np.abs(Wr * s)) / area  # Eqs. (C.5), (C.6)
+        Mw = 0.5 * W * (z_cg - z_chassis) * s  # Eq. (C.7), magnitude
+        Mf = np.abs(R1) * z_chassis * t  # Eq. (C.8), magnitude, downhill axle
+        Mmax = Mf + np.abs(Wf) * (0.5 * B - eps) + np.abs(Mw)  # Eq. (C.10) on the downhill axle, magnitudes
+        return bending_stress(Mmax, b_c, h_c) + sig_axial  # Eq. (C.1)
+    if reading == "mirrored_uphill":
+        return slope_stress(W, B, -np.asanyarray(eps, dtype=float), z_cg, z_chassis, b_c, h_c, theta_dn)  # Eq. (C.10) mirrored
+    raise ValueError(f"downhill_stress reading must be 'downhill_axle' or 'mirrored_uphill', got {reading!r}")
 
 
 def crosshill_stress(W, B, C, b_w, eps, z_cg, b_c, h_c, theta):

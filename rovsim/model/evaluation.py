@@ -25,7 +25,7 @@ from rovsim.model import robot as rb
 from rovsim.model import terrain as tr
 from rovsim.model.soil import wheel_forces
 
-__all__ = ["CONSTRAINTS", "Evaluation", "evaluate", "evaluate_batch", "margin_scales"]
+__all__ = ["CONSTRAINTS", "Evaluation", "evaluate", "evaluate_batch", "margin_scales", "slope_soil_resistance"]
 
 #: Table 3.2 constraints, in order.  Each margin is signed: <= 0 means satisfied.
 CONSTRAINTS = (
@@ -91,6 +91,39 @@ def _axle_traction(axle_load, d, soil, consts, opts):
     return 2.0 * wheel_forces(0.5 * axle_load, d.d_w, d.b_w, soil, consts, opts).drawbar_pull
 
 
+def slope_soil_resistance(W, theta_bar, d, z_cg, mission):
+    """Soil and rolling resistance of the four wheels on the mean slope [N]: Eq. (2.8)'s R_slope less W sin θ̄.
+
+    Each wheel's R_c + R_b + R_r (App. A) at its own load from
+    :func:`rovsim.mechanics.slope_wheel_loads` (``[model] slope_wheel_loads``).
+
+    Parameters
+    ----------
+    W : numeric
+        Robot weight [N].
+    theta_bar : numeric
+        Mean slope, Eq. (2.10) [rad].
+    d : RobotDesign
+    z_cg : numeric
+        CoG height [m].
+    mission : Mission
+    """
+    opts = mission.model
+    if opts.slope_wheel_loads == "equal":  # every wheel at W cos θ̄ / 4
+        return 4.0 * wheel_forces(0.25 * W * np.cos(theta_bar), d.d_w, d.b_w, mission.soil, mission.constants, opts).resistance
+    w1, w2 = mech.slope_wheel_loads(W, d.B, d.eps, z_cg, theta_bar, "axle")
+    r1 = wheel_forces(w1, d.d_w, d.b_w, mission.soil, mission.constants, opts).resistance
+    r2 = wheel_forces(w2, d.d_w, d.b_w, mission.soil, mission.constants, opts).resistance
+    return 2.0 * (r1 + r2)
+
+
+def _max_level_sinkage(W, d, z_cg, mission):
+    """Sinkage of the most heavily loaded wheel on level ground [m] (Eq. A.5)."""
+    w1, w2 = mech.slope_wheel_loads(W, d.B, d.eps, z_cg, 0.0, mission.model.slope_wheel_loads)
+    heaviest = np.maximum(w1, w2)  # sinkage rises with load (A.5), so the heaviest wheel sinks most
+    return wheel_forces(heaviest, d.d_w, d.b_w, mission.soil, mission.constants, mission.model).sinkage
+
+
 def _core(d: rb.RobotDesign, mission, max_iter: int = 100, rtol: float = 1e-12) -> dict:
     soil, terr, k, opts = mission.soil, mission.terrain, mission.constants, mission.model
     g = k.gravity
@@ -121,8 +154,7 @@ def _core(d: rb.RobotDesign, mission, max_iter: int = 100, rtol: float = 1e-12) 
 
     def subsystem(m):
         W = m * g
-        res = wheel_forces(0.25 * W * np.cos(theta_bar), d.d_w, d.b_w, soil, k, opts).resistance
-        R_slope = W * np.sin(theta_bar) + 4.0 * res  # slope gravity + soil resistance of 4 wheels
+        R_slope = W * np.sin(theta_bar) + slope_soil_resistance(W, theta_bar, d, z_cg, mission)  # slope gravity + soil resistance of 4 wheels
         P_drive = rb.drive_power(v, R_slope, Nb, Yb, r_bump_unit * W, Nd, Yd, r_ditch_unit * W)  # Eq. (2.8)
         P = P_drive + k.electrical_power
         m_motor = rb.motor_mass(P_drive, k.motor_a, k.motor_b, k.motor_power_ref)  # Eq. (2.16)
@@ -171,7 +203,7 @@ def _core(d: rb.RobotDesign, mission, max_iter: int = 100, rtol: float = 1e-12) 
     mg["ditch_clearance"] = d.L - d.d_w  # B.54 (erratum 16)
     sy = k.yield_strength
     mg["uphill_stress"] = ch.slope_stress(Wfin, B, d.eps, z_cg, z_ch, d.b_c, d.h_c, d.theta_up) - sy
-    mg["downhill_stress"] = ch.slope_stress(Wfin, B, -np.asarray(d.eps), z_cg, z_ch, d.b_c, d.h_c, d.theta_dn) - sy
+    mg["downhill_stress"] = ch.downhill_stress(Wfin, B, d.eps, z_cg, z_ch, d.b_c, d.h_c, d.theta_dn, opts.downhill_stress) - sy
     mg["crosshill_stress"] = ch.crosshill_stress(Wfin, B, C, d.b_w, d.eps, z_cg, d.b_c, d.h_c, 0.5 * (d.theta_up + d.theta_dn)) - sy
     mg["bump_stress"] = ch.bump_stress(bf, br, B, d.eps, d.d_w, d.b_c, d.h_c) - sy
     mg["ditch_stress"] = ch.ditch_stress(df, dr, Wfin, B, d.eps, z_cg, z_ch, d.d_w, d.b_c, d.h_c, opts.ditch_moment_c32) - sy
@@ -181,7 +213,7 @@ def _core(d: rb.RobotDesign, mission, max_iter: int = 100, rtol: float = 1e-12) 
     mg["min_wheel_width"] = k.min_wheel_width_ratio - d.b_w / d.d_w
     mg["chassis_thickness_ratio"] = d.h_c / d.b_c - k.chassis_thickness_ratio
     level = wheel_forces(0.25 * Wfin, d.d_w, d.b_w, soil, k, opts)
-    mg["sinkage_limit"] = level.sinkage - k.max_sinkage_ratio * d.d_w  # A.5
+    mg["sinkage_limit"] = _max_level_sinkage(Wfin, d, z_cg, mission) - k.max_sinkage_ratio * d.d_w  # A.5
 
     # --- ESLV (Table 3.4, Eq. 3.15) ---
     cls = es.obstacle_classes(

@@ -26,6 +26,7 @@ __all__ = [
     "downhill_stability_limit",
     "crosshill_stability_limit",
     "slope_axle_loads",
+    "slope_wheel_loads",
     "bump_contact_geometry",
     "bump_stability_limit",
     "AxleForces",
@@ -128,6 +129,37 @@ def slope_axle_loads(W, B, eps, z_cg, theta):
     R1 = W / B * ((0.5 * B + eps) * c - z_cg * s)  # Eq. (B.4)
     R2 = W / B * ((0.5 * B - eps) * c + z_cg * s)  # Eq. (B.5)
     return R1, R2
+
+
+def slope_wheel_loads(W, B, eps, z_cg, theta, reading="axle"):
+    r"""Slope-normal load on one front and one rear wheel [N].
+
+    ``reading="axle"``: half of each axle's reaction, R_1/2 and R_2/2 of
+    Eqs. (B.4), (B.5); ``"equal"``: W cos θ / 4 on every wheel (ignores the
+    CoG bias and the load transfer).  Both sum to W cos θ over four wheels.
+
+    Parameters
+    ----------
+    W : numeric
+        Robot weight [N].
+    B, eps, z_cg : numeric
+        Wheelbase, CoG bias, CoG height [m].
+    theta : numeric
+        Signed slope [rad], positive uphill.
+    reading : {"axle", "equal"}
+
+    Returns
+    -------
+    front, rear : numeric
+        Load on one front wheel and on one rear wheel [N].
+    """
+    if reading == "equal":
+        w = 0.25 * W * np.cos(theta)
+        return w, w
+    if reading != "axle":
+        raise ValueError(f"slope_wheel_loads reading must be 'axle' or 'equal', got {reading!r}")
+    R1, R2 = slope_axle_loads(W, B, eps, z_cg, theta)  # Eqs. (B.4), (B.5)
+    return 0.5 * R1, 0.5 * R2
 
 
 # ----------------------------------------------------------------------------

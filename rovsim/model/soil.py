@@ -26,6 +26,7 @@ __all__ = [
     "contact_length",
     "contact_area",
     "soil_thrust",
+    "soil_thrust_janosi_hanamoto",
     "flow_value",
     "grouser_thrust",
     "compaction_resistance",
@@ -102,6 +103,31 @@ def soil_thrust(wheel_load, area, l_w, cohesion, phi, slip, K):
     """
     w = np.maximum(wheel_load, 0.0)
     return (cohesion * area + w * np.tan(phi)) * (1.0 - np.exp(-slip * l_w / K))  # Eq. (A.1)
+
+
+def soil_thrust_janosi_hanamoto(wheel_load, area, l_w, cohesion, phi, slip, K):
+    r"""Soil thrust with the shear stress averaged over the contact, Eq. (A.1) as Janosi-Hanamoto integrate it [N].
+
+    .. math:: F_s = (cA_w + W\tan\phi)\left[1 - \frac{K}{s l_w}\left(1 - e^{-s l_w/K}\right)\right]
+
+    The shear displacement grows along the contact, j(x) = s x for a point
+    that has travelled x from the front of the patch, and the shear stress is
+    τ(x) = (c + p tan φ)(1 - e^{-j/K}) (Janosi & Hanamoto 1961).  Eq. (A.1) as
+    printed applies the stress at the *rear* of the patch (x = l_w) to the
+    whole patch; integrating τ over 0 <= x <= l_w at uniform pressure gives
+    the bracket above (the same integral as Wong 2008, Ch. 2, for a
+    uniform contact pressure).  For the Table 4.3 wheel
+    (s l_w / K = 1.18) the printed factor is 0.693 and the averaged one 0.413,
+    so the printed form is optimistic by 68 %.  As s l_w/K -> infinity both
+    factors tend to 1; as s l_w/K -> 0 this one tends to s l_w / (2K).
+
+    Parameters as in :func:`soil_thrust`.
+    """
+    w = np.maximum(wheel_load, 0.0)
+    x = np.asanyarray(slip * l_w / K, dtype=float)
+    safe = np.where(x > 0.0, x, 1.0)
+    factor = np.where(x > 0.0, 1.0 + np.expm1(-safe) / safe, 0.0)  # 1 - (1 - e^{-x})/x, Eq. (A.1) averaged
+    return (cohesion * area + w * np.tan(phi)) * factor
 
 
 def flow_value(phi):
@@ -257,7 +283,8 @@ def wheel_forces(wheel_load, d_w, b_w, soil, constants, options) -> WheelForces:
     z = sinkage(w, d_w, b_w, soil.k_c, soil.k_phi, soil.n)
     lw = contact_length(z, d_w)
     aw = contact_area(lw, b_w)
-    fs = soil_thrust(w, aw, lw, soil.cohesion, soil.friction_angle, constants.wheel_slip, soil.shear_modulus_K)
+    thrust = soil_thrust_janosi_hanamoto if options.soil_thrust == "janosi_hanamoto" else soil_thrust
+    fs = thrust(w, aw, lw, soil.cohesion, soil.friction_angle, constants.wheel_slip, soil.shear_modulus_K)
     if options.grouser_surcharge == "contact_pressure":
         with np.errstate(invalid="ignore", divide="ignore"):
             q = np.where(aw > 0.0, w / np.where(aw > 0, aw, 1.0), 0.0)

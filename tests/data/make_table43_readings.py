@@ -31,6 +31,9 @@ OPTIONS = {
     "grouser_surcharge": ("contact_pressure", "none"),
     "solar_oversizing": ("one_plus", "literal"),
     "ditch_moment_c32": ("cos", "sin"),
+    "soil_thrust": ("printed", "janosi_hanamoto"),
+    "downhill_stress": ("downhill_axle", "mirrored_uphill"),
+    "slope_wheel_loads": ("axle", "equal"),
 }
 
 
