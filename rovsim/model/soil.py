@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rovsim.model.wong_reece import WongReeceSoil, solve_wheel
+
 __all__ = [
     "sinkage",
     "contact_length",
@@ -277,14 +279,29 @@ def wheel_forces(wheel_load, d_w, b_w, soil, constants, options) -> WheelForces:
     constants : rovsim.io.mission.Constants
         Uses wheel_slip, grouser_height_ratio and rolling_friction.
     options : rovsim.io.mission.ModelOptions
-        ``bulldozing`` (include R_b) and ``grouser_surcharge``.
+        ``bulldozing`` (include R_b), ``grouser_surcharge``, ``soil_thrust``
+        (Eq. A.1 printed or patch-averaged) and ``wheel_soil``: with
+        ``"wong_reece"`` the sinkage, contact length, soil thrust and
+        compaction (motion) resistance come from
+        :func:`rovsim.model.wong_reece.solve_wheel` at the nominal slip, and
+        ``soil_thrust`` is not used.
     """
     w = np.maximum(np.asanyarray(wheel_load, dtype=float), 0.0)
-    z = sinkage(w, d_w, b_w, soil.k_c, soil.k_phi, soil.n)
-    lw = contact_length(z, d_w)
-    aw = contact_area(lw, b_w)
-    thrust = soil_thrust_janosi_hanamoto if options.soil_thrust == "janosi_hanamoto" else soil_thrust
-    fs = thrust(w, aw, lw, soil.cohesion, soil.friction_angle, constants.wheel_slip, soil.shear_modulus_K)
+    if options.wheel_soil == "wong_reece":
+        # Sinkage, thrust and compaction from the stress integrals of rovsim.model.wong_reece
+        # (slip sinkage, θ_m = (c1 + c2 s) θ_1); grousers, bulldozing and rolling as below.
+        wr = solve_wheel(w, d_w, b_w, constants.wheel_slip, WongReeceSoil(
+            soil.cohesion, soil.friction_angle, soil.k_c, soil.k_phi, soil.n, soil.shear_modulus_K,
+            options.wong_reece_c1, options.wong_reece_c2))
+        z, lw, fs, rc = wr.sinkage, wr.contact_length, wr.thrust, wr.resistance
+        aw = contact_area(lw, b_w)
+    else:
+        z = sinkage(w, d_w, b_w, soil.k_c, soil.k_phi, soil.n)
+        lw = contact_length(z, d_w)
+        aw = contact_area(lw, b_w)
+        thrust = soil_thrust_janosi_hanamoto if options.soil_thrust == "janosi_hanamoto" else soil_thrust
+        fs = thrust(w, aw, lw, soil.cohesion, soil.friction_angle, constants.wheel_slip, soil.shear_modulus_K)
+        rc = compaction_resistance(w, d_w, b_w, soil.k_c, soil.k_phi, soil.n)
     if options.grouser_surcharge == "contact_pressure":
         with np.errstate(invalid="ignore", divide="ignore"):
             q = np.where(aw > 0.0, w / np.where(aw > 0, aw, 1.0), 0.0)
@@ -293,7 +310,6 @@ def wheel_forces(wheel_load, d_w, b_w, soil, constants, options) -> WheelForces:
     hg = constants.grouser_height_ratio * d_w
     fg = grouser_thrust(b_w, hg, soil.unit_weight, soil.cohesion, soil.friction_angle, q)
     fg = np.where(w > 0.0, fg, 0.0)  # a lifted wheel's grousers bite nothing
-    rc = compaction_resistance(w, d_w, b_w, soil.k_c, soil.k_phi, soil.n)
     if options.bulldozing:
         rb = bulldozing_resistance(z, d_w, b_w, soil.cohesion, soil.friction_angle, soil.unit_weight, soil.bearing_Nc, soil.bearing_Ngamma)
     else:
