@@ -34,6 +34,7 @@ OPTIONS = {
     "soil_thrust": ("printed", "janosi_hanamoto"),
     "downhill_stress": ("downhill_axle", "mirrored_uphill"),
     "slope_wheel_loads": ("axle", "equal"),
+    "wheel_soil": ("bekker", "wong_reece"),
 }
 
 
