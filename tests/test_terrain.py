@@ -173,3 +173,72 @@ def test_mean_slope_symmetric_limits_is_zero(mission):
 
 def test_slope_patch_count_eq_2_1():
     assert tr.slope_patch_count(1000.0, 0.5) == pytest.approx(2000.0, rel=1e-15)
+
+
+# ----------------------------------------------------------------------------
+# Rock abundance (Golombek-Rapp) -> Eq. (2.2)
+# ----------------------------------------------------------------------------
+def test_rock_abundance_conversion_by_hand():
+    """k = 0.07: q = 1.79 + 0.152/0.07 = 1.79 + 2.171429 = 3.961429 1/m;
+    L = 2 x 0.07 x 3.961429^2 / pi = 0.14 x 15.69292 / 3.141593 = 0.6993295 1/m^2.
+    k = 0.19 (Pathfinder): q = 1.79 + 0.8 = 2.59 1/m; L = 0.38 x 6.7081 / pi = 0.8113967 1/m^2."""
+    L, s = tr.size_frequency_from_rock_abundance(0.07)
+    assert float(s) == pytest.approx(3.961429, rel=1e-6) and float(L) == pytest.approx(0.6993295, rel=1e-6)
+    L, s = tr.size_frequency_from_rock_abundance(0.19)
+    assert float(s) == pytest.approx(2.59, rel=1e-12) and float(L) == pytest.approx(0.8113967, rel=1e-6)
+
+
+@pytest.mark.parametrize("k", [0.02, 0.07, 0.19, 0.35])
+def test_rock_abundance_area_fraction_by_integration(k):
+    """F(D) = ∫_D^∞ (π y²/4) n(y) dy with n = L s e^{-sy} (Eq. 2.3), integrated with quad:
+    equals k at D = 0 (the matching condition), and k e^{-qD} (1 + qD + (qD)²/2) beyond."""
+    L, s = (float(v) for v in tr.size_frequency_from_rock_abundance(k))
+
+    def F(D):
+        return integrate.quad(lambda y: 0.25 * np.pi * y * y * float(tr.frequency_density(y, L, s)), D, np.inf, epsrel=1e-12)[0]
+
+    assert F(0.0) == pytest.approx(k, rel=1e-10)
+    q = float(tr.golombek_rapp_q(k))
+    for D in (0.1, 0.5, 1.5):
+        gr = float(tr.rock_abundance_area_fraction(D, k))
+        assert gr == pytest.approx(k * math.exp(-q * D), rel=1e-14)
+        assert F(D) == pytest.approx(gr * (1 + q * D + 0.5 * (q * D) ** 2), rel=1e-9)
+
+
+def test_rock_abundance_in_the_mission_loader(mission_path):
+    from rovsim.mission import MissionError, load_mission
+
+    m = load_mission(mission_path, overrides=[("terrain.rock_abundance", 0.07)])
+    assert m.terrain.rock_abundance == 0.07
+    assert m.terrain.bump_s == pytest.approx(3.961429, rel=1e-6) and m.terrain.bump_L == pytest.approx(0.6993295, rel=1e-6)
+    base = load_mission(mission_path)
+    assert (m.terrain.ditch_s, m.terrain.ditch_L) == (base.terrain.ditch_s, base.terrain.ditch_L)  # ditches untouched
+    assert base.terrain.rock_abundance is None
+    for bad in (0.0, 1.0, -0.1, "7 %", True):
+        with pytest.raises(MissionError) as exc:
+            load_mission(mission_path, overrides=[("terrain.rock_abundance", bad)])
+        assert "terrain.rock_abundance" in str(exc.value) and "0 < k < 1" in str(exc.value)
+        assert "bump_L: missing" not in str(exc.value)
+
+
+def test_rock_abundance_excludes_explicit_bumps(tmp_path, mission_path):
+    from rovsim.mission import MissionError, load_mission
+
+    text = mission_path.read_text(encoding="utf-8").replace('bump_L = "5.61 1/m^2"', 'bump_L = "5.61 1/m^2"\nrock_abundance = 0.07')
+    p = tmp_path / "both.toml"
+    p.write_text(text, encoding="utf-8")
+    with pytest.raises(MissionError) as exc:
+        load_mission(p)
+    msg = str(exc.value)
+    assert "terrain.rock_abundance" in msg and "terrain.bump_L" in msg and "terrain.bump_s" in msg
+
+
+def test_pathfinder_mission_is_the_conversion():
+    from rovsim.mission import load_mission
+
+    m = load_mission("mars_pathfinder")
+    L, s = tr.size_frequency_from_rock_abundance(0.19)
+    assert m.terrain.rock_abundance == 0.19
+    assert (m.terrain.bump_L, m.terrain.bump_s) == (float(L), float(s))
+    # ditches "as bumps", written with 4 significant figures in the file
+    assert m.terrain.ditch_s == pytest.approx(float(s), rel=1e-12) and m.terrain.ditch_L == pytest.approx(float(L), rel=1e-4)
