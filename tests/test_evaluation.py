@@ -98,7 +98,9 @@ def _avail(axle_load, d, mission):
     return 2 * float(wheel_forces(0.5 * axle_load, d.d_w, d.b_w, mission.soil, mission.constants, mission.model).drawbar_pull)
 
 
-@pytest.mark.parametrize("reading", [{}, {"model.bulldozing": True}, {"model.cog_height": "clearance"}])
+@pytest.mark.parametrize("reading", [{}, {"model.bulldozing": True}, {"model.cog_height": "clearance"},
+                                     {"model.downhill_stress": "mirrored_uphill", "model.slope_wheel_loads": "equal"},
+                                     {"model.wheel_soil": "wong_reece"}])
 def test_margins_recomposed_from_model_functions(mission, table43, reading):
     m = mission.replace(**reading)
     d, k = table43, m.constants
@@ -127,7 +129,13 @@ def test_margins_recomposed_from_model_functions(mission, table43, reading):
     want["ditch_clearance"] = d.L - d.d_w  # erratum 16
     sy = k.yield_strength
     want["uphill_stress"] = ch.slope_stress(W, d.B, d.eps, z_cg, z_ch, d.b_c, d.h_c, d.theta_up) - sy
-    want["downhill_stress"] = ch.slope_stress(W, d.B, -d.eps, z_cg, z_ch, d.b_c, d.h_c, d.theta_dn) - sy
+    if m.model.downhill_stress == "mirrored_uphill":  # the uphill equations with ε -> -ε
+        want["downhill_stress"] = ch.slope_stress(W, d.B, -d.eps, z_cg, z_ch, d.b_c, d.h_c, d.theta_dn) - sy
+    else:  # C.10 on the downhill axle: R1 of B.4 at -θ_dn, arm B/2 - ε, terms as magnitudes
+        th = d.theta_dn
+        R1d, R2d = mech.slope_axle_loads(W, d.B, d.eps, z_cg, -th)
+        M = R1d * z_ch * math.tan(th) + R1d / math.cos(th) * (d.B / 2 - d.eps) + 0.5 * W * (z_cg - z_ch) * math.sin(th)
+        want["downhill_stress"] = 6 * M / (d.b_c * d.h_c**2) + max(R1d, R2d) * math.tan(th) / (d.b_c * d.h_c) - sy
     want["crosshill_stress"] = ch.crosshill_stress(W, d.B, d.C, d.b_w, d.eps, z_cg, d.b_c, d.h_c, (d.theta_up + d.theta_dn) / 2) - sy
     want["bump_stress"] = ch.bump_stress(bf, br, d.B, d.eps, d.d_w, d.b_c, d.h_c) - sy
     want["ditch_stress"] = ch.ditch_stress(df, dr, W, d.B, d.eps, z_cg, z_ch, d.d_w, d.b_c, d.h_c, m.model.ditch_moment_c32) - sy
@@ -136,9 +144,9 @@ def test_margins_recomposed_from_model_functions(mission, table43, reading):
     want["cog_backward_limit"] = -d.eps - d.B / 2
     want["min_wheel_width"] = k.min_wheel_width_ratio - d.b_w / d.d_w
     want["chassis_thickness_ratio"] = d.h_c / d.b_c - k.chassis_thickness_ratio
-    from rovsim.model.soil import sinkage
-
-    want["sinkage_limit"] = sinkage(W / 4, d.d_w, d.b_w, m.soil.k_c, m.soil.k_phi, m.soil.n) - k.max_sinkage_ratio * d.d_w
+    heaviest = W / 4 if m.model.slope_wheel_loads == "equal" else W * (d.B / 2 + d.eps) / (2 * d.B)  # B.4 at θ = 0, per wheel
+    z = float(wheel_forces(heaviest, d.d_w, d.b_w, m.soil, m.constants, m.model).sinkage)
+    want["sinkage_limit"] = z - k.max_sinkage_ratio * d.d_w
     want["mass"] = ev.masses["robot"] - m.budget.mass_budget
     assert set(want) == set(ev_mod.CONSTRAINTS)
     for name, val in want.items():
