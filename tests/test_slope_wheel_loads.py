@@ -14,9 +14,9 @@ from dataclasses import replace
 
 import pytest
 
-from rovsim import evaluation as ev
-from rovsim import mechanics as mech
-from rovsim import soil as so
+from rovsim.model import evaluation as ev
+from rovsim.model import mechanics as mech
+from rovsim.model import soil as so
 
 HAND_RTOL = 1e-6  # hand values carry 7 significant figures
 

@@ -206,7 +206,7 @@ def test_rock_abundance_area_fraction_by_integration(k):
 
 
 def test_rock_abundance_in_the_mission_loader(mission_path):
-    from rovsim.mission import MissionError, load_mission
+    from rovsim.io.mission import MissionError, load_mission
 
     m = load_mission(mission_path, overrides=[("terrain.rock_abundance", 0.07)])
     assert m.terrain.rock_abundance == 0.07
@@ -222,7 +222,7 @@ def test_rock_abundance_in_the_mission_loader(mission_path):
 
 
 def test_rock_abundance_excludes_explicit_bumps(tmp_path, mission_path):
-    from rovsim.mission import MissionError, load_mission
+    from rovsim.io.mission import MissionError, load_mission
 
     text = mission_path.read_text(encoding="utf-8").replace('bump_L = "5.61 1/m^2"', 'bump_L = "5.61 1/m^2"\nrock_abundance = 0.07')
     p = tmp_path / "both.toml"
@@ -234,7 +234,7 @@ def test_rock_abundance_excludes_explicit_bumps(tmp_path, mission_path):
 
 
 def test_pathfinder_mission_is_the_conversion():
-    from rovsim.mission import load_mission
+    from rovsim.io.mission import load_mission
 
     m = load_mission("mars_pathfinder")
     L, s = tr.size_frequency_from_rock_abundance(0.19)

@@ -1,4 +1,4 @@
-"""Wong-Reece rigid wheel (rovsim.wong_reece) against independent truths.
+"""Wong-Reece rigid wheel (rovsim.model.wong_reece) against independent truths.
 
 * The vectorised fixed Gauss-Legendre quadrature against scipy's adaptive
   ``quad`` of stress distributions written out again here, scalar, from
@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from rovsim import wong_reece as wr
+from rovsim.model import wong_reece as wr
 
 IN, LBF = 0.0254, 4.4482216152605  # exact definitions of the inch and the pound-force
 

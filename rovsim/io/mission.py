@@ -775,7 +775,7 @@ def _rock_abundance(raw_terrain, problems: list):
     """Turn ``[terrain] rock_abundance = k`` into the bump parameters of Eq. (2.2).
 
     The Golombek-Rapp model gives the bumps (rocks) only: s = q(k) and
-    L = 2 k q(k)²/π (rovsim.terrain.size_frequency_from_rock_abundance,
+    L = 2 k q(k)²/π (rovsim.model.terrain.size_frequency_from_rock_abundance,
     derivation in docs/thesis-notes.md).  It may not be combined with an
     explicit ``bump_L`` or ``bump_s``; the ditches keep their own parameters.
     Returns the terrain table to validate and k (or None).
@@ -793,7 +793,7 @@ def _rock_abundance(raw_terrain, problems: list):
     if isinstance(k, bool) or not isinstance(k, (int, float)) or not math.isfinite(k) or not 0.0 < k < 1.0:
         problems.append(("terrain.rock_abundance", f"{k!r} must be a number with 0 < k < 1 (the fractional area covered by rocks, e.g. 0.07)"))
         return {**out, **placeholders}, None
-    from rovsim.terrain import size_frequency_from_rock_abundance
+    from rovsim.model.terrain import size_frequency_from_rock_abundance
 
     L, s = size_frequency_from_rock_abundance(float(k))
     out["bump_L"] = f"{float(L)!r} 1/m^2"
