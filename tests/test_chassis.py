@@ -200,3 +200,21 @@ def test_downhill_axle_stress_hand_evaluation():
         float(ch.slope_stress(W, B, -eps, zcg, zch, bc, hc, th)), rel=RTOL)
     with pytest.raises(ValueError, match="downhill_stress reading"):
         ch.downhill_stress(W, B, eps, zcg, zch, bc, hc, th, "uphill")
+
+
+def test_downhill_axle_bound_over_random_geometries():
+    """2000 seeded random robots (B 0.2-2 m, |ε| < 0.45 B, CoG 1-50 cm above the beam) on downhill
+    slopes up to their tipping limit B.2: the beam's largest moment is always on the downhill
+    axle's side, and the "downhill_axle" stress always bounds the beam's (statics by linalg.solve)."""
+    rng = np.random.default_rng(20261217)
+    for _ in range(2000):
+        B_ = rng.uniform(0.2, 2.0)
+        e_ = rng.uniform(-0.45, 0.45) * B_
+        zch_ = 0.5 * rng.uniform(0.1, 1.0)
+        zcg_ = zch_ + rng.uniform(0.01, 0.5)
+        th = rng.uniform(0.01, 0.999) * math.atan((0.5 * B_ - e_) / zcg_)
+        beam = _beam_by_statics(100.0, B_, e_, zcg_, zch_, -th)
+        pts = {k: abs(beam[k]) for k in ("front_joint", "cog_front", "cog_rear", "rear_joint")}
+        assert max(pts, key=pts.get) in ("front_joint", "cog_front")
+        worst = 6 * max(pts.values()) / (0.01 * 0.02**2) + max(beam["R1"], beam["R2"]) * math.tan(th) / (0.01 * 0.02)
+        assert float(ch.downhill_stress(100.0, B_, e_, zcg_, zch_, 0.01, 0.02, th)) >= worst * (1 - 1e-12)
