@@ -209,11 +209,9 @@ def test_rock_abundance_in_the_mission_loader(mission_path):
     from rovsim.io.mission import MissionError, load_mission
 
     m = load_mission(mission_path, overrides=[("terrain.rock_abundance", 0.07)])
-    assert m.terrain.rock_abundance == 0.07
     assert m.terrain.bump_s == pytest.approx(3.961429, rel=1e-6) and m.terrain.bump_L == pytest.approx(0.6993295, rel=1e-6)
     base = load_mission(mission_path)
     assert (m.terrain.ditch_s, m.terrain.ditch_L) == (base.terrain.ditch_s, base.terrain.ditch_L)  # ditches untouched
-    assert base.terrain.rock_abundance is None
     for bad in (0.0, 1.0, -0.1, "7 %", True):
         with pytest.raises(MissionError) as exc:
             load_mission(mission_path, overrides=[("terrain.rock_abundance", bad)])
@@ -238,7 +236,6 @@ def test_pathfinder_mission_is_the_conversion():
 
     m = load_mission("mars_pathfinder")
     L, s = tr.size_frequency_from_rock_abundance(0.19)
-    assert m.terrain.rock_abundance == 0.19
     assert (m.terrain.bump_L, m.terrain.bump_s) == (float(L), float(s))
     # ditches "as bumps", written with 4 significant figures in the file
     assert m.terrain.ditch_s == pytest.approx(float(s), rel=1e-12) and m.terrain.ditch_L == pytest.approx(float(L), rel=1e-4)

@@ -169,7 +169,6 @@ class Terrain:
     bump_L: float  #: bump areal density L [1/m^2]
     ditch_s: float  #: ditch size-distribution parameter s [1/m]
     ditch_L: float  #: ditch areal density L [1/m^2]
-    rock_abundance: float | None = None  #: Golombek-Rapp k, when the bumps were given by it (then bump_L, bump_s derive from it)
 
 
 @dataclass(frozen=True)
@@ -747,12 +746,10 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=(), si: bo
             problems.append((key, f"{val!r} must be a string"))
             val = ""
         tops[key] = val
-    terrain_raw, abundance = _rock_abundance(raw.get("terrain"), problems)
+    terrain_raw = _rock_abundance(raw.get("terrain"), problems)
     sections = {}
     for sec in FIELD_SPECS:
         sections[sec] = _read_section(sec, terrain_raw if sec == "terrain" else raw.get(sec), problems, si=si)
-    if sections.get("terrain") is not None and abundance is not None:
-        sections["terrain"]["rock_abundance"] = abundance
     # Cross-field checks.
     c = sections.get("constants")
     if c and c["max_sinkage_ratio"] >= 1:
@@ -778,10 +775,10 @@ def _rock_abundance(raw_terrain, problems: list):
     L = 2 k q(k)²/π (rovsim.model.terrain.size_frequency_from_rock_abundance,
     derivation in docs/thesis-notes.md).  It may not be combined with an
     explicit ``bump_L`` or ``bump_s``; the ditches keep their own parameters.
-    Returns the terrain table to validate and k (or None).
+    Returns the terrain table to validate, with bump_L and bump_s in place of k.
     """
     if not isinstance(raw_terrain, dict) or "rock_abundance" not in raw_terrain:
-        return raw_terrain, None
+        return raw_terrain
     out = dict(raw_terrain)
     k = out.pop("rock_abundance")
     placeholders = {"bump_L": "1 1/m^2", "bump_s": "1 1/m"}  # keep the reader from also reporting them missing
@@ -789,16 +786,16 @@ def _rock_abundance(raw_terrain, problems: list):
     if explicit:
         problems.append(("terrain.rock_abundance", f"given together with {', '.join('terrain.' + e for e in explicit)}; "
                          "the rock abundance sets bump_L and bump_s (Golombek-Rapp), so give either it or both of them"))
-        return {**placeholders, **{key: v for key, v in out.items() if key not in explicit}}, None
+        return {**placeholders, **{key: v for key, v in out.items() if key not in explicit}}
     if isinstance(k, bool) or not isinstance(k, (int, float)) or not math.isfinite(k) or not 0.0 < k < 1.0:
         problems.append(("terrain.rock_abundance", f"{k!r} must be a number with 0 < k < 1 (the fractional area covered by rocks, e.g. 0.07)"))
-        return {**out, **placeholders}, None
+        return {**out, **placeholders}
     from rovsim.model.terrain import size_frequency_from_rock_abundance
 
     L, s = size_frequency_from_rock_abundance(float(k))
     out["bump_L"] = f"{float(L)!r} 1/m^2"
     out["bump_s"] = f"{float(s)!r} 1/m"
-    return out, float(k)
+    return out
 
 
 def parse_override(text: str) -> tuple[str, Any]:
