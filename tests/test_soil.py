@@ -185,46 +185,46 @@ def test_resistances_and_thrusts_rise_with_load(mission, table43, W, dW):
 # ----------------------------------------------------------------------------
 @pytest.mark.parametrize("slip", [0.05, 0.35, 0.9])
 def test_janosi_hanamoto_thrust_is_integral_of_shear_over_the_patch(mission, table43, slip):
-    """F = b ∫_0^l τ(x) dx with τ = (c + p tanφ)(1 - e^{-j/K}), j = s·x, p = W/(b l) uniform.
+    """F = b ∫_0^lw τ(x) dx with τ = (c + p tanφ)(1 - e^{-j/K}), j = s·x, p = W/(b lw) uniform.
 
     quad integrates the shear-displacement law directly; the closed form must
     agree to quad's tolerance (1e-12 requested, 1e-10 asserted)."""
     s, d = mission.soil, table43
     W = 30.0
     z = float(so.sinkage(W, d.d_w, d.b_w, s.k_c, s.k_phi, s.n))
-    l = float(so.contact_length(z, d.d_w))
-    A = d.b_w * l
+    lw = float(so.contact_length(z, d.d_w))
+    A = d.b_w * lw
     p = W / A
     tau = lambda x: (s.cohesion + p * math.tan(s.friction_angle)) * (1.0 - math.exp(-slip * x / s.shear_modulus_K))  # noqa: E731
-    F = d.b_w * integrate.quad(tau, 0.0, l, epsrel=1e-12)[0]
-    got = float(so.soil_thrust_janosi_hanamoto(W, A, l, s.cohesion, s.friction_angle, slip, s.shear_modulus_K))
+    F = d.b_w * integrate.quad(tau, 0.0, lw, epsrel=1e-12)[0]
+    got = float(so.soil_thrust_janosi_hanamoto(W, A, lw, s.cohesion, s.friction_angle, slip, s.shear_modulus_K))
     assert got == pytest.approx(F, rel=1e-10)
-    # The printed Eq. (A.1) is the shear at the rear of the patch (x = l) times the area: never less.
-    printed = float(so.soil_thrust(W, A, l, s.cohesion, s.friction_angle, slip, s.shear_modulus_K))
-    assert printed == pytest.approx(A * tau(l), rel=1e-12)
+    # The printed Eq. (A.1) is the shear at the rear of the patch (x = lw) times the area: never less.
+    printed = float(so.soil_thrust(W, A, lw, s.cohesion, s.friction_angle, slip, s.shear_modulus_K))
+    assert printed == pytest.approx(A * tau(lw), rel=1e-12)
     assert printed > got
 
 
 def test_janosi_hanamoto_thrust_limits(mission):
     s = mission.soil
-    W, A, l = 30.0, 1.5e-3, 0.034
+    W, A, lw = 30.0, 1.5e-3, 0.034
     full = s.cohesion * A + W * math.tan(s.friction_angle)
-    # s l / K -> infinity: both forms mobilise the full Mohr-Coulomb strength.
-    # With s l/K = 0.999*0.034/1e-9 = 3.4e7 the averaged factor is 1 - 1/3.4e7 (rel 3e-8 below full).
+    # s lw / K -> infinity: both forms mobilise the full Mohr-Coulomb strength.
+    # With s lw/K = 0.999*0.034/1e-9 = 3.4e7 the averaged factor is 1 - 1/3.4e7 (rel 3e-8 below full).
     for f in (so.soil_thrust, so.soil_thrust_janosi_hanamoto):
-        assert float(f(W, A, l, s.cohesion, s.friction_angle, 0.999, 1e-9)) == pytest.approx(full, rel=1e-7)
-    # s l / K -> 0: 1 - (1 - e^{-x})/x = x/2 - x^2/6 + ..., so factor/(x/2) = 1 - x/3; at x = 1e-6 that is 3e-7 off.
+        assert float(f(W, A, lw, s.cohesion, s.friction_angle, 0.999, 1e-9)) == pytest.approx(full, rel=1e-7)
+    # s lw / K -> 0: 1 - (1 - e^{-x})/x = x/2 - x^2/6 + ..., so factor/(x/2) = 1 - x/3; at x = 1e-6 that is 3e-7 off.
     K = 0.0254
     x = 1e-6
-    slip = x * K / l  # so that s l / K = 1e-6
-    got = float(so.soil_thrust_janosi_hanamoto(W, A, l, s.cohesion, s.friction_angle, slip, K))
+    slip = x * K / lw  # so that s lw / K = 1e-6
+    got = float(so.soil_thrust_janosi_hanamoto(W, A, lw, s.cohesion, s.friction_angle, slip, K))
     assert got == pytest.approx(full * x / 2.0, rel=1e-6)
     # no slip, no thrust (and no division by zero)
-    assert float(so.soil_thrust_janosi_hanamoto(W, A, l, s.cohesion, s.friction_angle, 0.0, K)) == 0.0
+    assert float(so.soil_thrust_janosi_hanamoto(W, A, lw, s.cohesion, s.friction_angle, 0.0, K)) == 0.0
 
 
 def test_table43_wheel_thrust_factors_by_hand(mission, table43):
-    """Table 4.3 wheel with W/4 = 29.93911 N: s l/K = 1.180763 (hand calculation above).
+    """Table 4.3 wheel with W/4 = 29.93911 N: s lw/K = 1.180763 (hand calculation above).
 
     printed factor 1 - e^{-1.180763} = 0.6929556;
     averaged factor 1 - (1 - 0.3070444)/1.180763 = 1 - 0.5868741 = 0.4131259;

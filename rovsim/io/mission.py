@@ -24,6 +24,7 @@ from typing import Any, Callable
 import numpy as np
 
 from rovsim.io import units as u
+from rovsim.io.rock_abundance import size_frequency_from_rock_abundance
 
 __all__ = [
     "Soil",
@@ -772,7 +773,7 @@ def _rock_abundance(raw_terrain, problems: list):
     """Turn ``[terrain] rock_abundance = k`` into the bump parameters of Eq. (2.2).
 
     The Golombek-Rapp model gives the bumps (rocks) only: s = q(k) and
-    L = 2 k q(k)²/π (rovsim.model.terrain.size_frequency_from_rock_abundance,
+    L = 2 k q(k)²/π (rovsim.io.rock_abundance.size_frequency_from_rock_abundance,
     derivation in docs/thesis-notes.md).  It may not be combined with an
     explicit ``bump_L`` or ``bump_s``; the ditches keep their own parameters.
     Returns the terrain table to validate, with bump_L and bump_s in place of k.
@@ -790,8 +791,6 @@ def _rock_abundance(raw_terrain, problems: list):
     if isinstance(k, bool) or not isinstance(k, (int, float)) or not math.isfinite(k) or not 0.0 < k < 1.0:
         problems.append(("terrain.rock_abundance", f"{k!r} must be a number with 0 < k < 1 (the fractional area covered by rocks, e.g. 0.07)"))
         return {**out, **placeholders}
-    from rovsim.model.terrain import size_frequency_from_rock_abundance
-
     L, s = size_frequency_from_rock_abundance(float(k))
     out["bump_L"] = f"{float(L)!r} 1/m^2"
     out["bump_s"] = f"{float(s)!r} 1/m"
