@@ -83,7 +83,12 @@ def _mass_from_parts(m, d, mission):
     c = d.C + 2 * d.b_w
     v = k.velocity_factor * (2 * d.h + d.L)
     th = tr.mean_slope(-d.theta_dn, d.theta_up, t.slope_sigma, t.slope_mean)
-    R_slope = W * math.sin(th) + 4 * wheel_forces(0.25 * W * math.cos(th), d.d_w, d.b_w, mission.soil, k, opts).resistance
+    if opts.slope_wheel_loads == "equal":  # W cos θ̄ / 4 on every wheel
+        loads = [0.25 * W * math.cos(th)] * 4
+    else:  # half of each axle's B.4/B.5 reaction on the mean slope
+        R1 = W / d.B * ((d.B / 2 + d.eps) * math.cos(th) - z_cg * math.sin(th))
+        loads = [R1 / 2] * 2 + [(W * math.cos(th) - R1) / 2] * 2
+    R_slope = W * math.sin(th) + sum(float(wheel_forces(w, d.d_w, d.b_w, mission.soil, k, opts).resistance) for w in loads)
     mu, f = k.obstacle_friction, k.rolling_friction
     Yb = tr.mean_encountered_size(0.0, d.h, c, t.bump_s)
     Yd = tr.mean_encountered_size(0.0, d.L, c, t.ditch_s)
@@ -105,7 +110,8 @@ def _mass_from_parts(m, d, mission):
 
 
 @pytest.mark.parametrize("reading", [{}, {"model.cog_height": "clearance"}, {"model.bulldozing": True},
-                                     {"model.grouser_surcharge": "none"}, {"model.solar_oversizing": "literal"}])
+                                     {"model.grouser_surcharge": "none"}, {"model.solar_oversizing": "literal"},
+                                     {"model.slope_wheel_loads": "equal"}, {"model.wheel_soil": "wong_reece"}])
 def test_mass_loop_fixed_point_satisfies_eq_2_13(mission, table43, reading):
     m_ = mission.replace(**reading)
     ev = rovsim.evaluate(table43, m_)
