@@ -212,6 +212,9 @@ def test_rock_abundance_in_the_mission_loader(mission_path):
     assert m.terrain.bump_s == pytest.approx(3.961429, rel=1e-6) and m.terrain.bump_L == pytest.approx(0.6993295, rel=1e-6)
     base = load_mission(mission_path)
     assert (m.terrain.ditch_s, m.terrain.ditch_L) == (base.terrain.ditch_s, base.terrain.ditch_L)  # ditches untouched
+    # the override's provenance: the two bump parameters it replaced, old and new
+    assert [(c.field, c.old, c.new) for c in m.changes] == [
+        ("terrain.bump_L", base.terrain.bump_L, m.terrain.bump_L), ("terrain.bump_s", base.terrain.bump_s, m.terrain.bump_s)]
     for bad in (0.0, 1.0, -0.1, "7 %", True):
         with pytest.raises(MissionError) as exc:
             load_mission(mission_path, overrides=[("terrain.rock_abundance", bad)])

@@ -897,12 +897,15 @@ def load_mission(path: str | Path, overrides=()) -> Mission:
         if len(parts) != 2:
             continue  # a top-level string (name, source): not a value
         sec, name = parts
-        if name not in FIELD_SPECS[sec][1]:
-            name = _unit_suffix_key(name, FIELD_SPECS[sec][1])[0]
-        new_v = getattr(getattr(m, sec), name)
-        old_v = None if base is None else getattr(getattr(base, sec), name)
-        if base is None or old_v != new_v:
-            recorded.append(FieldChange(f"{sec}.{name}", old_v, new_v, "--set"))
+        # terrain.rock_abundance is not a field: it changes bump_L and bump_s, which are recorded.
+        names = ("bump_L", "bump_s") if (sec, name) == ("terrain", "rock_abundance") else (name,)
+        for name in names:
+            if name not in FIELD_SPECS[sec][1]:
+                name = _unit_suffix_key(name, FIELD_SPECS[sec][1])[0]
+            new_v = getattr(getattr(m, sec), name)
+            old_v = None if base is None else getattr(getattr(base, sec), name)
+            if base is None or old_v != new_v:
+                recorded.append(FieldChange(f"{sec}.{name}", old_v, new_v, "--set"))
     import dataclasses
 
     return dataclasses.replace(m, changes=tuple(recorded))
