@@ -24,6 +24,7 @@ from typing import Any, Callable
 import numpy as np
 
 from rovsim.io import units as u
+from rovsim.io.rock_abundance import size_frequency_from_rock_abundance
 
 __all__ = [
     "Soil",
@@ -229,6 +230,12 @@ class ModelOptions:
     solar_oversizing: str = "one_plus"  #: "one_plus": area x (1+s); "literal": x s (Eq. 2.19)
     ditch_moment_c32: str = "cos"  #: "cos" (erratum 20) or "sin" (as printed)
     bump_stability: str = "both"  #: "both": tip-over over either axle; "front": B.9 as printed
+    soil_thrust: str = "printed"  #: Eq. (A.1) "printed" (rear-of-patch shear, optimistic) or "janosi_hanamoto" (patch average)
+    downhill_stress: str = "downhill_axle"  #: C.10 on the downhill axle (statics) or "mirrored_uphill" (uphill axle)
+    slope_wheel_loads: str = "axle"  #: wheel loads of the slope resistance and sinkage limit: "axle" (B.4/B.5) or "equal" (W cos θ̄/4)
+    wheel_soil: str = "bekker"  #: wheel-soil layer: "bekker" (App. A closed forms) or "wong_reece" (stress integration)
+    wong_reece_c1: float = 0.43  #: θ_m = (c1 + c2 s) θ1, Wong & Reece (1967) [-]
+    wong_reece_c2: float = 0.32  #: [-]
 
 
 @dataclass(frozen=True)
@@ -514,6 +521,12 @@ FIELD_SPECS: dict[str, tuple[type, dict[str, _Spec]]] = {
             "solar_oversizing": CHOICE("one_plus", "literal", default="one_plus"),
             "ditch_moment_c32": CHOICE("cos", "sin", default="cos"),
             "bump_stability": CHOICE("both", "front", default="both"),
+            "soil_thrust": CHOICE("printed", "janosi_hanamoto", default="printed"),
+            "downhill_stress": CHOICE("downhill_axle", "mirrored_uphill", default="downhill_axle"),
+            "slope_wheel_loads": CHOICE("axle", "equal", default="axle"),
+            "wheel_soil": CHOICE("bekker", "wong_reece", default="bekker"),
+            "wong_reece_c1": NUM(lo=0, hi=1, default=0.43),
+            "wong_reece_c2": NUM(lo=0, hi=1, default=0.32),
         },
     ),
     "tasks": (
@@ -734,9 +747,10 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=(), si: bo
             problems.append((key, f"{val!r} must be a string"))
             val = ""
         tops[key] = val
+    terrain_raw = _rock_abundance(raw.get("terrain"), problems)
     sections = {}
     for sec in FIELD_SPECS:
-        sections[sec] = _read_section(sec, raw.get(sec), problems, si=si)
+        sections[sec] = _read_section(sec, terrain_raw if sec == "terrain" else raw.get(sec), problems, si=si)
     # Cross-field checks.
     c = sections.get("constants")
     if c and c["max_sinkage_ratio"] >= 1:
@@ -753,6 +767,34 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=(), si: bo
         plans=plans,
         **built,
     )
+
+
+def _rock_abundance(raw_terrain, problems: list):
+    """Turn ``[terrain] rock_abundance = k`` into the bump parameters of Eq. (2.2).
+
+    The Golombek-Rapp model gives the bumps (rocks) only: s = q(k) and
+    L = 2 k q(k)²/π (rovsim.io.rock_abundance.size_frequency_from_rock_abundance,
+    derivation in docs/thesis-notes.md).  It may not be combined with an
+    explicit ``bump_L`` or ``bump_s``; the ditches keep their own parameters.
+    Returns the terrain table to validate, with bump_L and bump_s in place of k.
+    """
+    if not isinstance(raw_terrain, dict) or "rock_abundance" not in raw_terrain:
+        return raw_terrain
+    out = dict(raw_terrain)
+    k = out.pop("rock_abundance")
+    placeholders = {"bump_L": "1 1/m^2", "bump_s": "1 1/m"}  # keep the reader from also reporting them missing
+    explicit = [key for key in out if key in placeholders or _unit_suffix_key(key, tuple(placeholders))]
+    if explicit:
+        problems.append(("terrain.rock_abundance", f"given together with {', '.join('terrain.' + e for e in explicit)}; "
+                         "the rock abundance sets bump_L and bump_s (Golombek-Rapp), so give either it or both of them"))
+        return {**placeholders, **{key: v for key, v in out.items() if key not in explicit}}
+    if isinstance(k, bool) or not isinstance(k, (int, float)) or not math.isfinite(k) or not 0.0 < k < 1.0:
+        problems.append(("terrain.rock_abundance", f"{k!r} must be a number with 0 < k < 1 (the fractional area covered by rocks, e.g. 0.07)"))
+        return {**out, **placeholders}
+    L, s = size_frequency_from_rock_abundance(float(k))
+    out["bump_L"] = f"{float(L)!r} 1/m^2"
+    out["bump_s"] = f"{float(s)!r} 1/m"
+    return out
 
 
 def parse_override(text: str) -> tuple[str, Any]:
@@ -785,6 +827,15 @@ def _apply_overrides(raw: dict, overrides, source: str) -> tuple:
         sec, name = parts
         specs = FIELD_SPECS[sec][1]
         target = raw.setdefault(sec, {})
+        if (sec, name) == ("terrain", "rock_abundance"):
+            # Describing the rocks by their abundance replaces the file's bump_L and bump_s.
+            for k in list(target):
+                if k in ("bump_L", "bump_s") or _unit_suffix_key(k, ("bump_L", "bump_s")):
+                    del target[k]
+            target[name] = value
+            continue
+        if sec == "terrain" and (name in ("bump_L", "bump_s") or _unit_suffix_key(name, ("bump_L", "bump_s"))):
+            target.pop("rock_abundance", None)  # an explicit bump parameter replaces a file's rock abundance
         hit = None if name in specs else _unit_suffix_key(name, specs)
         if name not in specs and not hit:
             problems.append((f"--set {key}", f"unknown field (allowed: {', '.join(specs)})"))
@@ -846,12 +897,15 @@ def load_mission(path: str | Path, overrides=()) -> Mission:
         if len(parts) != 2:
             continue  # a top-level string (name, source): not a value
         sec, name = parts
-        if name not in FIELD_SPECS[sec][1]:
-            name = _unit_suffix_key(name, FIELD_SPECS[sec][1])[0]
-        new_v = getattr(getattr(m, sec), name)
-        old_v = None if base is None else getattr(getattr(base, sec), name)
-        if base is None or old_v != new_v:
-            recorded.append(FieldChange(f"{sec}.{name}", old_v, new_v, "--set"))
+        # terrain.rock_abundance is not a field: it changes bump_L and bump_s, which are recorded.
+        names = ("bump_L", "bump_s") if (sec, name) == ("terrain", "rock_abundance") else (name,)
+        for name in names:
+            if name not in FIELD_SPECS[sec][1]:
+                name = _unit_suffix_key(name, FIELD_SPECS[sec][1])[0]
+            new_v = getattr(getattr(m, sec), name)
+            old_v = None if base is None else getattr(getattr(base, sec), name)
+            if base is None or old_v != new_v:
+                recorded.append(FieldChange(f"{sec}.{name}", old_v, new_v, "--set"))
     import dataclasses
 
     return dataclasses.replace(m, changes=tuple(recorded))

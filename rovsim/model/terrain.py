@@ -10,12 +10,17 @@ References
    Robots in Uncertain Terrain*, Ch. 2.
 .. [2] Golombek, M. and Rapp, D. (1997), Size-frequency distributions of rocks
    on Mars and Earth analog sites, JGR 102(E2).
+.. [3] Golombek, M. P. et al. (2003), Rock size-frequency distributions on Mars
+   and implications for Mars Exploration Rover landing safety and operations,
+   JGR 108(E12), 8086: F_k(D) = k exp(-q(k) D), q(k) = 1.79 + 0.152/k.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from scipy.special import erf
+
+from rovsim.io.rock_abundance import golombek_rapp_q, rock_abundance_area_fraction, size_frequency_from_rock_abundance  # noqa: F401  (re-exported: the rock model belongs with the terrain statistics)
 
 _SQRT2 = np.sqrt(2.0)
 _SQRT2PI = np.sqrt(2.0 * np.pi)
