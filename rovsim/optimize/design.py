@@ -299,7 +299,7 @@ class TeamDesign:
 # One start: two-phase SLSQP on the scaled variables
 # ----------------------------------------------------------------------------
 @dataclass(frozen=True)
-class _Job:
+class DesignJob:
     team: int
     u0: np.ndarray
     origin: str
@@ -309,8 +309,8 @@ class _Job:
 
 
 @dataclass
-class _StartResult:
-    job: _Job
+class StartResult:
+    job: DesignJob
     u_best: np.ndarray | None = None  # best feasible point seen
     f_best: float = np.inf
     u_least: np.ndarray | None = None  # point of smallest max violation
@@ -320,7 +320,7 @@ class _StartResult:
     status: str = ""
 
 
-class _RoundEvaluator:
+class RoundEvaluator:
     """Evaluates one round of requests: ``[(job, U (k, 10))] -> [(f (k,), g (k, 24))]``.
 
     ``f`` is the objective to minimise (-ESLV in m/s, or -ESLV·m_fixed/m_robot),
@@ -381,11 +381,11 @@ def _stalled(hist) -> bool:
     return b0 - b1 < tol and abs(f0 - f1) < tol
 
 
-def _solve_start(job: _Job, request) -> _StartResult:
+def solve_start(job: DesignJob, request) -> StartResult:
     """Two-phase SLSQP from ``job.u0``; ``request(U)`` returns (f, g) for the rows U."""
     from scipy.optimize import minimize
 
-    res = _StartResult(job=job)
+    res = StartResult(job=job)
     n = len(job.u0)
 
     n_requests = [0]
@@ -549,7 +549,7 @@ def _mass_floor_message(mission, team):
             "before any chassis, wheels, motors or power (blocking: mass)")
 
 
-def _team_design(mission, key, results, space, objective, n_extra=0) -> TeamDesign:
+def team_design(mission, key, results, space, objective, n_extra=0) -> TeamDesign:
     """Aggregate a team's starts into a verified :class:`TeamDesign`."""
     team = key
     n_rows = sum(r.n_rows for r in results) + n_extra
@@ -609,7 +609,7 @@ class _Multistart:
         self.objective = objective
         self.neighbours = neighbours and objective == "ceslv"
         self.progress = progress
-        self.results = {r: [] for r in self.teams}  # r -> [(seq, _StartResult)]
+        self.results = {r: [] for r in self.teams}  # r -> [(seq, StartResult)]
         self.tried = set()
         self.engine = lockstep.Engine(evaluator, max_active=max_active or lockstep.MAX_ACTIVE,
                                       on_task_done=(progress.update if progress is not None else None))
@@ -626,11 +626,11 @@ class _Multistart:
 
     def _add(self, key, jobs):
         self._grow(len(jobs))
-        self.engine.add_group(key, [lambda request, j=j: _solve_start(j, request) for _, j in jobs])
+        self.engine.add_group(key, [lambda request, j=j: solve_start(j, request) for _, j in jobs])
         self._jobs[key] = jobs
 
     def run(self, chains):
-        """``chains``: list of lists of _Job (the seeded groups)."""
+        """``chains``: list of lists of DesignJob (the seeded groups)."""
         self._jobs = {}
         self.n_chains = len(chains)
         for w, jobs in enumerate(chains):
@@ -676,7 +676,7 @@ class _Multistart:
                 if b is None or (r, b.u_best.tobytes()) in self.tried:
                     continue
                 self.tried.add((r, b.u_best.tobytes()))
-                jobs.append(((w, 1 + p, len(jobs), 0), _Job(r, b.u_best, f"warm r={nb}", self.objective, budget=WARM_REQUESTS)))
+                jobs.append(((w, 1 + p, len(jobs), 0), DesignJob(r, b.u_best, f"warm r={nb}", self.objective, budget=WARM_REQUESTS)))
         if jobs:
             self._add(("W", w, p), jobs)
         return bool(jobs)
@@ -721,10 +721,10 @@ def optimize_teams(mission, teams, *, starts: int = 16, seed=0, warm_starts=(), 
     sob = sobol_starts(starts, seed)
     chains = []
     for w0 in range(0, max(starts, 1), WAVE):
-        jobs = [_Job(r, u, f"user {i}", objective) for r in live for i, u in enumerate(user[r])] if w0 == 0 else []
-        jobs += [_Job(r, sob[i], f"sobol {i}", objective) for r in live for i in range(w0, min(w0 + WAVE, starts))]
+        jobs = [DesignJob(r, u, f"user {i}", objective) for r in live for i, u in enumerate(user[r])] if w0 == 0 else []
+        jobs += [DesignJob(r, sob[i], f"sobol {i}", objective) for r in live for i in range(w0, min(w0 + WAVE, starts))]
         chains.append(jobs)
-    ms = _Multistart(_RoundEvaluator(mission, space), live, objective, neighbours, progress, max_active)
+    ms = _Multistart(RoundEvaluator(mission, space), live, objective, neighbours, progress, max_active)
     for r in live:
         ms.tried.update((r, u.tobytes()) for u in user[r])
     results = ms.run(chains)
@@ -735,7 +735,7 @@ def optimize_teams(mission, teams, *, starts: int = 16, seed=0, warm_starts=(), 
                                 blocking=("mass",), n_evaluations=0, message=_mass_floor_message(mission, r),
                                 objective=objective)
         else:
-            out[r] = _team_design(mission, r, results[r], space, objective)
+            out[r] = team_design(mission, r, results[r], space, objective)
     return out
 
 

@@ -392,7 +392,7 @@ def _set_optima(mission, keys, values, teams, warm, bar, cache, max_active=None)
     chunks = [list(range(i, min(i + per, n_sets))) for i in range(0, n_sets, per)]
     out = np.zeros((n_sets, 2))
     infeasible = np.zeros(n_sets, dtype=bool)
-    evaluator = ds._RoundEvaluator(mission, space, scenarios={k: values[:, j] for j, k in enumerate(keys)})
+    evaluator = ds.RoundEvaluator(mission, space, scenarios={k: values[:, j] for j, k in enumerate(keys)})
     engine = lockstep.Engine(evaluator, max_active=max_active or lockstep.MAX_ACTIVE,
                              on_task_done=(bar.update if bar is not None else None))
     todo = {}
@@ -406,9 +406,9 @@ def _set_optima(mission, keys, values, teams, warm, bar, cache, max_active=None)
             out[idx] = np.array(data["values"])
             infeasible[idx] = np.array(data["infeasible"], bool)
             continue
-        jobs = [_job for s in idx for _job in (ds._Job(r, warm_u[r], f"nominal r={r}", scenario=s, budget=ds.MAX_REQUESTS) for r in teams)]
+        jobs = [_job for s in idx for _job in (ds.DesignJob(r, warm_u[r], f"nominal r={r}", scenario=s, budget=ds.MAX_REQUESTS) for r in teams)]
         todo[c] = (idx, jobs, f)
-        engine.add_group(c, [lambda request, j=j: ds._solve_start(j, request) for j in jobs])
+        engine.add_group(c, [lambda request, j=j: ds.solve_start(j, request) for j in jobs])
     if bar is not None and hasattr(bar, "total"):
         bar.total = (bar.total or 0) + sum(len(v[1]) for v in todo.values())
         if hasattr(bar, "refresh"):
@@ -423,7 +423,7 @@ def _set_optima(mission, keys, values, teams, warm, bar, cache, max_active=None)
             for r in teams:
                 res = results[k]
                 k += 1
-                td = ds._team_design(m_s, r, [res], space, "ceslv")
+                td = ds.team_design(m_s, r, [res], space, "ceslv")
                 if td.feasible and (best is None or td.ceslv > best[0]):
                     best = (td.ceslv, r)
             out[s] = best if best is not None else (0.0, 0.0)
