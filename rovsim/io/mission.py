@@ -34,6 +34,7 @@ __all__ = [
     "Delays",
     "ModelOptions",
     "Tasks",
+    "Reliability",
     "Mission",
     "FieldChange",
     "MissionError",
@@ -323,6 +324,31 @@ _META_FIELDS = ("name", "source", "path")
 
 
 @dataclass(frozen=True)
+class Reliability:
+    """Robot failures and immobilisation (``[reliability]``; all rates 0 = the thesis's robots never fail, §1.3).
+
+    The model is described in docs/failures.md and sampled by
+    :mod:`rovsim.sim.reliability`.
+    """
+
+    failure_rate_time: float = 0.0  #: component failures per operating hour, λ_h [1/s]
+    failure_rate_distance: float = 0.0  #: component failures per distance driven, λ_d [1/m]
+    lifetime: str = "exponential"  #: "exponential" or "weibull": cumulative hazard H = (λ x)^k
+    weibull_shape: float = 1.0  #: Weibull shape k [-] (k = 1 is the exponential)
+    immobilisation_p_max: float = 0.0  #: probability that a crossing of size y* immobilises the robot [-]
+    immobilisation_exponent: float = 4.0  #: n of p(y) = p_max (y / y*)^n [-]
+    partial_failure_rate: float = 0.0  #: partial failures (speed halved for good) per operating hour [1/s]
+    replanning: bool = True  #: re-plan the lost robot's tasks across the survivors (False: they are lost)
+    deadline: float = 0.0  #: mission deadline for the by-deadline outputs [s]; 0 = none
+
+    @property
+    def active(self) -> bool:
+        """True when any failure mechanism has a non-zero rate or probability."""
+        return (self.failure_rate_time > 0.0 or self.failure_rate_distance > 0.0 or self.immobilisation_p_max > 0.0
+                or self.partial_failure_rate > 0.0)
+
+
+@dataclass(frozen=True)
 class Mission:
     """A validated mission, all values SI.  Build it with :func:`load_mission`."""
 
@@ -338,6 +364,7 @@ class Mission:
     path: str = ""  #: file it was read from
     overrides: tuple = ()  #: the --set overrides applied, as (key, value) pairs, as written
     plans: tuple = ()  #: explicit team plans from ``[[plans]]`` (:class:`ExplicitPlan`; docs/planning.md)
+    reliability: Reliability = field(default_factory=Reliability)  #: ``[reliability]`` (default: robots never fail)
     #: every value changed after the file was read (:class:`FieldChange`: field, old -> new, origin), oldest first;
     #: provenance only, so it takes no part in equality
     changes: tuple = field(default=(), compare=False)
@@ -433,6 +460,9 @@ class Mission:
     def to_dict(self) -> dict:
         """Every value, SI, as plain JSON-able data (units in the README schema)."""
         d = asdict(self)
+        if self.reliability == Reliability():
+            # written only when set: a mission without failures keeps its content hash (result stores stay resumable)
+            d.pop("reliability")
         d["budget"]["team_sizes"] = list(self.budget.team_sizes)
         d["overrides"] = [list(p) for p in self.overrides]
         d["changes"] = [c.to_dict() for c in self.changes]
@@ -542,6 +572,20 @@ FIELD_SPECS: dict[str, tuple[type, dict[str, _Spec]]] = {
             "first_site_distance": Q(u.LENGTH, lo=0, lo_open=True),
             "samples_per_site": INT(lo=1, hi=100),
             "sample_time": Q(u.TIME, lo=0),
+        },
+    ),
+    "reliability": (
+        Reliability,
+        {
+            "failure_rate_time": Q(u.FREQ, lo=0, default="0 1/h"),
+            "failure_rate_distance": Q(u.LINEAR_DENSITY, lo=0, default="0 1/km"),
+            "lifetime": CHOICE("exponential", "weibull", default="exponential"),
+            "weibull_shape": NUM(lo=0, lo_open=True, hi=20, default=1.0),
+            "immobilisation_p_max": NUM(lo=0, hi=1, default=0.0),
+            "immobilisation_exponent": NUM(lo=0, lo_open=True, hi=100, default=4.0),
+            "partial_failure_rate": Q(u.FREQ, lo=0, default="0 1/h"),
+            "replanning": BOOL(default=True),
+            "deadline": Q(u.TIME, lo=0, default="0 s"),
         },
     ),
 }

@@ -1,0 +1,193 @@
+"""Re-planning after a robot fails: its lost stops shared among the survivors by the makespan criterion.
+
+:func:`replan_orphans` is the makespan planner's criterion (:func:`rovsim.plan.makespan_plan`:
+minimise max_b planned finish) applied to the tasks a failed robot leaves
+behind.  Each survivor b first finishes its own route; it is then free at its
+route's end point p_b at the planned time R_b, and the orphaned stops are
+appended to the survivors' routes so as to minimise
+
+    max_b  R_b + D_b / v_b + S_b        (Eq. 3.9 travel time plus sampling)
+
+where D_b is the length of the appended tail from p_b and S_b its sampling
+time.  Construction: each orphaned stop, in the failed robot's order, goes to
+the survivor and tail position that gives the earliest resulting finish
+(cheapest insertion); local search then moves whole stops from the critical
+survivor to another while the makespan falls, and 2-opt shortens each tail.
+
+Appending (rather than re-planning every remaining stop) keeps every
+survivor's own route as it was, so re-planning never takes fewer samples
+than the no-replanning baseline on the same random streams.
+
+Units: positions [m], times [s], speeds [m/s].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .plan import PlanError, Stop
+
+__all__ = ["Survivor", "replan_orphans", "merge_stops"]
+
+
+@dataclass(frozen=True)
+class Survivor:
+    """A robot that can take more work.
+
+    Attributes
+    ----------
+    robot : int
+    x, y : float
+        Where its own route ends (or where it stands, if idle) [m].
+    ready : float
+        Planned time at which it is free there [s].
+    speed : float
+        Planned speed, the ESLV (halved after a partial failure) [m/s].
+    """
+
+    robot: int
+    x: float
+    y: float
+    ready: float
+    speed: float
+
+
+def merge_stops(stops) -> list:
+    """The stops with the samples of a site summed into its first occurrence (order kept)."""
+    out, where = [], {}
+    for s in stops:
+        k = s.site.key
+        if k in where:
+            i = where[k]
+            out[i] = Stop(out[i].site, out[i].samples + s.samples)
+        else:
+            where[k] = len(out)
+            out.append(s)
+    return out
+
+
+class _Tails:
+    def __init__(self, survivors, stops):
+        self.n, self.m = len(stops), len(survivors)
+        xy = np.array([(s.x, s.y) for s in stops], float).reshape(-1, 2)
+        st = np.array([(b.x, b.y) for b in survivors], float).reshape(-1, 2)
+        self.Ds = np.hypot(st[:, None, 0] - xy[None, :, 0], st[:, None, 1] - xy[None, :, 1])  # survivor -> stop
+        self.Dz = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])  # stop -> stop
+        self.samp = np.array([s.sampling_time for s in stops], float)
+        self.R = np.array([b.ready for b in survivors], float)
+        self.v = np.array([b.speed for b in survivors], float)
+        self.tails = [[] for _ in range(self.m)]
+
+    def dist(self, b, tail=None) -> float:
+        t = self.tails[b] if tail is None else tail
+        if not t:
+            return 0.0
+        return float(self.Ds[b, t[0]] + self.Dz[t[:-1], t[1:]].sum())
+
+    def finish(self, b, tail=None) -> float:
+        t = self.tails[b] if tail is None else tail
+        return float(self.R[b] + self.dist(b, t) / self.v[b] + self.samp[t].sum()) if t else float(self.R[b])
+
+    def best_insertion(self, b, i) -> tuple:
+        """(extra distance, position) of the cheapest place for stop i in tail b (open path from the survivor)."""
+        t = self.tails[b]
+        if not t:
+            return float(self.Ds[b, i]), 0
+        prev = np.array(t)
+        # before the first stop, between consecutive stops, after the last
+        front = self.Ds[b, i] + self.Dz[i, t[0]] - self.Ds[b, t[0]]
+        mid = self.Dz[prev[:-1], i] + self.Dz[i, prev[1:]] - self.Dz[prev[:-1], prev[1:]] if len(t) > 1 else np.array([])
+        back = self.Dz[t[-1], i]
+        costs = np.concatenate([[front], mid, [back]])
+        k = int(costs.argmin())
+        return float(costs[k]), k
+
+    def two_opt(self, b, max_passes: int = 1000) -> None:
+        """Best segment reversal of tail b until none shortens it (open path: start = the survivor, free end)."""
+        t = self.tails[b]
+        for _ in range(max_passes):
+            m = len(t)
+            if m < 2:
+                break
+            n = m + 2  # node 0: the survivor, 1..m: the tail, m+1: a free end at distance 0
+            M = np.zeros((n, n))
+            idx = np.array(t)
+            M[0, 1:m + 1] = self.Ds[b, idx]
+            M[1:m + 1, 0] = self.Ds[b, idx]
+            M[1:m + 1, 1:m + 1] = self.Dz[idx[:, None], idx[None, :]]
+            P = np.arange(n)
+            x, y, z = P[:m], P[1:m + 1], P[2:m + 2]  # reversing positions i..j: (x_i, y_i) and (y_j, z_j) become (x_i, y_j), (y_i, z_j)
+            delta = M[x[:, None], y[None, :]] + M[y[:, None], z[None, :]] - M[x, y][:, None] - M[y, z][None, :]
+            delta[np.tril_indices(m)] = 0.0
+            i, j = np.unravel_index(int(delta.argmin()), delta.shape)
+            if delta[i, j] >= -1e-9:
+                break
+            t = t[:i] + t[i:j + 1][::-1] + t[j + 1:]
+        self.tails[b] = t
+
+
+def replan_orphans(orphans, survivors, max_moves: int | None = None) -> dict:
+    """Share the orphaned stops among the survivors (appended to their routes) minimising the planned makespan.
+
+    Parameters
+    ----------
+    orphans : sequence of rovsim.plan.Stop
+        What the failed robot(s) did not do (the samples of one site may
+        come in several stops; they are merged).
+    survivors : sequence of Survivor
+    max_moves : int, optional
+        Cap on improving transfer moves (default 20 x (stops + survivors)).
+
+    Returns
+    -------
+    dict
+        robot -> tuple of Stop appended to its route, in driving order
+        (survivors that get nothing are left out).
+    """
+    stops = merge_stops(orphans)
+    survivors = list(survivors)
+    if not stops:
+        return {}
+    if not survivors:
+        raise PlanError([("survivors", "re-planning needs at least one surviving robot")])
+    if any(not (b.speed > 0 and np.isfinite(b.speed)) for b in survivors):
+        raise PlanError([("survivors", "every survivor's planned speed must be finite and > 0 m/s")])
+    T = _Tails(survivors, stops)
+    F = T.R.copy()
+    for i in range(T.n):
+        best = None
+        for b in range(T.m):
+            extra, k = T.best_insertion(b, i)
+            f = F[b] + extra / T.v[b] + T.samp[i]
+            if best is None or f < best[0] - 1e-12:
+                best = (f, b, k)
+        _, b, k = best
+        T.tails[b].insert(k, i)
+        F[b] = T.finish(b)
+    moves = int(max_moves) if max_moves is not None else 20 * (T.n + T.m)
+    for _ in range(moves):
+        a = int(F.argmax())
+        if T.m < 2 or not T.tails[a]:
+            break
+        best = (F[a] - 1e-9 * max(F[a], 1.0), None)
+        for idx, i in enumerate(T.tails[a]):
+            rest = T.tails[a][:idx] + T.tails[a][idx + 1:]
+            fa = T.finish(a, rest)
+            for b in range(T.m):
+                if b == a:
+                    continue
+                extra, k = T.best_insertion(b, i)
+                score = max(fa, F[b] + extra / T.v[b] + T.samp[i])
+                if score < best[0]:
+                    best = (score, (idx, b, k))
+        if best[1] is None:
+            break
+        idx, b, k = best[1]
+        i = T.tails[a].pop(idx)
+        T.tails[b].insert(k, i)
+        F[a], F[b] = T.finish(a), T.finish(b)
+    for b in range(T.m):
+        T.two_opt(b)
+    return {survivors[b].robot: tuple(stops[i] for i in T.tails[b]) for b in range(T.m) if T.tails[b]}

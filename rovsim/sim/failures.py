@@ -1,0 +1,623 @@
+"""The mission executor with robot failures, immobilisation and re-planning.
+
+:func:`run_mission_failures` drives a :class:`rovsim.plan.TeamPlan` like
+:func:`rovsim.sim.executor.run_mission` (same modes, routes, terrain and
+streams) and adds the failure model of the mission's ``[reliability]``
+section (:mod:`rovsim.sim.reliability`):
+
+* every robot carries three clocks (operating time and distance to a
+  component failure, operating time to the partial failure) and every
+  traverse may hold an immobilising crossing;
+* a robot that fails stops where it is.  The samples it took are kept; a
+  stop it was sampling keeps the samples finished; its unvisited stops go
+  back into the pool;
+* with ``replanning = true`` the pool is shared at once among the surviving
+  robots by :func:`rovsim.replan.replan_orphans` (makespan criterion, each
+  survivor's tail appended to its own route, planned with the design's ESLV;
+  halved for a robot running at half speed), and the appended legs are
+  driven like any other; with ``replanning = false`` (the baseline) those
+  samples are lost.  Every record carries both: the baseline is what the
+  robots' own routes give (``nr_*`` columns), because appending never changes
+  a survivor's own route;
+* a traverse that diverges (thesis mode, K_m >= 1) or is blocked (map mode)
+  stops its robot at the start of that leg, like an immobilisation;
+* the mission completes when every sample is taken.  An incomplete mission
+  records the samples taken, which are missing and when its last robot
+  stopped; it has no completion time (NaN), never ``inf`` or 0.
+
+Inside a traverse the robot's progress in time and distance is taken as
+uniform (each leg of a ``route="whole"`` traverse gets the share ℓ_k / D of
+its time and driven distance, as in the thesis's renewal process, where the
+expected time per metre is the same everywhere, Eq. D.12).
+
+Random streams (extending the replicate's ``child`` spawn key, as the
+executor does; keys 0-2 are the executor's and are used unchanged):
+
+* ``child + (3, j)``: robot j's failure draws (clocks, then one
+  immobilisation draw per traverse in driving order), so switching failures
+  on does not perturb the terrain;
+* ``child + (5, e, j)``: robot j's appended route after re-planning event e
+  (thesis ``route="whole"``); ``child + (6, e, j, k)``: its leg k
+  (leg by leg, and map mode's tie breaks).
+
+With every rate zero the robots drive exactly the executor's traverses (the
+tests check it); ``rovsim run`` then uses the executor itself.
+
+Units: lengths [m], times [s].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..plan import Leg, PlanError, RobotPlan, Stop
+from ..replan import Survivor, replan_orphans
+from .executor import ExecutorError, MissionParams, replicate_map, route_legs
+from .reliability import CrossingHazard, crossing_hazard, first_immobilisation, sample_lifetimes
+from .traverse import thesis_replicate, traverse_leg
+
+__all__ = ["CAUSES", "RobotOutcome", "FailureRun", "run_mission_failures", "failure_replicate", "failure_record_columns"]
+
+#: Why a robot stopped early, and the code in records (0: it did not).
+CAUSES = {"none": 0, "component_time": 1, "component_distance": 2, "immobilised": 3, "stuck": 4}
+
+
+def _key(ss: np.random.SeedSequence, *key: int) -> np.random.SeedSequence:
+    return np.random.SeedSequence(ss.entropy, spawn_key=tuple(ss.spawn_key) + tuple(int(k) for k in key), pool_size=ss.pool_size)
+
+
+def _seed(child) -> np.random.SeedSequence:
+    if isinstance(child, np.random.SeedSequence):
+        return child
+    if isinstance(child, (int, np.integer)) and not isinstance(child, (bool, np.bool_)) and child >= 0:
+        return np.random.SeedSequence(int(child))
+    raise ExecutorError(f"child {child!r} must be a numpy.random.SeedSequence (a replicate's stream) or a seed int >= 0")
+
+
+# ----------------------------------------------------------------------------
+# Results
+# ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RobotOutcome:
+    """One robot's fate.
+
+    Attributes
+    ----------
+    robot : int
+    cause : str
+        A key of :data:`CAUSES` (``"none"``: it finished its work).
+    stop_time : float
+        When it stopped: its finish, or the failure [s].
+    partial_time : float
+        When it dropped to half speed [s] (NaN: never).
+    samples : int
+        Samples it took.
+    samples_own : int
+        Of those, samples of its original plan (what it takes without re-planning).
+    own_cause : str
+        Its cause on its original route alone (the no-replanning baseline).
+    own_stop_time : float
+        Its stop on its original route alone [s].
+    driven_distance : float
+        Distance driven [m].
+    x, y : float
+        Where it stopped [m].
+    """
+
+    robot: int
+    cause: str
+    stop_time: float
+    partial_time: float
+    samples: int
+    samples_own: int
+    own_cause: str
+    own_stop_time: float
+    driven_distance: float
+    x: float
+    y: float
+
+    def to_dict(self) -> dict:
+        return {"robot": self.robot, "cause": self.cause, "stop_time_s": self.stop_time, "partial_time_s": self.partial_time,
+                "samples": self.samples, "samples_own_route": self.samples_own, "own_route_cause": self.own_cause,
+                "own_route_stop_time_s": self.own_stop_time, "driven_distance_m": self.driven_distance, "x_m": self.x,
+                "y_m": self.y}
+
+
+@dataclass(frozen=True)
+class FailureRun:
+    """One simulated mission with failures.
+
+    Attributes
+    ----------
+    complete : bool
+        Every required sample was taken.
+    completion_time : float
+        The last sample (or last surviving robot's finish) [s]; NaN if incomplete.
+    end_time : float
+        When the last robot stopped working (finished or failed) [s].
+    samples_required, samples_taken : int
+    missing : dict
+        Site label ``"path:index"`` -> samples not taken.
+    sample_times : ndarray
+        Completion time of every sample taken [s], sorted.
+    replans : int
+        Re-planning events.
+    robots : tuple of RobotOutcome
+    baseline_complete : bool
+        No re-planning (the robots' own routes only): every sample taken.
+    baseline_completion_time : float
+        Its completion time [s] (NaN if incomplete).
+    baseline_end_time : float
+        [s]
+    baseline_sample_times : ndarray
+        [s], sorted.
+    """
+
+    complete: bool
+    completion_time: float
+    end_time: float
+    samples_required: int
+    samples_taken: int
+    missing: dict
+    sample_times: np.ndarray = field(repr=False)
+    replans: int = 0
+    robots: tuple = ()
+    baseline_complete: bool = False
+    baseline_completion_time: float = math.nan
+    baseline_end_time: float = math.nan
+    baseline_sample_times: np.ndarray = field(default=None, repr=False)
+
+    def samples_by(self, deadline: float, baseline: bool = False) -> int:
+        """Samples taken by ``deadline`` [s] (with re-planning, or the baseline's)."""
+        t = self.baseline_sample_times if baseline else self.sample_times
+        return int(np.searchsorted(t, deadline, side="right"))
+
+    def to_dict(self) -> dict:
+        return {"schema": "rovsim.failure_run/1", "complete": self.complete, "completion_time_s": self.completion_time,
+                "end_time_s": self.end_time, "samples_required": self.samples_required, "samples_taken": self.samples_taken,
+                "missing": dict(self.missing), "replans": self.replans, "robots": [r.to_dict() for r in self.robots],
+                "no_replanning": {"complete": self.baseline_complete, "completion_time_s": self.baseline_completion_time,
+                                  "end_time_s": self.baseline_end_time,
+                                  "samples_taken": int(self.baseline_sample_times.size)}}
+
+
+def failure_record_columns(team: int) -> tuple:
+    """Names of the scalars of a :func:`failure_replicate` record.
+
+    ``completion_time_s`` [s] (NaN: incomplete), ``complete`` (0/1),
+    ``end_time_s`` [s], ``samples_required``, ``samples_taken``,
+    ``samples_missing``, ``samples_by_deadline`` (``-1`` when the mission sets no
+    deadline), ``complete_by_deadline`` (0/1, ``-1`` without deadline),
+    ``replans``, ``n_failed``, ``n_<cause>`` for every cause,
+    ``n_partial``, ``first_failure_s`` [s] (NaN: none), ``driven_distance_m``;
+    the no-replanning baseline ``nr_complete``, ``nr_completion_time_s``,
+    ``nr_end_time_s``, ``nr_samples_taken``, ``nr_samples_by_deadline``,
+    ``nr_complete_by_deadline``; per robot ``cause.r<j>`` (:data:`CAUSES`)
+    and ``stop_s.r<j>`` [s].
+    """
+    head = ("completion_time_s", "complete", "end_time_s", "samples_required", "samples_taken", "samples_missing",
+            "samples_by_deadline", "complete_by_deadline", "replans", "n_failed")
+    causes = tuple(f"n_{c}" for c in CAUSES if c != "none")
+    tail = ("n_partial", "first_failure_s", "driven_distance_m", "nr_complete", "nr_completion_time_s", "nr_end_time_s",
+            "nr_samples_taken", "nr_samples_by_deadline", "nr_complete_by_deadline")
+    return head + causes + tail + tuple(f"cause.r{j}" for j in range(team)) + tuple(f"stop_s.r{j}" for j in range(team))
+
+
+# ----------------------------------------------------------------------------
+# One robot's timeline
+# ----------------------------------------------------------------------------
+class _Act:
+    """A drive or a sample, with its place on the robot's clocks (mutable, internal)."""
+
+    __slots__ = ("kind", "dur", "dist", "stop", "samples", "not_before", "own", "clock0", "op0", "dist0", "x0", "y0",
+                 "x1", "y1", "stuck")
+
+    def __init__(self, kind, dur, dist=0.0, stop=None, samples=0, own=True, xy0=(0.0, 0.0), xy1=(0.0, 0.0)):
+        self.kind, self.dur, self.dist, self.stop, self.samples, self.own = kind, dur, dist, stop, samples, own
+        self.not_before = 0.0
+        self.clock0 = self.op0 = self.dist0 = 0.0
+        self.x0, self.y0 = xy0
+        self.x1, self.y1 = xy1
+        self.stuck = False
+
+
+class _Robot:
+    def __init__(self, j, start, life, gen):
+        self.j = j
+        self.start = start
+        self.life = life
+        self.gen = gen
+        self.acts: list = []
+        self.immob = math.inf  # cumulative driven distance of the first immobilising crossing [m]
+        self.stuck_op = math.inf  # operating time at which a diverged/blocked traverse stops it [s]
+        self.slow_from = math.inf  # operating time of the partial failure (applied) [s]
+        self.failed = None  # (cause, clock, op) once failed
+
+    # -- building ------------------------------------------------------------
+    def end_xy(self):
+        return (self.acts[-1].x1, self.acts[-1].y1) if self.acts else self.start
+
+    def retime(self):
+        clock = op = dist = 0.0
+        for a in self.acts:
+            clock = max(clock, a.not_before)
+            a.clock0, a.op0, a.dist0 = clock, op, dist
+            clock += a.dur
+            op += a.dur
+            dist += a.dist
+
+    @property
+    def op_end(self) -> float:
+        return (self.acts[-1].op0 + self.acts[-1].dur) if self.acts else 0.0
+
+    @property
+    def clock_end(self) -> float:
+        return (self.acts[-1].clock0 + self.acts[-1].dur) if self.acts else 0.0
+
+    @property
+    def dist_end(self) -> float:
+        return (self.acts[-1].dist0 + self.acts[-1].dist) if self.acts else 0.0
+
+    # -- clocks ----------------------------------------------------------------
+    def op_at_distance(self, x: float) -> float:
+        if not math.isfinite(x) or x >= self.dist_end:
+            return math.inf
+        for a in self.acts:
+            if a.kind == "drive" and a.dist > 0.0 and a.dist0 + a.dist > x:
+                return a.op0 + a.dur * max(x - a.dist0, 0.0) / a.dist
+        return math.inf
+
+    def first_failure(self, limit_op: float | None = None) -> tuple:
+        """(op time, cause) of the first total failure before the end of its work, or (inf, "none")."""
+        end = self.op_end if limit_op is None else limit_op
+        cands = ((self.life.operating, "component_time"), (self.op_at_distance(self.life.distance), "component_distance"),
+                 (self.op_at_distance(self.immob), "immobilised"), (self.stuck_op, "stuck"))
+        op, cause = min(cands, key=lambda c: c[0])
+        return (op, cause) if op < end or (cause == "stuck" and op <= end) else (math.inf, "none")
+
+    def apply_partial(self) -> None:
+        """Halve the speed from the partial failure on, if it comes before the end of the work and before a failure."""
+        tp = self.life.partial
+        if math.isfinite(self.slow_from) or not math.isfinite(tp):
+            return
+        op_fail, _ = self.first_failure()
+        if not (tp < min(op_fail, self.op_end)):
+            return
+        out = []
+        for a in self.acts:
+            if a.kind == "drive" and a.op0 + a.dur > tp:
+                if a.op0 < tp:  # split: the part before at full speed, the rest at half speed
+                    f = (tp - a.op0) / a.dur
+                    xm, ym = a.x0 + f * (a.x1 - a.x0), a.y0 + f * (a.y1 - a.y0)
+                    first = _Act("drive", tp - a.op0, f * a.dist, None, 0, a.own, (a.x0, a.y0), (xm, ym))
+                    first.not_before = a.not_before
+                    rest = _Act("drive", 2.0 * (1.0 - f) * a.dur, (1.0 - f) * a.dist, a.stop, 0, a.own, (xm, ym), (a.x1, a.y1))
+                    rest.stuck = a.stuck
+                    out += [first, rest]
+                    continue
+                a.dur *= 2.0
+            out.append(a)
+        self.acts = out
+        self.slow_from = tp
+        # the stuck point moves with the slower driving after tp
+        if math.isfinite(self.stuck_op) and self.stuck_op > tp:
+            self.stuck_op = tp + 2.0 * (self.stuck_op - tp)
+        self.retime()
+
+    def where(self, op: float) -> tuple:
+        """(clock time, x, y, index of the activity under way) at operating time ``op``."""
+        for i, a in enumerate(self.acts):
+            if a.op0 + a.dur > op or i == len(self.acts) - 1:
+                f = 0.0 if a.dur <= 0 else min(max((op - a.op0) / a.dur, 0.0), 1.0)
+                if a.kind == "drive":
+                    return a.clock0 + (op - a.op0), a.x0 + f * (a.x1 - a.x0), a.y0 + f * (a.y1 - a.y0), i
+                return a.clock0 + (op - a.op0), a.x0, a.y0, i
+        return 0.0, self.start[0], self.start[1], -1
+
+    def samples_until(self, op: float, own_only: bool = False) -> list:
+        """[(clock time of each sample finished by operating time ``op``, site key)]."""
+        out = []
+        for a in self.acts:
+            if a.kind != "sample" or (own_only and not a.own):
+                continue
+            st = a.stop.site.sample_time
+            for q in range(a.samples):
+                end_op = a.op0 + (q + 1) * st
+                if end_op <= op:
+                    out.append((a.clock0 + (q + 1) * st, a.stop.site.key))
+        return out
+
+    def remaining_stops(self, op: float) -> list:
+        """Stops (with the samples not yet finished) at or after operating time ``op``."""
+        out = []
+        for a in self.acts:
+            if a.kind != "sample":
+                continue
+            st = a.stop.site.sample_time
+            done = 0 if st <= 0 else int(min(max(math.floor((op - a.op0) / st + 1e-12), 0), a.samples))
+            if st <= 0 and a.op0 + a.dur <= op:
+                done = a.samples
+            if done < a.samples:
+                out.append(Stop(a.stop.site, a.samples - done))
+        return out
+
+
+# ----------------------------------------------------------------------------
+# Driving
+# ----------------------------------------------------------------------------
+def _drive(params: MissionParams, legs, robot: _Robot, tmap, seeds, hazard: CrossingHazard, own: bool, not_before: float,
+           slow: bool) -> None:
+    """Traverse ``legs`` (the executor's way), append their drives and samples to ``robot``, draw immobilisation."""
+    leg_by_leg = params.mode == "map" or params.route == "legs"
+    results = []  # per leg: (time, driven, ok)
+    counts_b = counts_d = 0
+    total_driven = 0.0
+    if leg_by_leg:
+        for k, leg in enumerate(legs):
+            seed = seeds(k)
+            if params.mode == "map":
+                r = traverse_leg(params.design, params.mission, (leg.x0, leg.y0), (leg.x1, leg.y1), tmap,
+                                 params.traversability, seed)
+            elif leg.length > 0.0:
+                r = thesis_replicate(params.design, params.mission, leg.length, seed, params.traversability,
+                                     max_extra_factor=params.max_extra_factor)
+            else:
+                r = None
+            if r is None:
+                results.append((0.0, 0.0, True))
+                continue
+            counts_b += r.counts["bc"]
+            counts_d += r.counts["dc"]
+            total_driven += r.distance
+            results.append((r.time, r.distance, r.status == "ok"))
+            if r.status != "ok":
+                break
+    else:
+        D = float(sum(leg.length for leg in legs))
+        if D > 0.0:
+            r = thesis_replicate(params.design, params.mission, D, seeds(None), params.traversability,
+                                 max_extra_factor=params.max_extra_factor)
+            counts_b, counts_d, total_driven = r.counts["bc"], r.counts["dc"], r.distance
+            if r.status == "ok":
+                results = [(r.time * leg.length / D, r.distance * leg.length / D, True) for leg in legs]
+            else:
+                results = [(0.0, 0.0, False)]
+        else:
+            results = [(0.0, 0.0, True) for _ in legs]
+    d_start = robot.dist_end
+    first = True
+    for leg, (t, d, ok) in zip(legs, results):
+        a = _Act("drive", (2.0 if slow else 1.0) * t, d, leg.stop, 0, own, (leg.x0, leg.y0), (leg.x1, leg.y1))
+        if first:
+            a.not_before, first = not_before, False
+        if not ok:
+            a.stuck, a.dur, a.dist = True, 0.0, 0.0
+            robot.acts.append(a)
+            robot.retime()
+            robot.stuck_op = min(robot.stuck_op, a.op0)
+            break
+        robot.acts.append(a)
+        if leg.stop is not None:
+            robot.acts.append(_Act("sample", leg.stop.sampling_time, 0.0, leg.stop, leg.stop.samples, own,
+                                   (leg.x1, leg.y1), (leg.x1, leg.y1)))
+    robot.retime()
+    f = first_immobilisation(robot.gen, counts_b, counts_d, hazard)
+    if math.isfinite(f):
+        robot.immob = min(robot.immob, d_start + f * total_driven)
+
+
+def _tail_legs(start, stops) -> tuple:
+    return RobotPlan(0, tuple(stops), tuple(start)).legs()
+
+
+# ----------------------------------------------------------------------------
+# The mission
+# ----------------------------------------------------------------------------
+def _planned_remaining(robot: _Robot, op: float, eslv: float) -> float:
+    """Planned time for the robot to finish its work from operating time ``op`` (ESLV for the drives) [s]."""
+    t = 0.0
+    for a in robot.acts:
+        end = a.op0 + a.dur
+        if end <= op:
+            continue
+        f = 1.0 if a.op0 >= op or a.dur <= 0 else (end - op) / a.dur
+        if a.kind == "drive":
+            L = math.hypot(a.x1 - a.x0, a.y1 - a.y0)
+            t += f * L / eslv
+        else:
+            t += f * a.dur
+    return t
+
+
+def run_mission_failures(params: MissionParams, child, *, replanning: bool | None = None, eslv: float | None = None) -> FailureRun:
+    """Simulate one replicate of ``params`` with the failures of ``params.mission.reliability``.
+
+    Parameters
+    ----------
+    params : MissionParams
+    child : numpy.random.SeedSequence or int
+        The replicate's stream (never spawned from).
+    replanning : bool, optional
+        Override ``reliability.replanning``.
+    eslv : float, optional
+        The planner's speed for re-planning [m/s]; default the plan's
+        ``planned_eslv`` (its first robot's), else the analytic ESLV of the design.
+
+    Returns
+    -------
+    FailureRun
+    """
+    if not isinstance(params, MissionParams):
+        raise ExecutorError(f"params must be a rovsim.sim.executor.MissionParams, not {type(params).__name__}")
+    child = _seed(child)
+    rel = params.mission.reliability
+    replanning = rel.replanning if replanning is None else bool(replanning)
+    if eslv is None:
+        eslv = _plan_speed(params)
+    hazard = crossing_hazard(params.design, params.mission, params.traversability)
+    tmap = replicate_map(params, child) if params.mode == "map" else None
+    robots = []
+    for j, rp in enumerate(params.plan.robots):
+        gen = np.random.default_rng(_key(child, 3, j))
+        rb = _Robot(j, tuple(rp.start), sample_lifetimes(rel, gen), gen)
+        legs = route_legs(rp, params.window)
+        if params.mode == "map" or params.route == "legs":
+            seeds = (lambda k, j=j: _key(child, 2, j, k))
+        else:
+            seeds = (lambda k, j=j: _key(child, 1, j))
+        _drive(params, legs, rb, tmap, seeds, hazard, True, 0.0, False)
+        rb.apply_partial()
+        robots.append(rb)
+    required = sum(s.samples for s in params.plan.sites) if params.window is None else \
+        sum(leg.stop.samples for rp in params.plan.robots for leg in route_legs(rp, params.window) if leg.stop is not None)
+
+    # the baseline: every robot on its own route (appending never changes it)
+    own = []
+    for rb in robots:
+        op, cause = rb.first_failure()
+        stop_op = min(op, rb.op_end)
+        clock = rb.where(stop_op)[0] if rb.acts else 0.0
+        own.append((cause, clock, rb.samples_until(stop_op, own_only=True)))
+
+    events = 0
+    while True:
+        cands = []
+        for rb in robots:
+            if rb.failed is None:
+                op, cause = rb.first_failure()
+                if math.isfinite(op):
+                    cands.append((rb.where(op)[0], rb.j, op, cause))
+        if not cands:
+            break
+        t_f, j, op_f, cause = min(cands)
+        rb = robots[j]
+        rb.failed = (cause, t_f, op_f)
+        orphans = rb.remaining_stops(op_f)
+        survivors = [b for b in robots if b.failed is None]
+        if not (replanning and orphans and survivors):
+            continue
+        surv = []
+        for b in survivors:
+            op_b = _op_at_clock(b, t_f)
+            speed = eslv / 2.0 if op_b >= b.slow_from else eslv  # the planner knows of a partial failure once it happened
+            x, y = b.end_xy()
+            surv.append(Survivor(b.j, x, y, t_f + _planned_remaining(b, op_b, speed), speed))
+        try:
+            tails = replan_orphans(orphans, surv)
+        except PlanError as exc:  # pragma: no cover - survivors are checked above
+            raise ExecutorError(f"re-planning failed: {exc}") from None
+        for b in survivors:
+            stops = tails.get(b.j)
+            if not stops:
+                continue
+            legs = _tail_legs(b.end_xy(), stops)
+            if params.mode == "map" or params.route == "legs":
+                seeds = (lambda k, e=events, jj=b.j: _key(child, 6, e, jj, k))
+            else:
+                seeds = (lambda k, e=events, jj=b.j: _key(child, 5, e, jj))
+            _drive(params, legs, b, tmap, seeds, hazard, False, max(t_f, b.clock_end), math.isfinite(b.slow_from))
+            b.apply_partial()
+        events += 1
+    return _outcome(params, robots, own, required, events)
+
+
+def _op_at_clock(rb: _Robot, t: float) -> float:
+    """Operating time of the robot at clock time ``t`` (idle gaps do not count)."""
+    for a in rb.acts:
+        if a.clock0 + a.dur > t:
+            return a.op0 + max(t - a.clock0, 0.0)
+    return rb.op_end
+
+
+def _plan_speed(params: MissionParams) -> float:
+    if params.plan.planned_eslv:
+        return float(params.plan.planned_eslv[0])
+    from ..evaluation import evaluate
+
+    return float(evaluate(params.design, params.mission).eslv)
+
+
+def _outcome(params, robots, own, required, events) -> FailureRun:
+    times, keys, outs = [], [], []
+    own_times = []
+    stops = []
+    for rb, (own_cause, own_clock, own_samples) in zip(robots, own):
+        if rb.failed is None:
+            op, cause, clock = rb.op_end, "none", rb.clock_end
+        else:
+            cause, clock, op = rb.failed
+        taken = rb.samples_until(op)
+        times += [t for t, _ in taken]
+        keys += [k for _, k in taken]
+        own_times += [t for t, _ in own_samples]
+        _, x, y, _ = rb.where(op)
+        driven = 0.0
+        for a in rb.acts:
+            if a.kind == "drive":
+                driven += a.dist * (1.0 if a.op0 + a.dur <= op else max(op - a.op0, 0.0) / a.dur if a.dur > 0 else 0.0)
+        n_own = sum(1 for _ in rb.samples_until(op, own_only=True))
+        outs.append(RobotOutcome(rb.j, cause, float(clock), float(rb.where(rb.slow_from)[0]) if math.isfinite(rb.slow_from)
+                                 else math.nan, len(taken), n_own, own_cause, float(own_clock), float(driven), float(x), float(y)))
+        stops.append(float(clock))
+    need = {}
+    for rp in params.plan.robots:
+        for leg in route_legs(rp, params.window):
+            if leg.stop is not None:
+                need[leg.stop.site.key] = need.get(leg.stop.site.key, 0) + leg.stop.samples
+    got = {}
+    for k in keys:
+        got[k] = got.get(k, 0) + 1
+    missing = {f"{k[0]}:{k[1]}": n - got.get(k, 0) for k, n in sorted(need.items()) if n - got.get(k, 0) > 0}
+    over = [k for k in got if got[k] > need.get(k, 0)]
+    if over:  # pragma: no cover - an invariant: re-planning hands out each lost sample once
+        raise ExecutorError(f"internal error: site(s) {over} sampled more often than required")
+    t = np.sort(np.array(times, float))
+    ot = np.sort(np.array(own_times, float))
+    complete = len(times) == required
+    surviving_end = max([o.stop_time for o in outs if o.cause == "none"], default=0.0)
+    completion = float(max(t.max() if t.size else 0.0, surviving_end)) if complete else math.nan
+    base_complete = len(own_times) == required
+    base_end = max([c for _, c, _ in own], default=0.0)
+    base_completion = float(max(ot.max() if ot.size else 0.0,
+                                max([c for cause, c, _ in own if cause == "none"], default=0.0))) if base_complete else math.nan
+    return FailureRun(complete, completion, float(max(stops, default=0.0)), int(required), len(times), missing, t, events,
+                      tuple(outs), base_complete, base_completion, float(base_end), ot)
+
+
+def failure_replicate(child, params: MissionParams) -> dict:
+    """The work unit of :func:`rovsim.parallel.run_replicates` for missions with failures (keys: :func:`failure_record_columns`)."""
+    run = run_mission_failures(params, child)
+    dl = params.mission.reliability.deadline
+    rec = {
+        "completion_time_s": run.completion_time,
+        "complete": int(run.complete),
+        "end_time_s": run.end_time,
+        "samples_required": run.samples_required,
+        "samples_taken": run.samples_taken,
+        "samples_missing": run.samples_required - run.samples_taken,
+        "samples_by_deadline": run.samples_by(dl) if dl > 0 else -1,
+        "complete_by_deadline": int(run.complete and run.completion_time <= dl) if dl > 0 else -1,
+        "replans": run.replans,
+        "n_failed": sum(r.cause != "none" for r in run.robots),
+    }
+    for c in CAUSES:
+        if c != "none":
+            rec[f"n_{c}"] = sum(r.cause == c for r in run.robots)
+    failures = [r.stop_time for r in run.robots if r.cause != "none"]
+    rec["n_partial"] = sum(math.isfinite(r.partial_time) for r in run.robots)
+    rec["first_failure_s"] = float(min(failures)) if failures else math.nan
+    rec["driven_distance_m"] = float(sum(r.driven_distance for r in run.robots))
+    rec["nr_complete"] = int(run.baseline_complete)
+    rec["nr_completion_time_s"] = run.baseline_completion_time
+    rec["nr_end_time_s"] = run.baseline_end_time
+    rec["nr_samples_taken"] = int(run.baseline_sample_times.size)
+    rec["nr_samples_by_deadline"] = run.samples_by(dl, baseline=True) if dl > 0 else -1
+    rec["nr_complete_by_deadline"] = int(run.baseline_complete and run.baseline_completion_time <= dl) if dl > 0 else -1
+    for r in run.robots:
+        rec[f"cause.r{r.robot}"] = CAUSES[r.cause]
+    for r in run.robots:
+        rec[f"stop_s.r{r.robot}"] = r.stop_time
+    return rec
