@@ -9,10 +9,11 @@ appended to the survivors' routes so as to minimise
     max_b  R_b + D_b / v_b + S_b        (Eq. 3.9 travel time plus sampling)
 
 where D_b is the length of the appended tail from p_b and S_b its sampling
-time.  Construction: each orphaned stop, in the failed robot's order, goes to
-the survivor and tail position that gives the earliest resulting finish
-(cheapest insertion); local search then moves whole stops from the critical
-survivor to another while the makespan falls, and 2-opt shortens each tail.
+time.  Construction: regret insertion -- repeatedly, the stop whose best survivor
+(the earliest resulting finish, at its cheapest tail position) beats its
+second best by most is inserted there (one survivor: farthest insertion);
+local search then moves whole stops from the critical survivor to another
+while the makespan falls, and 2-opt shortens each tail.
 
 Appending (rather than re-planning every remaining stop) keeps every
 survivor's own route as it was, so re-planning never takes fewer samples
@@ -90,19 +91,25 @@ class _Tails:
         t = self.tails[b] if tail is None else tail
         return float(self.R[b] + self.dist(b, t) / self.v[b] + self.samp[t].sum()) if t else float(self.R[b])
 
-    def best_insertion(self, b, i) -> tuple:
-        """(extra distance, position) of the cheapest place for stop i in tail b (open path from the survivor)."""
+    def insertions(self, b, items) -> tuple:
+        """(extra distance, position) of the cheapest place in tail b for each stop of ``items`` (open path)."""
+        items = np.asarray(items, dtype=int)
         t = self.tails[b]
         if not t:
-            return float(self.Ds[b, i]), 0
-        prev = np.array(t)
-        # before the first stop, between consecutive stops, after the last
-        front = self.Ds[b, i] + self.Dz[i, t[0]] - self.Ds[b, t[0]]
-        mid = self.Dz[prev[:-1], i] + self.Dz[i, prev[1:]] - self.Dz[prev[:-1], prev[1:]] if len(t) > 1 else np.array([])
-        back = self.Dz[t[-1], i]
-        costs = np.concatenate([[front], mid, [back]])
-        k = int(costs.argmin())
-        return float(costs[k]), k
+            return self.Ds[b, items].astype(float), np.zeros(items.size, dtype=int)
+        tt = np.array(t)
+        rows = [self.Ds[b, items] + self.Dz[items, tt[0]] - self.Ds[b, tt[0]]]  # before the first stop
+        if len(t) > 1:  # between consecutive stops
+            rows += list(self.Dz[tt[:-1, None], items[None, :]] + self.Dz[items[None, :], tt[1:, None]]
+                         - self.Dz[tt[:-1], tt[1:]][:, None])
+        rows.append(self.Dz[tt[-1], items])  # after the last
+        C = np.vstack(rows)
+        k = C.argmin(axis=0)
+        return C[k, np.arange(items.size)], k
+
+    def best_insertion(self, b, i) -> tuple:
+        c, k = self.insertions(b, [i])
+        return float(c[0]), int(k[0])
 
     def two_opt(self, b, max_passes: int = 1000) -> None:
         """Best segment reversal of tail b until none shortens it (open path: start = the survivor, free end)."""
@@ -156,16 +163,25 @@ def replan_orphans(orphans, survivors, max_moves: int | None = None) -> dict:
         raise PlanError([("survivors", "every survivor's planned speed must be finite and > 0 m/s")])
     T = _Tails(survivors, stops)
     F = T.R.copy()
-    for i in range(T.n):
-        best = None
-        for b in range(T.m):
-            extra, k = T.best_insertion(b, i)
-            f = F[b] + extra / T.v[b] + T.samp[i]
-            if best is None or f < best[0] - 1e-12:
-                best = (f, b, k)
-        _, b, k = best
-        T.tails[b].insert(k, i)
+    # regret insertion: the stop that loses most by not going to its best survivor goes first
+    # (with one survivor: the stop farthest to insert, i.e. farthest insertion)
+    left = np.arange(T.n)
+    extra = np.empty((T.n, T.m))
+    pos = np.zeros((T.n, T.m), dtype=int)
+    for b in range(T.m):
+        extra[:, b], pos[:, b] = T.insertions(b, left)
+    while left.size:
+        fin = F[None, :] + extra[left] / T.v[None, :] + T.samp[left, None]
+        order = np.sort(fin, axis=1)
+        regret = order[:, 1] - order[:, 0] if T.m > 1 else np.zeros(left.size)
+        best_extra = extra[left, fin.argmin(axis=1)]
+        pick = int(np.lexsort((-best_extra, -regret))[0])
+        i, b = int(left[pick]), int(fin[pick].argmin())
+        T.tails[b].insert(int(pos[i, b]), i)
         F[b] = T.finish(b)
+        left = np.delete(left, pick)
+        if left.size:
+            extra[left, b], pos[left, b] = T.insertions(b, left)
     moves = int(max_moves) if max_moves is not None else 20 * (T.n + T.m)
     for _ in range(moves):
         a = int(F.argmax())
