@@ -130,6 +130,8 @@ def run(args) -> int:
     skipped = [r for r in sorted(result.tradespace.teams) if r not in result.teams]
     if skipped:
         print(f"  not simulated (no feasible design): team(s) {', '.join(map(str, skipped))}")
+    if mission.reliability.active:
+        return _print_failures(result)
     print(f"  {'r':>3}  {'CESLV m/s':>9}  {'(a) h':>7}  {'(b) h':>7}  {'sim mean h':>10}  {'95% CI h':>17}  finished")
     for r in sorted(result.teams):
         t = result.teams[r]
@@ -156,3 +158,21 @@ def run(args) -> int:
 
 #: Exit status of ``rovsim run`` when no replicate of any team finished (the results are still written).
 NOTHING_FINISHED = 3
+
+
+def _print_failures(result) -> int:
+    """The terminal table of a run with failures: P(complete), completion among completed, samples."""
+    from rovsim.report.reliability import best_teams
+
+    print(f"  {'r':>3}  {'CESLV m/s':>9}  {'(b) h':>7}  {'P(complete)':>11}  {'mean h, completed':>17}  {'samples':>8}")
+    for r in sorted(result.teams):
+        t, rel = result.teams[r], result.teams[r].reliability
+        mean = "–" if rel.time_mean != rel.time_mean else f"{rel.time_mean / 3600:.3f}"
+        print(f"  {r:3d}  {t.ceslv:9.3f}  {t.predictions.plan.time / 3600:7.2f}  {100 * rel.p_complete:10.1f}%  "
+              f"{mean:>17}  {rel.samples_mean:8.1f}")
+    for key, b in best_teams(result.teams).items():
+        if b is not None:
+            print(f"  best team by {key.replace('_', ' ')}: {b['team']}")
+    for n in result.notes:
+        print(f"  note: {n}")
+    return 0

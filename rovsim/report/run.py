@@ -194,6 +194,10 @@ def write_report(result, out) -> dict:
                      title=f"Team {b}, map mode: the first {result.options.map_window:g} m of every route (one replicate)")
             (out / f"{name}.json").write_text(dumps(data, indent=None) + "\n", encoding="utf-8")
             figures["map"] = out / f"{name}.png"
+        if result.mission.reliability.active:
+            from .report_reliability import write_reliability_figures
+
+            figures.update(write_reliability_figures(result, out))
     files.update({k: v for k, v in figures.items()})
     write_summary(result, out / "summary.md", figures)
     files["summary.md"] = out / "summary.md"
@@ -396,9 +400,17 @@ def write_summary(result, path, figures=None) -> None:
                      f"| {lim['ditch_limit']:.4f} ({d.L:.4f}) | {tr.eslv:.4f} | {tr.limits_eslv:.4f} "
                      f"| {fmt_hours(tr.limits_prediction)} | {_stat(tr.stats, tr.stats.mean)} | {_pct(err)} |")
         L.append("")
+    if m.reliability.active:
+        from .report_reliability import reliability_section
+
+        L.extend(reliability_section(result, figures))
     L.append("## Findings")
     L.append("")
-    L.extend(_comparisons(result))
+    if m.reliability.active:  # the failure-free comparisons below would rank conditional means: see ## Failures
+        L.append("- With failures, (c) above is the mean over the completed replicates only (the failed count is "
+                 "the incomplete ones); the teams are compared under each objective in the Failures section.")
+    else:
+        L.extend(_comparisons(result))
     L.append("- (b) is exact in expectation for one robot (App. D, Eq. 3.9); for r > 1 it is a lower bound on the "
              "mean of the last finish (E[max] ≥ max E), so its error is expected to be ≤ 0 and to grow with the number "
              "of robots that are nearly critical.")

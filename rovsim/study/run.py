@@ -421,7 +421,10 @@ def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, 
     if store is None:
         kw["resume"] = False
     params = MissionParams(plan, design, mission, mode=mode, traversability=traversability, route=route)
-    records = run_replicates(mission_replicate, params, seed, replicates, store=None if store is None else str(store), **kw)
+    work = mission_replicate
+    if mission.reliability.active:  # failures on: the executor with failures (rovsim.sim.failures); NaN = incomplete
+        from rovsim.sim.failures import failure_replicate as work
+    records = run_replicates(work, params, seed, replicates, store=None if store is None else str(store), **kw)
     return np.array([r["completion_time_s"] for r in records], float), records
 
 
@@ -560,6 +563,7 @@ class TeamResult:
     traversability: object = None
     limits_eslv: float = math.nan
     limits_prediction: float = math.nan
+    reliability: object = None  #: rovsim.report.reliability.TeamReliability when the mission has failures
 
     @property
     def traversability_source(self) -> str:
@@ -608,6 +612,7 @@ class TeamResult:
             "traversability": self._traversability_dict(),
             "eslv_simulated_limits_m_s": self.limits_eslv,
             "prediction_plan_simulated_limits_s": self.limits_prediction,
+            "reliability": None if self.reliability is None else self.reliability.to_dict(),
         }
 
     def _traversability_dict(self) -> dict:
@@ -649,7 +654,8 @@ class RunResult:
         Team size -> :class:`TeamResult`, for the feasible teams.
     best_team : int or None
         The simulated best team: the lowest mean simulated completion time
-        among the teams whose every replicate finished (:func:`best_simulated_team`);
+        among the teams whose every replicate finished (:func:`best_simulated_team`; with failures
+        :func:`rovsim.report.reliability.most_reliable_team`);
         None when no team finished all its replicates.
     seconds : dict
         Wall time of each step [s].
@@ -821,14 +827,24 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
             times, records = simulate_plan(mission, td.design, plan, replicates=options.replicates,
                                            seed=team_seed(options.seed, r), mode=options.mode, route=options.route,
                                            traversability=trav, store=store, executor=ex_opts, progress=show)
-            statuses = status_names([rec["status_code"] for rec in records])
+            statuses = None if mission.reliability.active else status_names([rec["status_code"] for rec in records])
             limits_pred = plan_estimate(plan, limits_eslv).time if limits_eslv > 0 else math.inf
+            rel = stats = None
+            if mission.reliability.active:
+                from rovsim.report.reliability import completed_stats, team_reliability
+
+                rel, stats = team_reliability(records, mission.reliability), completed_stats(times)
             results[r] = TeamResult(r, td, plan, natural, predict(plan, td.eslv), plan_estimate(natural, td.eslv),
-                                    CompletionStats.from_times(times, statuses), times, options.mode,
+                                    stats or CompletionStats.from_times(times, statuses), times, options.mode,
                                     "legs" if options.mode == "map" else options.route, None if store is None else str(store),
-                                    trav, limits_eslv, limits_pred)
+                                    trav, limits_eslv, limits_pred, rel)
     seconds["simulation"] = time.perf_counter() - t0
-    best = best_simulated_team(results)
+    if mission.reliability.active:
+        from rovsim.report.reliability import most_reliable_team
+
+        best = most_reliable_team(results)
+    else:
+        best = best_simulated_team(results)
 
     timeline = map_run = map_seed = None
     notes = []
