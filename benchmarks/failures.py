@@ -6,7 +6,7 @@
 
 The designs (tradespace, ``--starts``) and plans (makespan planner) are made
 once and shared.  Then the simulation step of ``rovsim run`` -- every
-feasible team's replicates through :func:`rovsim.run.simulate_plan` -- is
+feasible team's replicates through :func:`rovsim.study.run.simulate_plan` -- is
 timed with the canonical mission (rates zero: the executor) and with
 ``missions/mars_viking1_failures.toml`` (component failures per hour and per
 km, immobilisation, partial failures all non-zero; re-planning on), in
@@ -35,9 +35,9 @@ def main(argv=None) -> int:
     ap.add_argument("--json", default=None)
     a = ap.parse_args(argv)
 
-    from rovsim.mission import MISSIONS_DIR, load_mission
-    from rovsim.parallel import ExecutorOptions
-    from rovsim.run import optimise, plan_team, simulate_plan, team_seed
+    from rovsim.io.mission import MISSIONS_DIR, load_mission
+    from rovsim.runtime.parallel import ExecutorOptions
+    from rovsim.study.run import optimise, plan_team, simulate_plan, team_seed
 
     base = load_mission(MISSIONS_DIR / "mars_viking1.toml")
     fail = load_mission(MISSIONS_DIR / "mars_viking1_failures.toml")

@@ -1,4 +1,4 @@
-"""Failures, immobilisation and re-planning (rovsim/sim/reliability.py, rovsim/sim/failures.py, rovsim/replan.py).
+"""Failures, immobilisation and re-planning (rovsim/sim/reliability.py, rovsim/sim/failures.py, rovsim/planning/replan.py).
 
 Truths used here:
 
@@ -25,9 +25,9 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from rovsim.mission import MissionError, load_mission, MISSIONS_DIR
-from rovsim.plan import Site, Stop, make_plan
-from rovsim.replan import Survivor, replan_orphans
+from rovsim.io.mission import MissionError, load_mission, MISSIONS_DIR
+from rovsim.planning.plan import Site, Stop, make_plan
+from rovsim.planning.replan import Survivor, replan_orphans
 from rovsim.sim.executor import MissionParams, mission_replicate, run_mission
 from rovsim.sim.failures import failure_record_columns, failure_replicate, run_mission_failures
 from rovsim.sim.reliability import mean_crossing_probability
@@ -136,8 +136,8 @@ def test_failure_stream_does_not_perturb_the_terrain(table43):
 
 
 def test_default_run_uses_the_executor_record(table43):
-    from rovsim.run import simulate_plan
-    from rovsim.parallel import ExecutorOptions, replicate_seed
+    from rovsim.study.run import simulate_plan
+    from rovsim.runtime.parallel import ExecutorOptions, replicate_seed
 
     m = tiny(n_paths=2, sites=2)
     plan = make_plan(m, 2, 0.7, "makespan", rng=0)

@@ -4,7 +4,7 @@ The thesis's robots never fail (§1.3); §5.2 conjectures that with dozens of
 robots some will, and that designing for it could change the best team size
 and the best design.  This script measures it with the mission simulator:
 
-1. the tradespace's best design per team size (``rovsim.run.optimise`` on
+1. the tradespace's best design per team size (``rovsim.study.run.optimise`` on
    ``missions/mars_viking1.toml``) and its makespan plan;
 2. a sweep of the failure rates: every rate of
    ``missions/mars_viking1_failures.toml`` (component failures per hour and per
@@ -53,7 +53,7 @@ RATE_FIELDS = ("failure_rate_time", "failure_rate_distance", "immobilisation_p_m
 
 
 def _positive(text):
-    from rovsim.commands._common import int_at_least
+    from rovsim.cli._common import int_at_least
 
     return int_at_least(1)(text)
 
@@ -69,7 +69,7 @@ def _floats(text):
 
 
 def _teams(text):
-    from rovsim.mission import parse_team_sizes
+    from rovsim.io.mission import parse_team_sizes
 
     try:
         return parse_team_sizes(text)
@@ -123,9 +123,9 @@ def _exposure(design, mission) -> float:
 def _simulate(mission, design, plan, cfg, seed, ex):
     """TeamReliability of one case, through the executor with failures (with every rate zero it gives the
     executor's own missions, tests/test_failures.py) so that factor 0 has sample times too."""
-    from rovsim.parallel import run_replicates
-    from rovsim.report_reliability import team_reliability
-    from rovsim.run import team_seed
+    from rovsim.runtime.parallel import run_replicates
+    from rovsim.report.reliability import team_reliability
+    from rovsim.study.run import team_seed
     from rovsim.sim.executor import MissionParams
     from rovsim.sim.failures import failure_replicate
 
@@ -150,11 +150,11 @@ def _row(kind, factor, r, design_label, ceslv, eslv, exposure, rel):
 def study(cfg, seed=0, executor="process", progress=True) -> dict:
     from scipy import stats as sps
 
-    from rovsim.evaluation import evaluate
-    from rovsim.mission import MISSIONS_DIR, load_mission
-    from rovsim.parallel import ExecutorOptions
-    from rovsim.report_reliability import best_teams
-    from rovsim.run import optimise, plan_team
+    from rovsim.model.evaluation import evaluate
+    from rovsim.io.mission import MISSIONS_DIR, load_mission
+    from rovsim.runtime.parallel import ExecutorOptions
+    from rovsim.report.reliability import best_teams
+    from rovsim.study.run import optimise, plan_team
 
     t0 = time.perf_counter()
     base = load_mission(MISSIONS_DIR / "mars_viking1.toml")
@@ -269,8 +269,8 @@ def write_outputs(doc: dict, outdir: Path) -> None:
 
     import numpy as np
 
-    from rovsim.report_reliability import OBJECTIVES
-    from rovsim.report_run import _figure
+    from rovsim.report.reliability import OBJECTIVES
+    from rovsim.report.reliability import new_figure
 
     outdir.mkdir(parents=True, exist_ok=True)
     (outdir / "failures_study.json").write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n", encoding="utf-8")
@@ -285,7 +285,7 @@ def write_outputs(doc: dict, outdir: Path) -> None:
             w.writerow({k: repr(row[k]) if isinstance(row.get(k), float) else row.get(k, "") for k in keys})
 
     factors = [float(f) for f in doc["config"]["factors"]]
-    fig = _figure(8.0, 5.0)
+    fig = new_figure(8.0, 5.0)
     ax = fig.add_subplot(1, 1, 1)
     marks = {"time_completed": "o-", "p_complete": "s--", "p_complete_by_deadline": "^-.", "samples_by_deadline": "d:"}
     for k, (desc, _) in OBJECTIVES.items():
@@ -305,7 +305,7 @@ def write_outputs(doc: dict, outdir: Path) -> None:
     fig.tight_layout()
     fig.savefig(outdir / "best_team_vs_failure_rate.png")
 
-    fig = _figure()
+    fig = new_figure()
     ax = fig.add_subplot(1, 1, 1)
     cdf = doc["cdf_completion_times_s"]
     n = doc["config"]["replicates"]
@@ -332,7 +332,7 @@ def write_outputs(doc: dict, outdir: Path) -> None:
 
 def summary_lines(doc: dict) -> list:
     """summary.md: every sentence from the numbers of ``doc``."""
-    from rovsim.report_reliability import OBJECTIVES
+    from rovsim.report.reliability import OBJECTIVES
 
     rows = doc["rows"]
     cfg = doc["config"]

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["TeamReliability", "OBJECTIVES", "team_reliability", "completed_stats", "best_teams", "most_reliable_team",
-           "reliability_section", "write_reliability_figures", "plot_completion_cdf", "plot_reliability_vs_team"]
+           "reliability_section", "write_reliability_figures", "new_figure", "plot_completion_cdf", "plot_reliability_vs_team"]
 
 HOUR = 3600.0  #: [s]
 
@@ -138,7 +138,7 @@ class TeamReliability:
 
 def team_reliability(records, rel) -> TeamReliability:
     """Summarise :func:`rovsim.sim.failures.failure_replicate` records of one team; ``rel`` is the mission's Reliability."""
-    from .sim.failures import CAUSES
+    from rovsim.sim.failures import CAUSES
 
     recs = list(records)
     n = len(recs)
@@ -173,9 +173,9 @@ def team_reliability(records, rel) -> TeamReliability:
 
 
 def completed_stats(times):
-    """:class:`rovsim.run.CompletionStats` of the completed replicates (finite times); ``n`` counts every
+    """:class:`rovsim.study.run.CompletionStats` of the completed replicates (finite times); ``n`` counts every
     replicate and ``n_failed`` the incomplete ones, so tables show "mean among completed (k failed)"."""
-    from .run import CompletionStats
+    from rovsim.study.run import CompletionStats
 
     x = np.asarray(times, float)
     ok = x[np.isfinite(x)]
@@ -190,7 +190,7 @@ def completed_stats(times):
 def best_teams(results) -> dict:
     """Best team size under each objective of :data:`OBJECTIVES`: key -> dict(team, value, se, runner_up, ...).
 
-    ``results``: team size -> :class:`rovsim.run.TeamResult` (with ``reliability``) or -> TeamReliability.
+    ``results``: team size -> :class:`rovsim.study.run.TeamResult` (with ``reliability``) or -> TeamReliability.
     Objectives whose value is NaN for every team (no deadline, nothing completed) map to None.
     """
     rel = {r: (v.reliability if hasattr(v, "reliability") else v) for r, v in results.items()}
@@ -325,7 +325,8 @@ def reliability_section(result, figures=None) -> list:
 # ----------------------------------------------------------------------------
 # Figures
 # ----------------------------------------------------------------------------
-def _figure(width=8.0, height=5.0):
+def new_figure(width=8.0, height=5.0):
+    """A matplotlib Figure on the Agg canvas (no pyplot state) of ``width`` x ``height`` inches."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -339,7 +340,7 @@ def plot_completion_cdf(teams: dict, path, title: str = "") -> Path:
 
     ``teams``: team size -> TeamReliability.
     """
-    fig = _figure()
+    fig = new_figure()
     ax = fig.add_subplot(1, 1, 1)
     from matplotlib import colormaps
 
@@ -368,7 +369,7 @@ def plot_completion_cdf(teams: dict, path, title: str = "") -> Path:
 
 def plot_reliability_vs_team(teams: dict, path, title: str = "") -> Path:
     """P(complete) (left) and samples taken, total and by the deadline (right), against team size."""
-    fig = _figure(10.0, 4.5)
+    fig = new_figure(10.0, 4.5)
     sizes = sorted(teams)
     t = [teams[r] for r in sizes]
     ax = fig.add_subplot(1, 2, 1)

@@ -195,7 +195,7 @@ def write_report(result, out) -> dict:
             (out / f"{name}.json").write_text(dumps(data, indent=None) + "\n", encoding="utf-8")
             figures["map"] = out / f"{name}.png"
         if result.mission.reliability.active:
-            from .report_reliability import write_reliability_figures
+            from rovsim.report.reliability import write_reliability_figures
 
             figures.update(write_reliability_figures(result, out))
     files.update({k: v for k, v in figures.items()})
@@ -401,7 +401,7 @@ def write_summary(result, path, figures=None) -> None:
                      f"| {fmt_hours(tr.limits_prediction)} | {_stat(tr.stats, tr.stats.mean)} | {_pct(err)} |")
         L.append("")
     if m.reliability.active:
-        from .report_reliability import reliability_section
+        from rovsim.report.reliability import reliability_section
 
         L.extend(reliability_section(result, figures))
     L.append("## Findings")

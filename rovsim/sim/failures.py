@@ -1,6 +1,6 @@
 """The mission executor with robot failures, immobilisation and re-planning.
 
-:func:`run_mission_failures` drives a :class:`rovsim.plan.TeamPlan` like
+:func:`run_mission_failures` drives a :class:`rovsim.planning.plan.TeamPlan` like
 :func:`rovsim.sim.executor.run_mission` (same modes, routes, terrain and
 streams) and adds the failure model of the mission's ``[reliability]``
 section (:mod:`rovsim.sim.reliability`):
@@ -12,7 +12,7 @@ section (:mod:`rovsim.sim.reliability`):
   stop it was sampling keeps the samples finished; its unvisited stops go
   back into the pool;
 * with ``replanning = true`` the pool is shared at once among the surviving
-  robots by :func:`rovsim.replan.replan_orphans` (makespan criterion, each
+  robots by :func:`rovsim.planning.replan.replan_orphans` (makespan criterion, each
   survivor's tail appended to its own route, planned with the design's ESLV;
   halved for a robot running at half speed), and the appended legs are
   driven like any other; with ``replanning = false`` (the baseline) those
@@ -53,11 +53,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..plan import Leg, PlanError, RobotPlan, Stop
-from ..replan import Survivor, replan_orphans
-from .executor import ExecutorError, MissionParams, replicate_map, route_legs
-from .reliability import CrossingHazard, crossing_hazard, first_immobilisation, sample_lifetimes
-from .traverse import thesis_replicate, traverse_leg
+from rovsim.planning.plan import Leg, PlanError, RobotPlan, Stop
+from rovsim.planning.replan import Survivor, replan_orphans
+from rovsim.sim.executor import ExecutorError, MissionParams, replicate_map, route_legs
+from rovsim.sim.reliability import CrossingHazard, crossing_hazard, first_immobilisation, sample_lifetimes
+from rovsim.sim.traverse import thesis_replicate, traverse_leg
 
 __all__ = ["CAUSES", "RobotOutcome", "FailureRun", "run_mission_failures", "failure_replicate", "failure_record_columns"]
 
@@ -535,7 +535,7 @@ def _op_at_clock(rb: _Robot, t: float) -> float:
 def _plan_speed(params: MissionParams) -> float:
     if params.plan.planned_eslv:
         return float(params.plan.planned_eslv[0])
-    from ..evaluation import evaluate
+    from rovsim.model.evaluation import evaluate
 
     return float(evaluate(params.design, params.mission).eslv)
 
@@ -588,7 +588,7 @@ def _outcome(params, robots, own, required, events) -> FailureRun:
 
 
 def failure_replicate(child, params: MissionParams) -> dict:
-    """The work unit of :func:`rovsim.parallel.run_replicates` for missions with failures (keys: :func:`failure_record_columns`)."""
+    """The work unit of :func:`rovsim.runtime.parallel.run_replicates` for missions with failures (keys: :func:`failure_record_columns`)."""
     run = run_mission_failures(params, child)
     dl = params.mission.reliability.deadline
     rec = {

@@ -2,7 +2,7 @@
 
 The thesis's robots never fail (§1.3); its future work (§5.2) asks what
 failures do to the best team.  This module samples the failure model of a
-mission's ``[reliability]`` section (:class:`rovsim.mission.Reliability`);
+mission's ``[reliability]`` section (:class:`rovsim.io.mission.Reliability`);
 :mod:`rovsim.sim.failures` drives the robots with it.  docs/failures.md
 states the model and its defaults.
 
@@ -39,8 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import special
 
-from ..mission import Reliability
-from .traversability import Traversability
+from rovsim.io.mission import Reliability
+from rovsim.sim.traversability import Traversability
 
 __all__ = [
     "Lifetimes",
