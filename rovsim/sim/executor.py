@@ -49,6 +49,14 @@ child's spawn key:
 * ``child + (1, j)``: robot j's whole route (thesis mode, ``route="whole"``);
 * ``child + (2, j, k)``: leg k of robot j (thesis legs; map-mode tie breaks).
 
+Failures
+--------
+:func:`run_mission` is the failure-free executor of the thesis (§1.3): it
+ignores the mission's ``[reliability]`` section.  Missions with failures run
+through :func:`rovsim.sim.failures.run_mission_failures`, which drives the same
+traverses on the same streams and adds failures (``rovsim run`` picks it when
+any rate is non-zero).
+
 Units: lengths [m], times [s], speeds [m/s].
 """
 
