@@ -284,3 +284,26 @@ def test_replan_orphans_shares_work_and_merges_split_sites():
     got = sorted((s.site.index, s.samples) for t in tails.values() for s in t)
     assert got == [(k, 2) for k in range(10)]  # each site once, with both samples
     assert {s.site.index for s in tails[0]} == set(range(5)) and {s.site.index for s in tails[1]} == set(range(5, 10))
+
+
+def test_partial_failure_slows_the_rest_of_the_drives(table43):
+    """Only partial failures, obstacle-free, one robot: the mission is slower than T exactly when the half-speed
+    clock runs out before the end of the last drive (operating time t_d), P = 1 - exp(-λ t_d); then it
+    takes between T and T + D/v (every remaining metre at half speed)."""
+    m = flat(tiny(n_paths=2, sites=2, spacing=200.0, first=200.0, t=300.0))
+    plan = make_plan(m, 1, 0.7, "natural")
+    v = nominal_v(table43)
+    legs = plan.robots[0].legs()
+    T = plan.distances[0] / v + plan.sampling_times[0]
+    t_d = sum(leg.length for leg in legs) / v + sum(leg.stop.sampling_time for leg in legs[:-1])  # end of the last drive
+    lam = 0.6 / t_d
+    p = MissionParams(plan, table43, with_rel(m, partial_failure_rate=lam))
+    n, slow = 1000, 0
+    for c in seeds(n, 11):
+        run = run_mission_failures(p, c)
+        assert run.complete
+        if run.completion_time > T * (1 + 1e-9):
+            slow += 1
+            assert run.completion_time <= T + plan.distances[0] / v + 1e-6
+            assert math.isfinite(run.robots[0].partial_time)
+    within_4se(slow, n, 1.0 - math.exp(-0.6))

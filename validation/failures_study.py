@@ -136,7 +136,7 @@ def _simulate(mission, design, plan, cfg, seed, ex):
     return team_reliability(recs, mission.reliability)
 
 
-def _row(kind, factor, r, design_label, ceslv, eslv, exposure, rel):
+def _row(kind, factor, r, *, design_label, ceslv, eslv, exposure, rel):
     return {"kind": kind, "factor": factor, "team": r, "design": design_label, "ceslv_m_s": ceslv, "eslv_m_s": eslv,
             "immobilisations_per_km": exposure, "replicates": rel.n, "p_complete": rel.p_complete,
             "p_complete_se": rel.p_complete_se, "nr_p_complete": rel.nr_p_complete, "time_mean_s": rel.time_mean,
@@ -175,7 +175,8 @@ def study(cfg, seed=0, executor="process", progress=True) -> dict:
             say(f"factor {f:g}, team {r}")
             td = ts.teams[r]
             rel = _simulate(m, td.design, plans[r], cfg, seed, ex)
-            rows.append(_row("sweep", f, r, "ceslv_optimum", td.ceslv, td.eslv, _exposure(td.design, fail), rel))
+            rows.append(_row("sweep", f, r, design_label="ceslv_optimum", ceslv=td.ceslv, eslv=td.eslv,
+                             exposure=_exposure(td.design, fail), rel=rel))
             rel_by[(f, r)] = rel
     # failure-free ranking: the simulated mean completion time
     free = {x["team"]: x for x in rows if x["factor"] == 0.0}
@@ -226,7 +227,8 @@ def study(cfg, seed=0, executor="process", progress=True) -> dict:
                 continue
             plan = plan_team(base, r, ev.eslv, "makespan", seed)[0]
             rel = _simulate(m1, th.design, plan, cfg, seed, ex)
-            row = _row("margin", f1, r, f"margin_{mg:g}", float(ev.ceslv), float(ev.eslv), _exposure(th.design, fail), rel)
+            row = _row("margin", f1, r, design_label=f"margin_{mg:g}", ceslv=float(ev.ceslv), eslv=float(ev.eslv),
+                       exposure=_exposure(th.design, fail), rel=rel)
             margin.append(dict(row, margin=mg, y_star_bump_m=float(th.design.h), y_star_ditch_m=float(th.design.L), feasible=True))
     cdf = {r: rel_by[(f1, r)].completion_times.tolist() for r in feasible if (f1, r) in rel_by}
     return {

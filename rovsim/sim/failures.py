@@ -215,7 +215,7 @@ class _Act:
     __slots__ = ("kind", "dur", "dist", "stop", "samples", "not_before", "own", "clock0", "op0", "dist0", "x0", "y0",
                  "x1", "y1", "stuck")
 
-    def __init__(self, kind, dur, dist=0.0, stop=None, samples=0, own=True, xy0=(0.0, 0.0), xy1=(0.0, 0.0)):
+    def __init__(self, kind, dur, dist=0.0, stop=None, *, samples=0, own=True, xy0=(0.0, 0.0), xy1=(0.0, 0.0)):
         self.kind, self.dur, self.dist, self.stop, self.samples, self.own = kind, dur, dist, stop, samples, own
         self.not_before = 0.0
         self.clock0 = self.op0 = self.dist0 = 0.0
@@ -292,9 +292,10 @@ class _Robot:
                 if a.op0 < tp:  # split: the part before at full speed, the rest at half speed
                     f = (tp - a.op0) / a.dur
                     xm, ym = a.x0 + f * (a.x1 - a.x0), a.y0 + f * (a.y1 - a.y0)
-                    first = _Act("drive", tp - a.op0, f * a.dist, None, 0, a.own, (a.x0, a.y0), (xm, ym))
+                    first = _Act("drive", tp - a.op0, f * a.dist, None, own=a.own, xy0=(a.x0, a.y0), xy1=(xm, ym))
                     first.not_before = a.not_before
-                    rest = _Act("drive", 2.0 * (1.0 - f) * a.dur, (1.0 - f) * a.dist, a.stop, 0, a.own, (xm, ym), (a.x1, a.y1))
+                    rest = _Act("drive", 2.0 * (1.0 - f) * a.dur, (1.0 - f) * a.dist, a.stop, own=a.own, xy0=(xm, ym),
+                                xy1=(a.x1, a.y1))
                     rest.stuck = a.stuck
                     out += [first, rest]
                     continue
@@ -348,8 +349,8 @@ class _Robot:
 # ----------------------------------------------------------------------------
 # Driving
 # ----------------------------------------------------------------------------
-def _drive(params: MissionParams, legs, robot: _Robot, tmap, seeds, hazard: CrossingHazard, own: bool, not_before: float,
-           slow: bool) -> None:
+def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: CrossingHazard, own: bool,
+           not_before: float, slow: bool) -> None:
     """Traverse ``legs`` (the executor's way), append their drives and samples to ``robot``, draw immobilisation."""
     leg_by_leg = params.mode == "map" or params.route == "legs"
     results = []  # per leg: (time, driven, ok)
@@ -390,7 +391,7 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, seeds, hazard: Cros
     d_start = robot.dist_end
     first = True
     for leg, (t, d, ok) in zip(legs, results):
-        a = _Act("drive", (2.0 if slow else 1.0) * t, d, leg.stop, 0, own, (leg.x0, leg.y0), (leg.x1, leg.y1))
+        a = _Act("drive", (2.0 if slow else 1.0) * t, d, leg.stop, own=own, xy0=(leg.x0, leg.y0), xy1=(leg.x1, leg.y1))
         if first:
             a.not_before, first = not_before, False
         if not ok:
@@ -401,8 +402,8 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, seeds, hazard: Cros
             break
         robot.acts.append(a)
         if leg.stop is not None:
-            robot.acts.append(_Act("sample", leg.stop.sampling_time, 0.0, leg.stop, leg.stop.samples, own,
-                                   (leg.x1, leg.y1), (leg.x1, leg.y1)))
+            robot.acts.append(_Act("sample", leg.stop.sampling_time, 0.0, leg.stop, samples=leg.stop.samples, own=own,
+                                   xy0=(leg.x1, leg.y1), xy1=(leg.x1, leg.y1)))
     robot.retime()
     f = first_immobilisation(robot.gen, counts_b, counts_d, hazard)
     if math.isfinite(f):
@@ -468,11 +469,14 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
             seeds = (lambda k, j=j: _key(child, 2, j, k))
         else:
             seeds = (lambda k, j=j: _key(child, 1, j))
-        _drive(params, legs, rb, tmap, seeds, hazard, True, 0.0, False)
+        _drive(params, legs, rb, tmap, seeds=seeds, hazard=hazard, own=True, not_before=0.0, slow=False)
         rb.apply_partial()
         robots.append(rb)
-    required = sum(s.samples for s in params.plan.sites) if params.window is None else \
-        sum(leg.stop.samples for rp in params.plan.robots for leg in route_legs(rp, params.window) if leg.stop is not None)
+    need = {}
+    for rp in params.plan.robots:
+        for leg in route_legs(rp, params.window):
+            if leg.stop is not None:
+                need[leg.stop.site.key] = need.get(leg.stop.site.key, 0) + leg.stop.samples
 
     # the baseline: every robot on its own route (appending never changes it)
     own = []
@@ -518,10 +522,11 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
                 seeds = (lambda k, e=events, jj=b.j: _key(child, 6, e, jj, k))
             else:
                 seeds = (lambda k, e=events, jj=b.j: _key(child, 5, e, jj))
-            _drive(params, legs, b, tmap, seeds, hazard, False, max(t_f, b.clock_end), math.isfinite(b.slow_from))
+            _drive(params, legs, b, tmap, seeds=seeds, hazard=hazard, own=False, not_before=max(t_f, b.clock_end),
+                   slow=math.isfinite(b.slow_from))
             b.apply_partial()
         events += 1
-    return _outcome(params, robots, own, required, events)
+    return _outcome(robots, own, need, events)
 
 
 def _op_at_clock(rb: _Robot, t: float) -> float:
@@ -540,7 +545,9 @@ def _plan_speed(params: MissionParams) -> float:
     return float(evaluate(params.design, params.mission).eslv)
 
 
-def _outcome(params, robots, own, required, events) -> FailureRun:
+def _outcome(robots, own, need: dict, events: int) -> FailureRun:
+    """The mission's result from the robots' final timelines; ``need``: site key -> samples required."""
+    required = sum(need.values())
     times, keys, outs = [], [], []
     own_times = []
     stops = []
@@ -562,11 +569,6 @@ def _outcome(params, robots, own, required, events) -> FailureRun:
         outs.append(RobotOutcome(rb.j, cause, float(clock), float(rb.where(rb.slow_from)[0]) if math.isfinite(rb.slow_from)
                                  else math.nan, len(taken), n_own, own_cause, float(own_clock), float(driven), float(x), float(y)))
         stops.append(float(clock))
-    need = {}
-    for rp in params.plan.robots:
-        for leg in route_legs(rp, params.window):
-            if leg.stop is not None:
-                need[leg.stop.site.key] = need.get(leg.stop.site.key, 0) + leg.stop.samples
     got = {}
     for k in keys:
         got[k] = got.get(k, 0) + 1
