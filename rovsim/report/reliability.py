@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["TeamReliability", "OBJECTIVES", "team_reliability", "completed_stats", "best_teams", "most_reliable_team",
+__all__ = ["TeamReliability", "OBJECTIVES", "team_reliability", "best_teams", "most_reliable_team",
            "reliability_section", "write_reliability_figures", "new_figure", "plot_completion_cdf", "plot_reliability_vs_team"]
 
 HOUR = 3600.0  #: [s]
@@ -170,21 +170,6 @@ def team_reliability(records, rel) -> TeamReliability:
         partial_mean=float(col("n_partial").mean()) if n else math.nan,
         replans_mean=float(col("replans").mean()) if n else math.nan,
         incomplete_end_mean=float(end.mean()) if end.size else math.nan, completion_times=t)
-
-
-def completed_stats(times):
-    """:class:`rovsim.study.run.CompletionStats` of the completed replicates (finite times); ``n`` counts every
-    replicate and ``n_failed`` the incomplete ones, so tables show "mean among completed (k failed)"."""
-    from rovsim.study.run import CompletionStats
-
-    x = np.asarray(times, float)
-    ok = x[np.isfinite(x)]
-    if ok.size:
-        s = CompletionStats.from_times(ok)
-    else:
-        nan = math.nan
-        s = CompletionStats(0, 0, nan, nan, nan, nan, nan, nan, nan, nan, nan)
-    return dataclasses.replace(s, n=int(x.size), n_failed=int(x.size - ok.size))
 
 
 def best_teams(results) -> dict:

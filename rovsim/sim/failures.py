@@ -55,6 +55,7 @@ import numpy as np
 
 from rovsim.planning.plan import Leg, PlanError, RobotPlan, Stop
 from rovsim.planning.replan import Survivor, replan_orphans
+from rovsim.runtime.seeds import as_seed_sequence, child as child_key
 from rovsim.sim.executor import ExecutorError, MissionParams, replicate_map, route_legs
 from rovsim.sim.reliability import CrossingHazard, crossing_hazard, first_immobilisation, sample_lifetimes
 from rovsim.sim.traverse import thesis_replicate, traverse_leg
@@ -63,18 +64,6 @@ __all__ = ["CAUSES", "RobotOutcome", "FailureRun", "run_mission_failures", "fail
 
 #: Why a robot stopped early, and the code in records (0: it did not).
 CAUSES = {"none": 0, "component_time": 1, "component_distance": 2, "immobilised": 3, "stuck": 4}
-
-
-def _key(ss: np.random.SeedSequence, *key: int) -> np.random.SeedSequence:
-    return np.random.SeedSequence(ss.entropy, spawn_key=tuple(ss.spawn_key) + tuple(int(k) for k in key), pool_size=ss.pool_size)
-
-
-def _seed(child) -> np.random.SeedSequence:
-    if isinstance(child, np.random.SeedSequence):
-        return child
-    if isinstance(child, (int, np.integer)) and not isinstance(child, (bool, np.bool_)) and child >= 0:
-        return np.random.SeedSequence(int(child))
-    raise ExecutorError(f"child {child!r} must be a numpy.random.SeedSequence (a replicate's stream) or a seed int >= 0")
 
 
 # ----------------------------------------------------------------------------
@@ -453,7 +442,7 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
     """
     if not isinstance(params, MissionParams):
         raise ExecutorError(f"params must be a rovsim.sim.executor.MissionParams, not {type(params).__name__}")
-    child = _seed(child)
+    child = as_seed_sequence(child, "child")
     rel = params.mission.reliability
     replanning = rel.replanning if replanning is None else bool(replanning)
     if eslv is None:
@@ -462,13 +451,13 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
     tmap = replicate_map(params, child) if params.mode == "map" else None
     robots = []
     for j, rp in enumerate(params.plan.robots):
-        gen = np.random.default_rng(_key(child, 3, j))
+        gen = np.random.default_rng(child_key(child, 3, j))
         rb = _Robot(j, tuple(rp.start), sample_lifetimes(rel, gen), gen)
         legs = route_legs(rp, params.window)
         if params.mode == "map" or params.route == "legs":
-            seeds = (lambda k, j=j: _key(child, 2, j, k))
+            seeds = (lambda k, j=j: child_key(child, 2, j, k))
         else:
-            seeds = (lambda k, j=j: _key(child, 1, j))
+            seeds = (lambda k, j=j: child_key(child, 1, j))
         _drive(params, legs, rb, tmap, seeds=seeds, hazard=hazard, own=True, not_before=0.0, slow=False)
         rb.apply_partial()
         robots.append(rb)
@@ -519,9 +508,9 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
                 continue
             legs = _tail_legs(b.end_xy(), stops)
             if params.mode == "map" or params.route == "legs":
-                seeds = (lambda k, e=events, jj=b.j: _key(child, 6, e, jj, k))
+                seeds = (lambda k, e=events, jj=b.j: child_key(child, 6, e, jj, k))
             else:
-                seeds = (lambda k, e=events, jj=b.j: _key(child, 5, e, jj))
+                seeds = (lambda k, e=events, jj=b.j: child_key(child, 5, e, jj))
             _drive(params, legs, b, tmap, seeds=seeds, hazard=hazard, own=False, not_before=max(t_f, b.clock_end),
                    slow=math.isfinite(b.slow_from))
             b.apply_partial()

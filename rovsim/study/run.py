@@ -32,6 +32,7 @@ Units: lengths m, times s, speeds m/s.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -55,6 +56,7 @@ __all__ = [
     "RunError",
     "RunOptions",
     "CompletionStats",
+    "completed_stats",
     "OptimisedTeams",
     "TeamResult",
     "RunResult",
@@ -310,6 +312,23 @@ def best_simulated_team(teams: dict):
     """
     ok = [r for r, t in teams.items() if t.stats.all_finished and math.isfinite(t.stats.mean)]
     return min(ok, key=lambda r: (teams[r].stats.mean, r)) if ok else None
+
+
+def completed_stats(times) -> CompletionStats:
+    """:class:`CompletionStats` of the completed replicates (finite times) of a mission with failures.
+
+    ``n`` counts every replicate and ``n_failed`` the incomplete ones (NaN
+    times), so the tables read "mean among completed (k failed)"; all NaN if
+    none completed.
+    """
+    x = np.asarray(times, float)
+    ok = x[np.isfinite(x)]
+    if ok.size:
+        s = CompletionStats.from_times(ok)
+    else:
+        nan = math.nan
+        s = CompletionStats(0, 0, nan, nan, nan, nan, nan, nan, nan, nan, nan)
+    return dataclasses.replace(s, n=int(x.size), n_failed=int(x.size - ok.size))
 
 
 # ----------------------------------------------------------------------------
@@ -831,7 +850,7 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
             limits_pred = plan_estimate(plan, limits_eslv).time if limits_eslv > 0 else math.inf
             rel = stats = None
             if mission.reliability.active:
-                from rovsim.report.reliability import completed_stats, team_reliability
+                from rovsim.report.reliability import team_reliability
 
                 rel, stats = team_reliability(records, mission.reliability), completed_stats(times)
             results[r] = TeamResult(r, td, plan, natural, predict(plan, td.eslv), plan_estimate(natural, td.eslv),
