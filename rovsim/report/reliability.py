@@ -249,7 +249,7 @@ def reliability_section(result, figures=None) -> list:
     teams = {r: tr for r, tr in result.teams.items() if tr.reliability is not None}
     if not teams:
         return []
-    L = ["## Failures", "", f"Model ({'`[reliability]`'}): {_rates(rel)}.", "",
+    L = ["## Failures", "", f"Model (`[reliability]`): {_rates(rel)}.", "",
          "P(complete) is the fraction of replicates in which every sample was taken (± one standard error). "
          "Completion times are over the completed replicates only; an incomplete mission has none. "
          "\"no re-plan\" is the same replicates with the failed robots' samples lost (the robots' own routes).", ""]
@@ -299,6 +299,9 @@ def reliability_section(result, figures=None) -> list:
         L.append("- Robots lost, by cause (all teams): " + ", ".join(f"{c.replace('_', ' ')} {100 * v / total:.0f} %"
                                                                     for c, v in causes.items() if v > 0) + ".")
     L.append("")
+    if "gantt" in figures:
+        L.append(f"- `{Path(figures['gantt']).name}` is the failure-free timeline of replicate 0's stream (the executor "
+                 "without failures).")
     for key, what in (("completion_cdf", "CDF of the completion time per team (it levels off at P(complete))"),
                       ("reliability_vs_team", "P(complete) and samples against team size, with and without re-planning")):
         if key in figures:
