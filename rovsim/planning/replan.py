@@ -1,6 +1,6 @@
 """Re-planning after a robot fails: its lost stops shared among the survivors by the makespan criterion.
 
-:func:`replan_orphans` is the makespan planner's criterion (:func:`rovsim.planning.plan.makespan_plan`:
+:func:`replan_orphans` is the makespan planner's criterion (:func:`rovsim.planning.makespan.makespan_plan`:
 minimise max_b planned finish) applied to the tasks a failed robot leaves
 behind.  Each survivor b first finishes its own route; it is then free at its
 route's end point p_b at the planned time R_b, and the orphaned stops are
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rovsim.planning.plan import PlanError, Stop
+from rovsim.planning.tasks import PlanError, Stop
 
 __all__ = ["Survivor", "replan_orphans", "merge_stops"]
 
@@ -140,7 +140,7 @@ def replan_orphans(orphans, survivors, max_moves: int | None = None) -> dict:
 
     Parameters
     ----------
-    orphans : sequence of rovsim.planning.plan.Stop
+    orphans : sequence of rovsim.planning.tasks.Stop
         What the failed robot(s) did not do (the samples of one site may
         come in several stops; they are merged).
     survivors : sequence of Survivor

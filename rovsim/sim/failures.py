@@ -1,6 +1,6 @@
 """The mission executor with robot failures, immobilisation and re-planning.
 
-:func:`run_mission_failures` drives a :class:`rovsim.planning.plan.TeamPlan` like
+:func:`run_mission_failures` drives a :class:`rovsim.planning.tasks.TeamPlan` like
 :func:`rovsim.sim.executor.run_mission` (same modes, routes, terrain and
 streams) and adds the failure model of the mission's ``[reliability]``
 section (:mod:`rovsim.sim.reliability`):
@@ -53,7 +53,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rovsim.planning.plan import Leg, PlanError, RobotPlan, Stop
+from rovsim.planning.tasks import Leg, PlanError, RobotPlan, Stop
 from rovsim.planning.replan import Survivor, replan_orphans
 from rovsim.runtime.seeds import as_seed_sequence, child as child_key
 from rovsim.sim.executor import ExecutorError, MissionParams, replicate_map, route_legs
