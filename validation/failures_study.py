@@ -294,7 +294,7 @@ def write_outputs(doc: dict, outdir: Path) -> None:
         xs, ys = [], []
         for f in factors:
             b = doc["best"].get(str(f), {}).get(k)
-            if b:
+            if b and not b.get("all_equal") and not b.get("tied_with"):  # a tie names no best team: no point
                 xs.append(f)
                 ys.append(b["team"])
         if xs:
@@ -303,7 +303,7 @@ def write_outputs(doc: dict, outdir: Path) -> None:
     ax.set_ylabel("best team size r")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title("Best team size against failure rate (Mars mission, CESLV-optimal designs)", fontsize=10)
+    ax.set_title("Best team size against failure rate (Mars mission, CESLV-optimal designs; ties left out)", fontsize=10)
     fig.tight_layout()
     fig.savefig(outdir / "best_team_vs_failure_rate.png")
 
@@ -363,6 +363,9 @@ def summary_lines(doc: dict) -> list:
             if e.get("all_equal"):
                 cells.append("all equal")
                 continue
+            if e.get("tied_with"):
+                cells.append(f"{e['team']} (tied with {', '.join(map(str, e['tied_with']))})")
+                continue
             sig = "" if "significant" not in e else (" (runner-up %s, %s)" % (e["runner_up"], "significant" if e["significant"] else "n.s."))
             cells.append(f"{e['team']}{sig}")
         L.append(f"| {f:g} | " + " | ".join(cells) + " |")
@@ -375,7 +378,7 @@ def summary_lines(doc: dict) -> list:
                 continue
             for k in ("samples_by_deadline", "p_complete_by_deadline", "p_complete"):
                 e = doc["best"].get(str(float(f)), {}).get(k)
-                if e and e["team"] != free:
+                if e and not e.get("all_equal") and not e.get("tied_with") and e["team"] != free:
                     moved.append((f, k, e["team"]))
         if moved:
             L.append(f"Failure-free, team {free} finishes first. With failures the best team moves: "

@@ -188,7 +188,8 @@ def best_teams(results) -> dict:
         ranked = sorted(vals, key=lambda r: ((-1 if higher else 1) * vals[r][0], r))
         best = ranked[0]
         entry = {"team": best, "value": vals[best][0], "se": vals[best][1], "runner_up": None,
-                 "all_equal": len({vals[r][0] for r in vals}) == 1}
+                 "all_equal": len({vals[r][0] for r in vals}) == 1,
+                 "tied_with": [r for r in ranked[1:] if vals[r][0] == vals[best][0]]}
         if len(ranked) > 1:
             r2 = ranked[1]
             d = vals[best][0] - vals[r2][0]
@@ -287,6 +288,9 @@ def reliability_section(result, figures=None) -> list:
             L.append(f"- {desc}: every team equal ({fmt(b['value'])}).")
             continue
         line = f"- {desc}: **team {b['team']}** ({fmt(b['value'])})"
+        if b["tied_with"]:
+            L.append(line + f", tied with team(s) {', '.join(map(str, b['tied_with']))} (the smallest team is named).")
+            continue
         if b["runner_up"] is not None:
             sig = "significant" if b["significant"] else "not significant"
             line += f"; runner-up team {b['runner_up']} ({fmt(b['runner_up_value'])}, difference {sig} at 95 %)"
