@@ -32,7 +32,6 @@ Units: lengths m, times s, speeds m/s.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import sys
 import time
@@ -315,20 +314,10 @@ def best_simulated_team(teams: dict):
 
 
 def completed_stats(times) -> CompletionStats:
-    """:class:`CompletionStats` of the completed replicates (finite times) of a mission with failures.
-
-    ``n`` counts every replicate and ``n_failed`` the incomplete ones (NaN
-    times), so the tables read "mean among completed (k failed)"; all NaN if
-    none completed.
-    """
+    """:class:`CompletionStats` of a mission with failures: NaN times are incomplete missions (reason
+    ``"incomplete"``); the statistics are over the completed replicates."""
     x = np.asarray(times, float)
-    ok = x[np.isfinite(x)]
-    if ok.size:
-        s = CompletionStats.from_times(ok)
-    else:
-        nan = math.nan
-        s = CompletionStats(0, 0, nan, nan, nan, nan, nan, nan, nan, nan, nan)
-    return dataclasses.replace(s, n=int(x.size), n_failed=int(x.size - ok.size))
+    return CompletionStats.from_times(x, ["ok" if np.isfinite(v) else "incomplete" for v in x])
 
 
 # ----------------------------------------------------------------------------
