@@ -26,7 +26,6 @@ resumes.  The script never changes directory and uses the Agg canvas.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path

@@ -204,7 +204,7 @@ def write_outputs(doc: dict, outdir: Path) -> None:
     """CSV, JSON, figure and summary.md of a :func:`study` document."""
     import csv
 
-    from rovsim.report.run import _figure
+    from rovsim.report.figure import new_figure
 
     outdir.mkdir(parents=True, exist_ok=True)
     (outdir / "team_size_study.json").write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n", encoding="utf-8")
@@ -218,7 +218,7 @@ def write_outputs(doc: dict, outdir: Path) -> None:
     teams = sorted({r["team"] for r in rows})
     Ts = sorted({r["sample_time_min"] for r in rows})
     ref = 12 if 12 in teams else teams[0]
-    fig = _figure(11.0, 4.8)
+    fig = new_figure(11.0, 4.8)
     for k, planner in enumerate(PLANNERS):
         ax = fig.add_subplot(1, 2, k + 1)
         base = {r["sample_time_min"]: r for r in rows if r["planner"] == planner and r["team"] == ref}

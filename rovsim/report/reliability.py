@@ -22,8 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
+from rovsim.report.figure import new_figure
+
 __all__ = ["TeamReliability", "OBJECTIVES", "team_reliability", "best_teams", "most_reliable_team",
-           "reliability_section", "write_reliability_figures", "new_figure", "plot_completion_cdf", "plot_reliability_vs_team"]
+           "reliability_section", "write_reliability_figures", "plot_completion_cdf", "plot_reliability_vs_team"]
 
 HOUR = 3600.0  #: [s]
 
@@ -317,16 +319,6 @@ def reliability_section(result, figures=None) -> list:
 # ----------------------------------------------------------------------------
 # Figures
 # ----------------------------------------------------------------------------
-def new_figure(width=8.0, height=5.0):
-    """A matplotlib Figure on the Agg canvas (no pyplot state) of ``width`` x ``height`` inches."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height), dpi=110)
-    FigureCanvasAgg(fig)
-    return fig
-
-
 def plot_completion_cdf(teams: dict, path, title: str = "") -> Path:
     """Empirical CDF of the completion time per team [h]; each curve ends at its P(complete).
 

@@ -47,6 +47,8 @@ from pathlib import Path
 
 import numpy as np
 
+from rovsim.report.figure import new_figure
+
 __all__ = ["write_report", "write_summary", "write_rows_csv", "figure_completion_vs_team", "plot_completion_vs_team",
            "figure_mission_map", "figure_gantt", "plot_gantt", "plot_map", "map_window_data", "fmt_hours",
            "competitive_teams", "route_words"]
@@ -55,15 +57,6 @@ HOUR = 3600.0  #: [s]
 #: A team is "competitive" (zoomed panel) when its mean is within this fraction of the best mean.
 COMPETITIVE_FRACTION = 0.25
 UNDEFINED = "undefined"
-
-
-def _figure(width=8.0, height=5.0):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height), dpi=110)
-    FigureCanvasAgg(fig)
-    return fig
 
 
 def fmt_hours(seconds, digits: int = 2) -> str:
@@ -393,7 +386,7 @@ def write_summary(result, path, figures=None) -> None:
         L.append("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
         for r in sorted(result.teams):
             tr = result.teams[r]
-            lim, d = tr._traversability_dict(), tr.design.design
+            lim, d = tr.traversability_dict(), tr.design.design
             rock = lim.get("rock_limit")
             err = (tr.limits_prediction - tr.stats.mean) / tr.stats.mean if tr.stats.defined and tr.stats.mean else math.nan
             L.append(f"| {r} | {lim['bump_limit']:.4f} ({d.h:.4f}) | {'–' if rock is None else f'{rock:.4f}'} "
@@ -508,7 +501,7 @@ def figure_completion_vs_team(result):
     """
     teams = sorted(result.teams)
     comp = competitive_teams(result)
-    fig = _figure(12.0, 6.0)
+    fig = new_figure(12.0, 6.0)
     gs = fig.add_gridspec(1, 2, width_ratios=(1.4, 1.0))
     ax = fig.add_subplot(gs[0, 0])
     _completion_panel(ax, result, teams, zoom=False)
@@ -544,7 +537,7 @@ def figure_mission_map(team_result, mission):
 
     plan = team_result.plan
     t = mission.tasks
-    fig = _figure(11.0, 8.5)
+    fig = new_figure(11.0, 8.5)
     ax = fig.add_subplot(1, 1, 1)
     sx, sy = plan.start
     sites = plan.sites
@@ -610,7 +603,7 @@ def figure_gantt(run, plan=None, title: str = ""):
     """
     from matplotlib.patches import Patch
 
-    fig = _figure(12.0, max(3.0, 0.42 * run.team + 2.0))
+    fig = new_figure(12.0, max(3.0, 0.42 * run.team + 2.0))
     ax = fig.add_subplot(1, 1, 1)
     colours = {"drive": "tab:blue", "sample": "tab:orange"}
     end = run.completion_time if math.isfinite(run.completion_time) else max(
@@ -711,7 +704,7 @@ def plot_map(data: dict, path, title: str = ""):
     from matplotlib.lines import Line2D
     from matplotlib.patches import Circle, Patch, Rectangle
 
-    fig = _figure(8.0, 8.0)
+    fig = new_figure(8.0, 8.0)
     ax = fig.add_subplot(1, 1, 1)
     a = data["slope_cell_m"]
     cells = [Rectangle((i * a, j * a), a, a) for i, j in zip(data["steep_cells"]["ix"], data["steep_cells"]["iy"])]

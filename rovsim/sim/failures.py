@@ -53,7 +53,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rovsim.planning.tasks import Leg, PlanError, RobotPlan, Stop
+from rovsim.planning.tasks import PlanError, RobotPlan, Stop
 from rovsim.planning.replan import Survivor, replan_orphans
 from rovsim.runtime.seeds import as_seed_sequence, child as child_key
 from rovsim.sim.executor import ExecutorError, MissionParams, replicate_map, route_legs

@@ -617,13 +617,13 @@ class TeamResult:
                         "total_distance_m": self.natural.total_distance,
                         "max_distance_m": float(self.natural.distances.max())},
             "store": self.store,
-            "traversability": self._traversability_dict(),
+            "traversability": self.traversability_dict(),
             "eslv_simulated_limits_m_s": self.limits_eslv,
             "prediction_plan_simulated_limits_s": self.limits_prediction,
             "reliability": None if self.reliability is None else self.reliability.to_dict(),
         }
 
-    def _traversability_dict(self) -> dict:
+    def traversability_dict(self) -> dict:
         from rovsim.sim.traversability import Traversability
 
         t = self.traversability if self.traversability is not None else Traversability.analytic(self.design.design)
