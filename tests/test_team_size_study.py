@@ -89,4 +89,4 @@ def test_bad_arguments_exit_2(capsys):
     with pytest.raises(SystemExit) as exc:
         mod.main(["/tmp/unused", "--sample-times", "ten"])
     assert exc.value.code == 2
-    assert "write sampling times in minutes" in capsys.readouterr().err
+    assert "sampling times in minutes" in capsys.readouterr().err

@@ -52,41 +52,18 @@ HOUR = 3600.0
 RATE_FIELDS = ("failure_rate_time", "failure_rate_distance", "immobilisation_p_max", "partial_failure_rate")
 
 
-def _positive(text):
-    from rovsim.cli._common import int_at_least
-
-    return int_at_least(1)(text)
-
-
-def _floats(text):
-    try:
-        vals = tuple(float(x) for x in text.split(",") if x.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: write numbers like '0,0.5,1,2'") from None
-    if not vals or any(not math.isfinite(v) or v < 0 for v in vals):
-        raise argparse.ArgumentTypeError(f"{text!r}: every value must be finite and >= 0")
-    return vals
-
-
-def _teams(text):
-    from rovsim.io.mission import parse_team_sizes
-
-    try:
-        return parse_team_sizes(text)
-    except (ValueError, TypeError) as exc:
-        raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
-
-
 def parse_args(argv=None):
+    from rovsim.cli._common import floats_type, int_at_least, team_sizes_type
+
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("outdir")
     p.add_argument("--quick", action="store_true", help="smoke test: teams 4,12, factors 0,1,4, 4 replicates, 1 start")
-    p.add_argument("--teams", type=_teams, default=None)
-    p.add_argument("--factors", type=_floats, default=None, help="multipliers of the failures mission's rates")
-    p.add_argument("--margins", type=_floats, default=None, help="obstacle-size margins m of the margin designs")
-    p.add_argument("--replicates", type=_positive, default=None)
-    p.add_argument("--starts", type=_positive, default=None)
-    p.add_argument("--sites-per-path", type=_positive, default=None,
+    p.add_argument("--teams", type=team_sizes_type, default=None)
+    p.add_argument("--factors", type=floats_type('0,0.5,1,2', 'every value'), default=None, help="multipliers of the failures mission's rates")
+    p.add_argument("--margins", type=floats_type('0,0.5,1,2', 'every value'), default=None, help="obstacle-size margins m of the margin designs")
+    p.add_argument("--replicates", type=int_at_least(1), default=None)
+    p.add_argument("--starts", type=int_at_least(1), default=None)
+    p.add_argument("--sites-per-path", type=int_at_least(1), default=None,
                    help="shrink the mission's paths to this many sites (smoke tests; default: the mission's 30)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--executor", choices=("serial", "process"), default="process")

@@ -46,43 +46,20 @@ QUICK = dict(teams=(11, 12), sample_times_min=(1.0, 10.0), replicates=4, starts=
 HOUR = 3600.0
 
 
-def _floats(text):
-    try:
-        vals = tuple(float(x) for x in text.split(",") if x.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: write sampling times in minutes like '1,5,10,30,60'") from None
-    if not vals or any(not math.isfinite(v) or v < 0 for v in vals):
-        raise argparse.ArgumentTypeError(f"{text!r}: sampling times must be finite and >= 0 [min]")
-    return vals
-
-
-def _teams(text):
-    from rovsim.io.mission import parse_team_sizes
-
-    try:
-        return parse_team_sizes(text)
-    except (ValueError, TypeError) as exc:
-        raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
-
-
-def _positive(text):
-    from rovsim.cli._common import int_at_least
-
-    return int_at_least(1)(text)
-
-
 def parse_args(argv=None):
+    from rovsim.cli._common import floats_type, int_at_least, team_sizes_type
+
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("outdir", help="output directory")
     p.add_argument("--quick", action="store_true", help="smoke test: teams 11,12, sampling 1 and 10 min, 4 replicates, 1 start")
-    p.add_argument("--teams", type=_teams, default=None, help="team sizes (default 8,11,12,16)")
-    p.add_argument("--sample-times", type=_floats, default=None, metavar="MIN",
+    p.add_argument("--teams", type=team_sizes_type, default=None, help="team sizes (default 8,11,12,16)")
+    p.add_argument("--sample-times", type=floats_type('1,5,10,30,60 (sampling times in minutes)', 'sampling times [min]'), default=None, metavar="MIN",
                    help="minutes per sample (default 1,5,10,30,60)")
-    p.add_argument("--replicates", type=_positive, default=None, help="missions per team and case (default 100)")
-    p.add_argument("--starts", type=_positive, default=None, help="optimizer starts per team size (default 16)")
+    p.add_argument("--replicates", type=int_at_least(1), default=None, help="missions per team and case (default 100)")
+    p.add_argument("--starts", type=int_at_least(1), default=None, help="optimizer starts per team size (default 16)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--executor", choices=("serial", "process"), default="process")
-    p.add_argument("--workers", type=_positive, default=None)
+    p.add_argument("--workers", type=int_at_least(1), default=None)
     p.add_argument("--quiet", action="store_true", help="no progress output")
     a = p.parse_args(argv)
     cfg = dict(QUICK if a.quick else FULL)

@@ -151,3 +151,31 @@ def executor_options_from_args(args) -> ExecutorOptions:
         resume=bool(getattr(args, "resume", False)),
         progress=not getattr(args, "quiet", False),
     )
+
+
+def team_sizes_type(text: str) -> tuple:
+    """argparse type for team sizes such as ``8,11,12,16`` or ``1-20``."""
+    import argparse
+
+    from rovsim.io.mission import parse_team_sizes
+
+    try:
+        return parse_team_sizes(text)
+    except (ValueError, TypeError) as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
+
+
+def floats_type(example: str, what: str = "every value"):
+    """argparse type for a comma list of finite numbers >= 0; errors show ``example``."""
+    import argparse
+
+    def parse(text: str) -> tuple:
+        try:
+            vals = tuple(float(x) for x in text.split(",") if x.strip())
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}: write numbers like {example!r}") from None
+        if not vals or any(not math.isfinite(v) or v < 0 for v in vals):
+            raise argparse.ArgumentTypeError(f"{text!r}: {what} must be finite and >= 0")
+        return vals
+
+    return parse
