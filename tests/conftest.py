@@ -8,7 +8,16 @@ Both are frozen, so they are shared by the whole session.
 
 from __future__ import annotations
 
+import os
+
 import pytest
+from hypothesis import settings
+
+# Property tests draw their examples from a fixed seed under CI (the same examples on every run, so a
+# run cannot fail by chance) and have no per-example deadline (CI shares its 2 cores).
+settings.register_profile("ci", derandomize=True, deadline=None)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 from rovsim.io.mission import MISSIONS_DIR, load_mission
 from rovsim.model.robot import named_design
