@@ -218,39 +218,77 @@ class MapSource:
 
     Rocks and ditches whose keep-out disc covers A or B are dropped: the robot
     stands at A at the start and at B at the end, so nothing lies under it there.
+
+    The map is read in chunks of ``chunk`` metres along the leg, each over the
+    whole corridor width: a chunk's obstacles are transformed to the leg frame,
+    classified (keep-out or crossable, Eq. (3.2) delay) and sorted by t once, and
+    its slope cells fetched once; a window then takes a slice.
     """
 
-    def __init__(self, p: LegParams, tmap: TerrainMap, frame: LegFrame):
+    def __init__(self, p: LegParams, tmap: TerrainMap, frame: LegFrame, *, corridor: float, margin: float,
+                 chunk: float = 128.0):
         self.p = p
         self.map = tmap
         self.frame = frame
         self.a = tmap.slope_cell
         self.reach = 0.5 * p.width + max(tmap.reach(BUMP), tmap.reach(1))
+        self.half = corridor + margin + self.reach  # |d| of every disc centre a window may need [m]
+        self.margin = margin
+        self.chunk = chunk
+        self.band_slack = 8.0  # [m] loaded beyond a window's band, on each side, for the next windows
+        self._c = None  # (t_lo, t_hi, arrays sorted by t, slope grid, cx0, cy0)
 
-    def load(self, t_lo, t_hi, d_lo, d_hi, margin):
-        """Discs whose inflated radius reaches the rectangle grown by ``margin``, and the slope cells over it."""
+    def _cells(self, t_lo, t_hi, d_lo, d_hi):
+        cx, cy = self.frame.to_world(np.array([t_lo, t_lo, t_hi, t_hi]), np.array([d_lo, d_hi, d_lo, d_hi]))
+        return (int(math.floor(cx.min() / self.a)) - 1, int(math.floor(cx.max() / self.a)) + 1,
+                int(math.floor(cy.min() / self.a)) - 1, int(math.floor(cy.max() / self.a)) + 1)
+
+    def _chunk(self, t_lo, t_hi, d_lo, d_hi):
+        """Load the chunk [t_lo, max(t_hi, t_lo + chunk)] x [d_lo, d_hi] (disc centres in it)."""
         f = self.frame
+        t_hi = max(t_hi, t_lo + self.chunk)
         dc = 0.5 * (d_lo + d_hi)
         a = np.array(f.to_world(t_lo, dc), float)
         b = np.array(f.to_world(t_hi, dc), float)
-        obs = self.map.obstacles_near_segment(a, b, 0.5 * (d_hi - d_lo) + margin + self.reach)
+        obs = self.map.obstacles_near_segment(a, b, 0.5 * (d_hi - d_lo) * math.sqrt(2.0))
         t, d = f.to_leg(obs["x"], obs["y"])
+        inside = (t >= t_lo) & (t <= t_hi) & (d >= d_lo) & (d <= d_hi)
+        obs = {k: v[inside] for k, v in obs.items()}
+        t, d = t[inside], d[inside]
         R = 0.5 * (obs["diameter"] + self.p.width)
         at_ends = (t * t + d * d < R * R) | ((t - f.D) ** 2 + d * d < R * R)
         limit = np.where(obs["kind"] == BUMP, self.p.bump_limit, self.p.ditch_limit)
         keep_out = (obs["diameter"] > limit) & ~at_ends
-        cross = ~(obs["diameter"] > limit) & ~at_ends
         tstar = np.where(obs["kind"] == BUMP, self.p.t_star_bump, self.p.t_star_ditch)
         delay = tstar * obs["diameter"] / limit  # Eq. (3.2)
-        # slope cells over the rectangle (+ margin), world frame
-        cx, cy = f.to_world(np.array([t_lo - margin, t_lo - margin, t_hi + margin, t_hi + margin]),
-                            np.array([d_lo - margin, d_hi + margin, d_lo - margin, d_hi + margin]))
-        cx0, cx1 = int(math.floor(cx.min() / self.a)) - 1, int(math.floor(cx.max() / self.a)) + 1
-        cy0, cy1 = int(math.floor(cy.min() / self.a)) - 1, int(math.floor(cy.max() / self.a)) + 1
-        ix, iy = np.meshgrid(np.arange(cx0, cx1 + 1), np.arange(cy0, cy1 + 1), indexing="ij")
-        g = self.map.slope_vectors(ix.ravel(), iy.ravel()).reshape(ix.shape + (2,))
-        return Scene(t[keep_out], d[keep_out], R[keep_out], t[cross], d[cross], R[cross], delay[cross], g, cx0, cy0,
-                     obs["id"][keep_out], obs["id"][cross])
+        sets = []
+        for sel in (keep_out, ~(obs["diameter"] > limit) & ~at_ends):
+            o = np.argsort(t[sel], kind="stable")
+            sets.append((t[sel][o], d[sel][o], R[sel][o], delay[sel][o], obs["id"][sel][o]))
+        m = self.margin
+        cx0, cx1, cy0, cy1 = self._cells(t_lo - m, t_hi + m, d_lo - m, d_hi + m)
+        g = self.map.slope_grid(cx0, cx1, cy0, cy1)
+        self._c = (t_lo, t_hi, d_lo, d_hi, sets, g, cx0, cy0)
+
+    def load(self, t_lo, t_hi, d_lo, d_hi, margin):
+        """Discs whose inflated radius may reach the rectangle grown by ``margin``, and the slope cells over it."""
+        ext = margin + self.reach  # a disc centre farther than this from the rectangle cannot touch it
+        c = self._c
+        if c is None or t_lo - ext < c[0] or t_hi + ext > c[1] or d_lo - ext < c[2] or d_hi + ext > c[3]:
+            slack = self.band_slack
+            self._chunk(t_lo - ext - 4.0 * margin, t_hi + ext, max(d_lo - ext - slack, -self.half),
+                        min(d_hi + ext + slack, self.half))
+            c = self._c
+        _, _, _, _, sets, g, gx0, gy0 = c
+        out = []
+        for ts, ds, Rs, dl, ids in sets:
+            i0, i1 = np.searchsorted(ts, [t_lo - ext, t_hi + ext])
+            sel = np.nonzero((ds[i0:i1] >= d_lo - ext) & (ds[i0:i1] <= d_hi + ext))[0] + i0
+            out.append((ts[sel], ds[sel], Rs[sel], dl[sel], ids[sel]))
+        (kt, kd, kR, _, kid), (ct, cd, cR, cdelay, cid) = out
+        cx0, cx1, cy0, cy1 = self._cells(t_lo - margin, t_hi + margin, d_lo - margin, d_hi + margin)
+        gv = g[cx0 - gx0:cx1 - gx0 + 1, cy0 - gy0:cy1 - gy0 + 1]
+        return Scene(kt, kd, kR, ct, cd, cR, cdelay, gv, cx0, cy0, kid, cid)
 
 
 class Window:
@@ -286,7 +324,7 @@ class Window:
         bgeo, start, items = self._buckets
         s = self.scene
         cost, par = gs.dijkstra(self.clr, self.gam, self.masks, s.gvec, self.cell, seeds, seed_cost,
-                                gs.DIRS, planner.dir_len, planner.wxy, 1.0 / planner.p.v, planner.climb_k, self.geo,
+                                gs.DIRS[:planner.ndir], planner.dir_len, planner.wxy, 1.0 / planner.p.v, planner.climb_k, self.geo,
                                 np.stack([s.kt, s.kd, s.kR]), start, items, bgeo, planner.lim)
         planner.stats.nodes += int(np.isfinite(cost).sum())
         return cost, par
@@ -390,24 +428,32 @@ class LegPlanner:
         self.frame = frame
         self.opts = opts
         self.a = source.a
-        D = frame.D
-        h0 = opts.resolution if opts.resolution is not None else p.width / 10.0
-        n = max(1, int(math.ceil(D / h0)))
-        self.h = D / n if D > 0 else h0  # B is a grid node
-        self.iB = n
+        self.h, self.iB = self.grid(p, frame, opts)
         self.J = int(math.floor(opts.corridor / self.h))  # |j| <= J
         self.i_min = -int(math.ceil(p.width / self.h))
-        self.i_max = n - self.i_min
+        self.i_max = self.iB - self.i_min
         ang = np.arctan2(gs.DIRS[:, 1], gs.DIRS[:, 0]) + frame.heading
         self.ux, self.uy = np.cos(ang), np.sin(ang)
         self.dir_len = gs.DIR_LEN * self.h
         self.wxy = np.stack([self.dir_len * self.ux, self.dir_len * self.uy], axis=1)
         self.lim = np.array([p.theta_up, p.theta_dn, p.theta_cs])
+        self.ndir = 32
         self.climb_k = p.k_slope / (p.v * p.theta_up)  # Eq. (3.5): delay per metre climbed
         self.stats = PlanStats()
         self.margin = p.width + 3.0 * self.h
         self.site_r = [float(opts.site_radius), float(opts.site_radius)]
         self.sensed = None if opts.sensing_radius is None else Sensed(float(opts.sensing_radius))
+
+    @staticmethod
+    def grid(p: LegParams, frame: LegFrame, opts: PlannerOptions):
+        """Grid side h [m] (``opts.resolution`` or width / 10, shrunk so that B is a node) and B's index."""
+        h0 = opts.resolution if opts.resolution is not None else p.width / 10.0
+        n = max(1, int(math.ceil(frame.D / h0)))
+        return (frame.D / n if frame.D > 0 else h0), n
+
+    @classmethod
+    def grid_side(cls, p: LegParams, frame: LegFrame, opts: PlannerOptions) -> float:
+        return cls.grid(p, frame, opts)[0]
 
     # -- windows ----------------------------------------------------------------
     def window(self, i_lo, i_hi, j_lo, j_hi) -> Window:
@@ -678,7 +724,8 @@ def plan_leg(p: LegParams, tmap: TerrainMap, A, B, opts: PlannerOptions | None =
     frame = LegFrame(A, B)
     if frame.D == 0.0:
         return LegPlan(np.array([frame.A, frame.B]), "ok", None, float("nan"))
-    return LegPlanner(p, MapSource(p, tmap, frame), frame, opts).plan()
+    margin = p.width + 3.0 * LegPlanner.grid_side(p, frame, opts)
+    return LegPlanner(p, MapSource(p, tmap, frame, corridor=opts.corridor, margin=margin), frame, opts).plan()
 
 
 class DiscSource:

@@ -273,10 +273,14 @@ class TerrainMap:
     cache_tiles : int
         Number of tiles kept in memory (LRU).  Tiles are regenerated on demand,
         identically, so the cache changes speed only.
+    block : int
+        Tiles are generated ``block`` x ``block`` at a time from one random
+        stream (default 4: a 32 m block, about 5,700 rocks and ditches at the
+        Viking Lander 1 density).
     """
 
     def __init__(self, mission, seed=None, *, tile_size: float = 8.0, slope_cell: float | None = None,
-                 size_tail: float = 1e-12, cache_tiles: int = 4096):
+                 size_tail: float = 1e-12, cache_tiles: int = 4096, block: int = 4):
         from rovsim.io.mission import MissionError
 
         t = mission.terrain
@@ -289,8 +293,11 @@ class TerrainMap:
             problems.append(("slope_cell", f"{slope_cell!r} must be a finite length > 0 [m] or None"))
         if not (0.0 < size_tail < 1.0):
             problems.append(("size_tail", f"{size_tail!r} must be in (0, 1)"))
+        if not (isinstance(block, (int, np.integer)) and not isinstance(block, bool) and block >= 1):
+            problems.append(("block", f"{block!r} must be an integer >= 1 (tiles per block side)"))
         if problems:
             raise MissionError("TerrainMap", problems)
+        self.block = int(block)
         self.terrain = t
         self.seed_seq = root_seed_sequence(seed)
         self.tile_size = float(tile_size)
@@ -331,25 +338,46 @@ class TerrainMap:
         if hit is not None:
             self._cache.move_to_end(key)
             return hit
-        gen = np.random.default_rng(child(self.seed_seq, layer, _zig(I), _zig(J)))
+        nb = self.block
+        return self._block(layer, I // nb, J // nb)[(I % nb, J % nb)]
+
+    def _block(self, layer: int, BI: int, BJ: int) -> dict:
+        """Generate the ``block`` x ``block`` tiles of block (BI, BJ) from one stream and cache them.
+
+        One random stream per block, not per tile: making a stream costs more
+        than drawing a block's few thousand obstacles.  A tile's content is
+        still a pure function of (seed, layer, block).
+        """
+        nb = self.block
+        gen = np.random.default_rng(child(self.seed_seq, layer, _zig(BI), _zig(BJ)))
+        T = self.tile_size
         if layer == _SLOPE_LAYER:
             m = self._cells_per_tile()
-            data = self.terrain.slope_sigma * gen.standard_normal((m, m, 2))
+            data = self.terrain.slope_sigma * gen.standard_normal((nb * m, nb * m, 2))
+            parts = {(a, b): data[a * m:(a + 1) * m, b * m:(b + 1) * m] for a in range(nb) for b in range(nb)}
         else:
             L, s = (self.terrain.bump_L, self.terrain.bump_s) if layer == BUMP else (self.terrain.ditch_L, self.terrain.ditch_s)
-            T = self.tile_size
-            n = int(gen.poisson(L * T * T))
-            xy = gen.random((n, 2))
-            x = (I + xy[:, 0]) * T
-            y = (J + xy[:, 1]) * T
+            n = int(gen.poisson(L * (nb * T) ** 2))
+            xy = gen.random((n, 2)) * nb  # block coordinates in tile units
             diam = gen.standard_exponential(n) / s  # Eq. (2.2): exponential diameters
-            ids = _obstacle_ids(layer, I, J, n)
-            data = (x, y, diam, ids)
-        self.tiles_generated += 1
-        self._cache[key] = data
-        if len(self._cache) > self._cache_max:
+            ti = np.minimum(xy[:, 0].astype(np.int64), nb - 1)
+            tj = np.minimum(xy[:, 1].astype(np.int64), nb - 1)
+            which = ti * nb + tj
+            order = np.argsort(which, kind="stable")
+            cuts = np.searchsorted(which[order], np.arange(nb * nb + 1))
+            parts = {}
+            for a in range(nb):
+                for b in range(nb):
+                    q = order[cuts[a * nb + b]:cuts[a * nb + b + 1]]
+                    I, J = BI * nb + a, BJ * nb + b
+                    parts[(a, b)] = ((BI * nb + xy[q, 0]) * T, (BJ * nb + xy[q, 1]) * T, diam[q],
+                                     _obstacle_ids(layer, I, J, q.size))
+        self.tiles_generated += nb * nb
+        for (a, b), data in parts.items():
+            self._cache[(layer, BI * nb + a, BJ * nb + b)] = data
+        while len(self._cache) > self._cache_max:
             self._cache.popitem(last=False)
-        return data
+        return parts
 
     def _cells_per_tile(self) -> int:
         if self._slope_cell is None:
@@ -402,6 +430,18 @@ class TerrainMap:
             keep = point_segment_distance(obs["x"], obs["y"], a[0], a[1], b[0], b[1]) <= margin
             obs = {k: v[keep] for k, v in obs.items()}
         return obs
+
+    def slope_grid(self, cx0: int, cx1: int, cy0: int, cy1: int) -> np.ndarray:
+        """Slope vectors g [rad] of the cells cx0..cx1 x cy0..cy1 (inclusive), shape (nx, ny, 2)."""
+        m = self._cells_per_tile()
+        out = np.empty((cx1 - cx0 + 1, cy1 - cy0 + 1, 2))
+        for TI in range(cx0 // m, cx1 // m + 1):
+            x0, x1 = max(cx0, TI * m), min(cx1, TI * m + m - 1)
+            for TJ in range(cy0 // m, cy1 // m + 1):
+                y0, y1 = max(cy0, TJ * m), min(cy1, TJ * m + m - 1)
+                g = self._tile(_SLOPE_LAYER, TI, TJ)
+                out[x0 - cx0:x1 - cx0 + 1, y0 - cy0:y1 - cy0 + 1] = g[x0 - TI * m:x1 - TI * m + 1, y0 - TJ * m:y1 - TJ * m + 1]
+        return out
 
     def slope_vectors(self, ix, iy) -> np.ndarray:
         """Slope vectors g [rad] of cells (ix, iy), shape (n, 2); along-track slope is g·u."""

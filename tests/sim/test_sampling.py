@@ -188,9 +188,12 @@ def test_map_slope_is_gaussian_in_every_heading_and_reverses(mission, table43):
 def test_map_is_lazy_along_a_long_leg(mission, table43):
     tmap = TerrainMap.for_design(mission, 0, table43)
     obs = tmap.obstacles_near_segment((0.0, 0.0), (12000.0, 5000.0), 2.0)
-    # a 13 km segment with a 2 m margin touches at most ~4 tiles of 8 m per 8 m of length in each of the
-    # two obstacle layers (< 13000), where its 12 km x 5 km bounding box holds 1500 x 625 x 2 = 1.9e6
-    assert tmap.tiles_generated < 13000
+    # tiles are generated in blocks of 4 x 4 (32 m): a line with a 2 m margin crosses at most
+    # (12000 + 5000) / 32 + 1 = 533 block columns/rows, x2 for the margin spilling into a neighbour,
+    # x 16 tiles x 2 obstacle layers = 34,100 tiles, where its 12 km x 5 km bounding box holds
+    # 1500 x 625 x 2 = 1.9e6
+    assert tmap.block == 4
+    assert tmap.tiles_generated < 2 * 533 * 16 * 2
     d = np.abs(obs["x"] * 5000.0 - obs["y"] * 12000.0) / 13000.0  # distance from the line
     assert np.all(d <= 2.0 + 1e-9)
     # nothing within the margin is missed: brute force over every tile of the bounding box
