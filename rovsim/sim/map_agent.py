@@ -128,7 +128,13 @@ class TrackAudit:
 
 
 def _obstacles_along(tmap: TerrainMap, points, margin):
-    """Rocks and ditches of the tiles within ``margin`` [m] of a polyline."""
+    """Rocks and ditches of the tiles within ``margin`` [m] of a polyline.
+
+    The polyline is sampled every T/2 (T the tile side), so each of its points
+    lies within T/4 of a sample, and an obstacle within ``margin`` of it lies
+    within r = margin + T/4 of that sample: in a tile at most ceil(r / T)
+    tiles away from the sample's tile.
+    """
     T = tmap.tile_size
     pts = np.asarray(points, float)
     seglen = np.hypot(*np.diff(pts, axis=0).T)
@@ -136,12 +142,15 @@ def _obstacles_along(tmap: TerrainMap, points, margin):
     rows, cols = ct.ranges_to_pairs(np.zeros(k.size, np.int64), k + 1)
     f = cols / k[rows]
     samp = pts[rows] + f[:, None] * (pts[rows + 1] - pts[rows])
-    reach = int(math.ceil(margin / T)) + 1
+    reach = int(math.ceil((margin + 0.25 * T) / T))
     base = np.floor(samp / T).astype(np.int64)
     off = np.arange(-reach, reach + 1)
     oi, oj = np.meshgrid(off, off, indexing="ij")
     tiles = (base[:, None, :] + np.stack([oi.ravel(), oj.ravel()], axis=1)[None, :, :]).reshape(-1, 2)
-    tiles = np.unique(tiles, axis=0)
+    lo = tiles.min(axis=0)
+    span = int(tiles[:, 1].max() - lo[1]) + 1
+    key = np.unique((tiles[:, 0] - lo[0]) * span + (tiles[:, 1] - lo[1]))
+    tiles = np.stack([key // span + lo[0], key % span + lo[1]], axis=1)
     return tmap.obstacles_in_tiles(tiles)
 
 

@@ -226,7 +226,7 @@ class MapSource:
     """
 
     def __init__(self, p: LegParams, tmap: TerrainMap, frame: LegFrame, *, corridor: float, margin: float,
-                 chunk: float = 128.0):
+                 chunk: float = 64.0):
         self.p = p
         self.map = tmap
         self.frame = frame
@@ -235,7 +235,7 @@ class MapSource:
         self.half = corridor + margin + self.reach  # |d| of every disc centre a window may need [m]
         self.margin = margin
         self.chunk = chunk
-        self.band_slack = 8.0  # [m] loaded beyond a window's band, on each side, for the next windows
+        self.band_slack = 4.0  # [m] loaded beyond a window's band, on each side, for the next windows
         self._c = None  # (t_lo, t_hi, arrays sorted by t, slope grid, cx0, cy0)
 
     def _cells(self, t_lo, t_hi, d_lo, d_hi):
