@@ -147,6 +147,8 @@ def _obstacles_along(tmap: TerrainMap, points, margin):
     off = np.arange(-reach, reach + 1)
     oi, oj = np.meshgrid(off, off, indexing="ij")
     tiles = (base[:, None, :] + np.stack([oi.ravel(), oj.ravel()], axis=1)[None, :, :]).reshape(-1, 2)
+    if tiles.size == 0:  # a single point (a leg blocked where it starts)
+        return tmap.obstacles_in_tiles(tiles)
     lo = tiles.min(axis=0)
     span = int(tiles[:, 1].max() - lo[1]) + 1
     key = np.unique((tiles[:, 0] - lo[0]) * span + (tiles[:, 1] - lo[1]))

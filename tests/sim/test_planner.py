@@ -215,3 +215,12 @@ def test_low_density_map_eslv_lies_between_the_closed_form_and_v(mission, table4
     assert est["n"] == 4
     assert est["eslv"] + 4 * est["se"] >= ref["eslv"]
     assert est["eslv"] <= ref["nominal_velocity"] * (1 + 1e-12)
+
+
+def test_audit_of_a_track_that_never_left_its_start(mission, table43, params):
+    # a leg blocked where it starts has a one-point track: it drives nothing, so it touches no disc,
+    # crosses no slope cell and breaks no limit (the audit must say so, not fail)
+    tmap = TerrainMap.for_design(mission, 5, table43)
+    aud = audit_track(params, tmap, np.array([[3.0, 4.0]]), (3.0, 4.0), (40.0, 4.0))
+    assert aud.keepout_touched == 0 and aud.slope_violations == 0 and aud.chords.n == 0
+    assert aud.crossed[BUMP].size == 0
