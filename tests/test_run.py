@@ -146,6 +146,87 @@ def test_statistics_match_the_stored_replicates(study):
         assert ct["n"] == N and ct["n_failed"] == 0
 
 
+def test_map_comparison_runs_for_the_ceslv_and_simulated_best_teams(study):
+    from rovsim.runtime.seeds import map_team_seed
+    from rovsim.sim.executor import run_mission
+    from rovsim.study.run import DEFAULT_MAP_REPLICATES
+
+    res, out, doc = study
+    # the default: the highest-CESLV team and the simulated best team, each with its reasons
+    want = {}
+    for r, why in ((doc["best_team_ceslv"], "ceslv-best"), (doc["best_team_simulated"], "simulated-best")):
+        want.setdefault(r, []).append(why)
+    assert doc["map_comparison_teams"] == {str(r): w for r, w in sorted(want.items())}
+    for r in want:
+        ms = _entry(doc, r)["map_simulation"]
+        assert ms["mode"] == "map" and ms["replicates"] == DEFAULT_MAP_REPLICATES
+        # statistics recomputed from the stored map-mode replicates
+        with (out / "sim_map" / f"team_{r:02d}" / "replicates.csv").open() as fh:
+            rows = sorted(csv.DictReader(fh), key=lambda row: int(row["replicate"]))
+        x = np.array([float(row["completion_time_s"]) for row in rows])
+        assert x.size == DEFAULT_MAP_REPLICATES and np.all(np.isfinite(x))  # sparse ground: every replicate finishes
+        ct = ms["completion_time_s"]
+        half = stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size)
+        assert ct["mean"] == pytest.approx(x.mean(), rel=REL)
+        assert ct["ci95_high"] - ct["mean"] == pytest.approx(half, rel=1e-9)
+        # replicate 1 rerun alone from its stream (MAP_STREAM, r, 1) gives the stored time exactly
+        tr = res.teams[r]
+        again = run_mission(MissionParams(tr.plan, tr.design.design, MISSION, mode="map"),
+                            replicate_seed(map_team_seed(SEED, r), 1))
+        assert again.completion_time == pytest.approx(x[1], rel=REL)
+        # map mode drives real detours: never shorter than the plan's straight legs (within the site radius,
+        # 2 m per stop, which a robot may stop short of)
+        stops = sum(len(rp.stops) for rp in tr.plan.robots)
+        assert min(ms["driven_distance_m"]) >= tr.plan.total_distance - 2.0 * 2 * stops
+        # the summary's row carries the JSON's numbers
+        text = (out / "summary.md").read_text()
+        row = next(line for line in text.splitlines()
+                   if line.startswith(f"| {r} | {', '.join(want[r])} |"))
+        assert f"| {fmt_hours(ct['mean'])} |" in row and f"| {x.size} of {x.size} |" in row
+
+
+def test_map_comparison_of_a_team_that_cannot_get_through(tmp_path):
+    # ground so dense (8 rocks and ditches per m^2 of each kind) that the small designs' keep-out discs cover the plane:
+    # every map-mode replicate is blocked, reported as not finished with its reason, never as a time
+    dense = MISSION.replace(**{"terrain.bump_L": 8.0, "terrain.ditch_L": 8.0, "tasks.n_paths": 1})
+    res = run_study(dense, RunOptions(teams=(1,), replicates=3, starts=1, seed=SEED, figures=False, map_replicates=2),
+                    out=tmp_path / "o", executor=SERIAL, progress=False)
+    c = res.map_comparison[1]
+    assert c.stats.n == 2 and c.stats.n_finished == 0 and c.stats.reasons == {"blocked": 2}
+    assert c.tortuosity is None
+    doc = json.loads((tmp_path / "o" / "run.json").read_text())
+    ct = _entry(doc, 1)["map_simulation"]["completion_time_s"]
+    assert ct["mean"] is None and ct["n_unfinished"] == 2 and ct["unfinished_reasons"] == {"blocked": 2}
+    text = (tmp_path / "o" / "summary.md").read_text()
+    assert "no map-mode replicate finished (2 blocked)" in text
+    assert "inf" not in text.split("## Map mode")[1].split("##")[0]
+
+
+def test_map_comparison_can_be_left_out_or_pointed_at_teams(study, tmp_path):
+    import dataclasses
+
+    from rovsim.report.run import write_summary
+    from rovsim.study.map_compare import map_comparison_teams
+
+    res, _, _ = study
+    # left out (map_replicates=0 gives an empty comparison): no map block in run.json, no section
+    none = dataclasses.replace(res, map_comparison={})
+    doc = none.to_dict()
+    assert all("map_simulation" not in t for t in doc["teams"]) and doc["map_comparison_teams"] == {}
+    write_summary(none, tmp_path / "none.md")
+    assert "## Map mode" not in (tmp_path / "none.md").read_text()
+    # which teams: the two picks (one entry when they coincide), or the teams asked for that were simulated
+    sim = {1: None, 2: None}
+    assert map_comparison_teams(2, 1, None, sim) == {1: ("simulated-best",), 2: ("ceslv-best",)}
+    assert map_comparison_teams(2, 2, None, sim) == {2: ("ceslv-best", "simulated-best")}
+    assert map_comparison_teams(2, None, None, sim) == {2: ("ceslv-best",)}  # no simulated best team
+    assert map_comparison_teams(2, 1, (1, 7), sim) == {1: ("asked",)}
+    res2 = run_study(MISSION, RunOptions(teams=(1,), replicates=2, starts=1, seed=SEED, figures=False, map_replicates=1,
+                                         map_teams=(1, 7)), out=None, executor=SERIAL, progress=False)
+    assert sorted(res2.map_comparison) == [1] and res2.map_comparison[1].stats.n == 1
+    assert any("team(s) 7 asked for but not simulated" in n for n in res2.notes)
+
+
 def test_predictions_by_hand(study):
     _, _, doc = study
     t = MISSION.tasks
@@ -276,6 +357,8 @@ def test_teams_with_unfinished_replicates_are_never_the_best():
     (dict(traversability="magic"), "traversability='magic' is not allowed; allowed: analytic, physics"),
     (dict(map_window=float("nan")), "map_window=nan is not allowed"),
     (dict(map_seconds=0), "map_seconds=0 is not allowed: it must be a finite time > 0"),
+    (dict(map_replicates=-1), "map_replicates=-1 is not allowed: it must be an integer >= 0"),
+    (dict(map_teams=(0,)), "map_teams=(0,) is not allowed: team sizes are integers >= 1"),
 ])
 def test_bad_run_options_are_named(kw, msg):
     with pytest.raises(RunError, match=msg.replace("(", r"\(").replace(")", r"\)")):
@@ -323,7 +406,7 @@ def test_cli_reports_run_errors_without_traceback(capsys, study):
 # ----------------------------------------------------------------------------
 def _physics_run(tmp_path):
     out = tmp_path / "phys"
-    res = run_study(MISSION, RunOptions(teams=(2,), replicates=8, starts=1, seed=SEED, traversability="physics",
+    res = run_study(MISSION, RunOptions(teams=(2,), replicates=8, starts=1, seed=SEED, traversability="physics", map_replicates=0,
                                         figures=False), out=out, executor=SERIAL, progress=False)
     return res, out, json.loads((out / "run.json").read_text(encoding="utf-8"))
 

@@ -35,7 +35,8 @@ SERIAL = ExecutorOptions(executor="serial", progress=False)
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("runf") / "out"
-    res = run_study(MISSION, RunOptions(teams=(1, 2), replicates=N, starts=1, seed=4, map_window=1.0, map_seconds=20.0),
+    res = run_study(MISSION, RunOptions(teams=(1, 2), replicates=N, starts=1, seed=4, map_window=1.0, map_seconds=20.0,
+                                        map_replicates=2),
                     out=out, executor=SERIAL, progress=False)
     return res, out, json.loads((out / "run.json").read_text(encoding="utf-8"))
 
@@ -88,7 +89,7 @@ def test_best_teams_and_summary(study):
 def test_cli_prints_completion_probability(tmp_path, capsys):
     out = tmp_path / "cli"
     argv = ["run", str(MISSIONS_DIR / "mars_viking1_failures.toml"), "--teams", "2", "--replicates", "3", "--starts", "1",
-            "--no-figures", "--executor", "serial", "--quiet", "--out", str(out),
+            "--no-figures", "--executor", "serial", "--quiet", "--out", str(out), "--map-replicates", "0",
             "--set", "tasks.n_paths=2", "--set", "tasks.sites_per_path=2", "--set", "terrain.bump_L=\"0.05 1/m^2\"",
             "--set", "terrain.ditch_L=\"0.05 1/m^2\""]
     assert main(argv) == 0

@@ -46,7 +46,7 @@ from rovsim.runtime.store import MANIFEST_NAME, TABLE_NAME, read_results
 REPLICATES = 60
 TEAMS = (2, 3)
 BASE = ["mars_viking1", "--set", "tasks.sites_per_path=2", "--teams", ",".join(map(str, TEAMS)),
-        "--replicates", str(REPLICATES), "--starts", "1", "--no-figures"]
+        "--replicates", str(REPLICATES), "--starts", "1", "--no-figures", "--map-replicates", "0"]
 TIMEOUT = 300  # [s] generous: a command takes ~7 s alone, more on a loaded 2-core machine
 
 

@@ -36,6 +36,17 @@ def test_planner_stream_is_independent_of_optimizer_and_simulation():
     assert planner.isdisjoint(others)
 
 
+def test_map_comparison_streams_are_their_own():
+    seed = 3
+    mp = {_state(seeds.map_team_seed(seed, r)) for r in range(1, 31)}
+    assert len(mp) == 30
+    others = {_state(seeds.team_seed(seed, r)) for r in range(1, 31)} | {_state(seeds.planner_seed(seed, r)) for r in range(1, 31)}
+    assert mp.isdisjoint(others)
+    # replicate i of the comparison is the spawn child (MAP_STREAM, r, i), as SeedSequence.spawn gives it
+    ref = np.random.SeedSequence(seed, spawn_key=(seeds.MAP_STREAM, 12)).spawn(3)
+    assert [_state(seeds.replicate_seed(seeds.map_team_seed(seed, 12), i)) for i in range(3)] == [_state(s) for s in ref]
+
+
 @pytest.mark.parametrize("bad,field", [(-1, "seed"), (1.5, "seed"), ("x", "seed"), (True, "seed")])
 def test_bad_seeds_are_named(bad, field):
     with pytest.raises(seeds.SeedError, match=field):

@@ -15,13 +15,15 @@ figures (fig_4_4_ceslv.png, fig_4_5_wheel_ratio.png, fig_4_6_obstacles.png, mass
 Exit status: 0 when replicates finished, 3 when no replicate of any team finished
 (blocked, diverged, ...; the files are still written and say why), 2 for bad input.
 
-Defaults (all team sizes of the mission, 16 starts, 100 thesis-mode replicates per
-team, local process pool) finish in a few minutes on 2 cores; see
-docs/mission-simulator.md.  Map mode's cost grows much faster than the distance
-driven (seconds for a few metres at the Viking Lander 1 density, minutes for
-20 m), so the full Mars mission is out of its reach: shrink the mission
-(e.g. --set tasks.sites_per_path=2 --set tasks.site_spacing="5 m"
---set tasks.first_site_distance="5 m") before using --mode map.
+By default a thesis-mode run also drives the whole mission in map mode (the leg
+planner on one sampled terrain map per replicate) for the team with the highest
+CESLV and for the simulated best team, --map-replicates each (default 5;
+sim_map/team_XX/), and sets those completion times beside (a), (b) and thesis
+mode; --map-replicates 0 leaves that out.  --mode map simulates every team in
+map mode.  Thesis mode takes a few minutes on 2 cores for the defaults (all team
+sizes, 16 starts, 100 replicates per team); a map-mode replicate of the Mars
+mission drives 100-140 km, about a minute to several minutes on one core
+(docs/mission-simulator.md gives the measured times).
 """
 
 from __future__ import annotations
@@ -46,9 +48,15 @@ def _positive(text: str) -> int:
     return int_at_least(1)(text)
 
 
+def _count(text: str) -> int:
+    from rovsim.cli._common import int_at_least
+
+    return int_at_least(0)(text)
+
+
 def add_arguments(p) -> None:
     from rovsim.cli._common import add_executor_arguments
-    from rovsim.study.run import DEFAULT_REPLICATES, RUN_PLANNERS, TRAVERSABILITY_SOURCES
+    from rovsim.study.run import DEFAULT_MAP_REPLICATES, DEFAULT_REPLICATES, RUN_PLANNERS, TRAVERSABILITY_SOURCES
     from rovsim.cli._common import add_mission_arguments, add_seed_argument, length_type
 
     add_mission_arguments(p)
@@ -74,6 +82,11 @@ def add_arguments(p) -> None:
                         "steeply with it)")
     p.add_argument("--map-seconds", type=float, default=30.0, metavar="S",
                    help="time budget of the map figure's replicate; it is left out with a note when exceeded (default 30)")
+    p.add_argument("--map-replicates", type=_count, default=DEFAULT_MAP_REPLICATES, metavar="N",
+                   help=f"thesis-mode runs: map-mode replicates of the whole mission for the compared teams "
+                        f"(default {DEFAULT_MAP_REPLICATES}; 0 leaves the map-mode comparison out)")
+    p.add_argument("--map-teams", type=_teams, default=None, metavar="SIZES",
+                   help="teams of the map-mode comparison (default: the highest-CESLV team and the simulated best team)")
     p.add_argument("--no-figures", action="store_true", help="tables and JSON/CSV only")
     p.add_argument("--json", action="store_true", help="print run.json on standard output instead of the table")
     add_executor_arguments(p)
@@ -86,9 +99,8 @@ def _map_warning(mission, options) -> None:
         return
     t = mission.tasks
     km = t.n_paths * (t.first_site_distance + (t.sites_per_path - 1) * t.site_spacing) / 1000.0
-    print(f"note: map mode drives at least {km:.3g} km per replicate; its cost grows much faster than the distance "
-          "(minutes for 20 m at the Viking Lander 1 density, docs/mission-simulator.md), so this may take very long",
-          file=sys.stderr)
+    print(f"note: map mode drives at least {km:.3g} km per replicate of every team; at the Viking Lander 1 density "
+          "the planner covers roughly 0.25-0.7 km per second on one core (docs/mission-simulator.md)", file=sys.stderr)
 
 
 def _h(stats, value, digits=3) -> str:
@@ -114,7 +126,8 @@ def run(args) -> int:
         raise RunError(f"--map-seconds {args.map_seconds!r} is not allowed: it must be a finite time > 0 [s]")
     options = RunOptions(teams=args.teams, replicates=args.replicates, mode=args.mode, planner=args.planner, seed=args.seed,
                          starts=args.starts, route=args.route, figures=not args.no_figures, map_window=args.map_window,
-                         traversability=args.traversability, map_seconds=args.map_seconds)
+                         traversability=args.traversability, map_seconds=args.map_seconds,
+                         map_replicates=args.map_replicates, map_teams=args.map_teams)
     out = Path(args.out) if args.out else Path(f"run_{mission.name}")
     _map_warning(mission, options)
     result = run_study(mission, options, out=out, executor=opts, progress=not (args.quiet or args.json))
@@ -151,6 +164,11 @@ def run(args) -> int:
         print("  no replicate of any team finished: every simulated completion time is undefined")
     if cb is not None:
         print(f"  highest CESLV (the thesis's choice): team {cb}" + (" (the same team)" if cb == b else ""))
+    for r, c in sorted(result.map_comparison.items()):
+        s = c.stats
+        ci = "undefined" if not (s.defined and math.isfinite(s.ci95_low)) else f"{s.ci95_low / 3600:.3f}-{s.ci95_high / 3600:.3f}"
+        fin = f"{s.n_finished}/{s.n}" + ("" if s.all_finished else f" ({s.reasons_text()})")
+        print(f"  map mode, team {r} ({' and '.join(c.why)}): mean {_h(s, s.mean)} h (95% CI {ci} h), finished {fin}")
     for n in result.notes:
         print(f"  note: {n}")
     return status

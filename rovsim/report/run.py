@@ -302,6 +302,8 @@ def _design_rows(result) -> list:
 
 def write_summary(result, path, figures=None) -> None:
     """Write ``summary.md``: the answer, inputs, tradespace and design tables, prediction-vs-simulation table, files."""
+    from rovsim.report.map_compare import map_comparison_section
+
     figures = figures or {}
     m, o = result.mission, result.options
     t = m.tasks
@@ -375,6 +377,7 @@ def write_summary(result, path, figures=None) -> None:
     if skipped:
         L.append(f"Not simulated (no feasible design, see the tradespace table): team(s) {', '.join(map(str, skipped))}.")
         L.append("")
+    L.extend(map_comparison_section(result))
     if o.traversability != "analytic":
         L.append("### Crossing limits simulated")
         L.append("")
@@ -417,7 +420,9 @@ def write_summary(result, path, figures=None) -> None:
     L.append("")
     L.append("- `run.json` (tradespace schema plus `simulation` per team; `best_team_simulated` and `best_team_ceslv`), "
              "`run.csv` (one row per team), `tradespace.json`, `designs/team_XX.toml` (every optimal design), "
-             "`sim/team_XX/replicates.csv` (every replicate; `manifest.json` says how it was made).")
+             "`sim/team_XX/replicates.csv` (every replicate; `manifest.json` says how it was made)"
+             + ("; `sim_map/team_XX/replicates.csv` (the map-mode replicates; `map_simulation` per team in `run.json`)"
+                if result.map_comparison else "") + ".")
     for key, what in (("completion", "completion time against team size, with a panel zoomed on the competitive teams"),
                       ("mission_map", "the mission: paths, sites and every robot's planned route of the best team"),
                       ("gantt", "timeline of one replicate of the best team"),

@@ -15,6 +15,9 @@ streams can be read in one page:
 * **planner of team r**: ``SeedSequence(seed, spawn_key=(PLANNER_STREAM, r))``
   (:func:`planner_seed`), independent of the optimizer and of every
   simulation stream (team sizes are below :data:`MAX_TEAM_KEY`).
+* **map-mode comparison of team r** (the main job's map-mode replicates beside
+  its thesis-mode ones): ``SeedSequence(seed, spawn_key=(MAP_STREAM, r))``
+  (:func:`map_team_seed`); its replicate i has spawn key ``(MAP_STREAM, r, i)``.
 
 A child is a pure function of its parent's entropy and spawn key, built
 without advancing anything, so replicate i is the same whether it runs alone,
@@ -31,12 +34,14 @@ __all__ = [
     "SeedError",
     "MAX_TEAM_KEY",
     "PLANNER_STREAM",
+    "MAP_STREAM",
     "root_seed_sequence",
     "replicate_seeds",
     "replicate_seed",
     "child",
     "team_seed",
     "planner_seed",
+    "map_team_seed",
     "optimizer_rng",
     "as_seed_sequence",
 ]
@@ -45,6 +50,8 @@ __all__ = [
 MAX_TEAM_KEY = 1_000_000
 #: First spawn-key word of the planner's streams (outside the range of team keys).
 PLANNER_STREAM = 1_000_001
+#: First spawn-key word of the main job's map-mode comparison streams.
+MAP_STREAM = 1_000_002
 
 
 class SeedError(RovsimError, TypeError, ValueError):
@@ -129,6 +136,11 @@ def team_seed(seed: int, team: int) -> np.random.SeedSequence:
 def planner_seed(seed: int, team: int) -> np.random.SeedSequence:
     """The planner's stream for team ``team`` (independent of the optimizer and the simulation)."""
     return child(as_seed_sequence(seed), PLANNER_STREAM, _check_int(team, "team size"))
+
+
+def map_team_seed(seed: int, team: int) -> np.random.SeedSequence:
+    """Root stream of team ``team``'s map-mode comparison in the main job (independent of its thesis-mode replicates)."""
+    return child(as_seed_sequence(seed), MAP_STREAM, _check_int(team, "team size"))
 
 
 def optimizer_rng(seed) -> np.random.Generator:

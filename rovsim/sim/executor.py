@@ -32,11 +32,10 @@ Modes
     Leg by leg with :func:`rovsim.sim.map_agent.traverse_leg` across ONE
     :class:`rovsim.sim.sampling.TerrainMap` per replicate, shared by the whole
     team, so robots that drive the same ground meet the same rocks, ditches
-    and slope cells.  Map mode is slow, and its cost grows much faster than
-    the distance driven (seconds for the first few metres of a route at the
-    Viking Lander 1 density, minutes for 20 m; measured in
-    docs/mission-simulator.md): use it on short routes (``window=``) or
-    shrunken missions.
+    and slope cells.  Map mode costs about 1.5-4 s of one core per km at
+    the Viking Lander 1 density (``benchmarks/map_planner.py``), so a
+    replicate of the whole Mars mission takes minutes; ``window=`` cuts every
+    route after a length, for figures.
 
 Random streams
 --------------

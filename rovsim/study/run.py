@@ -75,6 +75,7 @@ RUN_SCHEMA = "rovsim.run/1"
 TRADESPACE_SCHEMA = "rovsim.tradespace/1"
 #: Replicates per team of ``rovsim run`` (the defaults finish in < 5 min on 2 cores: docs/mission-simulator.md).
 DEFAULT_REPLICATES = 100
+DEFAULT_MAP_REPLICATES = 5  #: map-mode replicates per compared team (rovsim.study.map_compare)
 #: Planners the run can simulate (``explicit`` needs ``[[plans]]`` in the mission for every team).
 RUN_PLANNERS = ("makespan", "natural", "explicit")
 #: Where the crossing limits come from: the design's own (Table 3.1) or the pymunk side-view model.
@@ -122,6 +123,13 @@ class RunOptions:
         Wall-time budget of the map-figure replicate [s]; it runs in a child
         process that is stopped after this long (a design that avoids nearly
         every rock can take far longer), and the figure is then left out with a note.
+    map_replicates : int
+        Thesis-mode runs: map-mode replicates of the whole mission for each
+        compared team (:mod:`rovsim.study.map_compare`); 0 leaves the
+        comparison out.  Ignored in map mode (the simulation is map mode).
+    map_teams : tuple of int or None
+        Teams of the map-mode comparison; None: the team with the highest
+        CESLV and the simulated best team.
     """
 
     teams: tuple | None = None
@@ -135,6 +143,8 @@ class RunOptions:
     map_window: float = 2.0
     traversability: str = "analytic"
     map_seconds: float = 30.0
+    map_replicates: int = DEFAULT_MAP_REPLICATES
+    map_teams: tuple | None = None
 
     def __post_init__(self):
         from rovsim.sim.executor import MODES, ROUTES
@@ -149,6 +159,13 @@ class RunOptions:
         count("replicates", 1)
         count("starts", 1)
         count("seed", 0)
+        count("map_replicates", 0)
+        if self.map_teams is not None:
+            mt = tuple(self.map_teams)
+            if not mt or any(isinstance(t, bool) or not isinstance(t, (int, np.integer)) or t < 1 for t in mt):
+                problems.append(f"map_teams={self.map_teams!r} is not allowed: team sizes are integers >= 1")
+            else:
+                object.__setattr__(self, "map_teams", tuple(sorted({int(t) for t in mt})))
         if self.teams is not None:
             teams = tuple(self.teams)
             if not teams or any(isinstance(t, bool) or not isinstance(t, (int, np.integer)) or t < 1 for t in teams):
@@ -176,7 +193,8 @@ class RunOptions:
         return {"teams": None if self.teams is None else list(self.teams), "replicates": self.replicates, "mode": self.mode,
                 "planner": self.planner, "seed": self.seed, "starts": self.starts, "route": self.route,
                 "figures": self.figures, "map_window_m": self.map_window, "traversability": self.traversability,
-                "map_seconds": self.map_seconds}
+                "map_seconds": self.map_seconds, "map_replicates": self.map_replicates,
+                "map_teams": None if self.map_teams is None else list(self.map_teams)}
 
 
 @dataclass(frozen=True)
@@ -301,6 +319,12 @@ def status_names(codes) -> list:
 #: How the simulated best team is chosen (written into run.json next to it).
 BEST_SIMULATED_RULE = ("lowest mean simulated completion time among the teams whose every replicate finished; "
                        "teams with unfinished replicates are never the best")
+
+
+def ceslv_best_team(tradespace) -> int | None:
+    """The feasible team of ``tradespace`` (:class:`OptimisedTeams`) with the highest CESLV (smaller team on a tie)."""
+    feas = [t for t in tradespace.teams.values() if t.feasible]
+    return max(feas, key=lambda t: (t.ceslv, -t.team)).team if feas else None
 
 
 def best_simulated_team(teams: dict):
@@ -677,6 +701,9 @@ class RunResult:
         Its stream (:func:`rovsim.sim.executor.replicate_map` rebuilds its ground).
     notes : tuple of str
         Things the reader should know (a figure that could not be made, ...).
+    map_comparison : dict
+        Team size -> :class:`rovsim.study.map_compare.MapComparison`: the
+        map-mode replicates beside the thesis-mode ones (empty when not run).
     """
 
     mission: Mission
@@ -690,12 +717,12 @@ class RunResult:
     map_run: object = field(default=None, repr=False)
     map_seed: object = field(default=None, repr=False)
     notes: tuple = ()
+    map_comparison: dict = field(default_factory=dict)
 
     @property
     def best_team_ceslv(self) -> int | None:
         """The feasible team with the highest CESLV (the thesis's choice; smaller team on a tie)."""
-        feas = [t for t in self.tradespace.teams.values() if t.feasible]
-        return max(feas, key=lambda t: (t.ceslv, -t.team)).team if feas else None
+        return ceslv_best_team(self.tradespace)
 
     @property
     def any_finished(self) -> bool:
@@ -720,6 +747,8 @@ class RunResult:
             r = entry.get("team")
             if r in self.teams:
                 entry["simulation"] = self.teams[r].simulation_dict()
+            if r in self.map_comparison:
+                entry["map_simulation"] = self.map_comparison[r].to_dict()
             teams.append(entry)
         doc["teams"] = teams
         # Two different answers, named apart: the highest CESLV (the thesis's pick, plan-free) and the lowest
@@ -732,6 +761,7 @@ class RunResult:
         doc["unfinished_teams"] = {str(r): {"n_unfinished": t.stats.n_unfinished, "n": t.stats.n,
                                             "reasons": dict(t.stats.reasons)}
                                    for r, t in sorted(self.teams.items()) if not t.stats.all_finished}
+        doc["map_comparison_teams"] = {str(r): list(c.why) for r, c in sorted(self.map_comparison.items())}
         doc["run"] = {"options": self.options.to_dict(), "executor": self.executor, "best_team_simulated": self.best_team,
                       "seconds": dict(self.seconds), "notes": list(self.notes),
                       "seed_streams": "team r, replicate i: SeedSequence(seed, spawn_key=(r, i))"}
@@ -856,6 +886,27 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
 
     timeline = map_run = map_seed = None
     notes = []
+    comparison = {}
+    if options.mode == "thesis" and options.map_replicates > 0:
+        from rovsim.study.map_compare import map_comparison_teams, run_map_comparison
+
+        chosen = map_comparison_teams(ceslv_best_team(ts), best, options.map_teams, results)
+        if options.map_teams is not None:
+            missing = [r for r in options.map_teams if r not in chosen]
+            if missing:
+                notes.append(f"map-mode comparison: team(s) {', '.join(map(str, missing))} asked for but not simulated "
+                             "(no feasible design or not among --teams)")
+        if mission.terrain.slope_mean != 0.0:
+            notes.append("map-mode comparison not run: map mode needs terrain.slope_mean = 0")
+        elif chosen:
+            t0 = time.perf_counter()
+            with parallel.executor_session(executor) as ex_opts:
+                for k, (r, why) in enumerate(chosen.items()):
+                    _say(f"[map] team {r} ({' and '.join(why)}; {k + 1}/{len(chosen)}): {options.map_replicates} map-mode "
+                         "replicates of the whole mission (real paths on sampled ground)", show)
+                    comparison[r] = run_map_comparison(mission, results[r], why, replicates=options.map_replicates,
+                                                       seed=options.seed, out=out, executor=ex_opts, progress=show)
+            seconds["map_comparison"] = time.perf_counter() - t0
     if best is None:
         unfinished = {r: results[r].stats for r in results if not results[r].stats.all_finished}
         notes.append("no team finished every replicate (" + "; ".join(
@@ -881,7 +932,8 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
                 notes.append(note)
                 _say(f"warning: {note}", True)
         seconds["illustrations"] = time.perf_counter() - t0
-    result = RunResult(mission, options, ts, results, best, seconds, executor.to_dict(), timeline, map_run, map_seed, tuple(notes))
+    result = RunResult(mission, options, ts, results, best, seconds, executor.to_dict(), timeline, map_run, map_seed, tuple(notes),
+                       comparison)
     if out is not None:
         from rovsim.report.run import write_report
 

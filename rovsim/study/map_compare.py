@@ -1,0 +1,137 @@
+"""The main job's map-mode comparison: real paths on sampled ground beside thesis mode and the predictions.
+
+Thesis mode samples exactly the thesis's assumptions, so it can check the
+algebra but never find ESLV wrong.  Map mode drives every leg with the leg
+planner (:mod:`rovsim.sim.planner`) across one sampled terrain map per
+replicate, shared by the whole team.  By default the main job runs it for the
+team with the highest CESLV (the thesis's pick) and for the simulated best team,
+a few replicates each; their completion times are set beside (a), (b) and
+thesis mode in ``summary.md``.
+
+Streams: team r's map-mode replicate i is
+``SeedSequence(seed, spawn_key=(MAP_STREAM, r, i))``
+(:func:`rovsim.runtime.seeds.map_team_seed`), independent of its thesis-mode
+replicates.  Replicates are stored in ``OUT/sim_map/team_XX`` as they finish
+(``--resume`` reuses them).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from rovsim.runtime.seeds import map_team_seed
+
+__all__ = ["MapComparison", "map_comparison_teams", "run_map_comparison"]
+
+
+@dataclass(frozen=True)
+class MapComparison:
+    """Map-mode replicates of one team, beside its thesis-mode replicates.
+
+    Attributes
+    ----------
+    team : int
+    why : tuple of str
+        Why this team was compared: ``"ceslv-best"``, ``"simulated-best"`` or ``"asked"``.
+    stats : rovsim.study.run.CompletionStats
+        Completion time over the replicates that finished; the others are
+        counted with their reason ("blocked": a robot met ground it could not
+        get through; its mission cannot complete).
+    completion_times : ndarray
+        Every replicate's completion time [s] (inf: did not finish).
+    driven_m : ndarray
+        Distance every replicate's robots drove in all [m] (finished or not).
+    planned_m : float
+        The plan's total straight-line distance [m].
+    blocked_robots : ndarray of int
+        Robots of each replicate that did not finish their route.
+    seconds : float
+        Wall time of the team's map-mode replicates [s].
+    store : str or None
+    """
+
+    team: int
+    why: tuple
+    stats: object
+    completion_times: np.ndarray = field(repr=False)
+    driven_m: np.ndarray = field(repr=False)
+    planned_m: float
+    blocked_robots: np.ndarray = field(repr=False)
+    seconds: float
+    store: str | None = None
+
+    @property
+    def tortuosity(self) -> float | None:
+        """Mean driven / planned distance over the finished replicates (None when none finished)."""
+        ok = np.isfinite(self.completion_times)
+        if not ok.any() or self.planned_m <= 0:
+            return None
+        return float(np.mean(self.driven_m[ok]) / self.planned_m)
+
+    def to_dict(self) -> dict:
+        return {"team": self.team, "why": list(self.why), "mode": "map", "replicates": int(self.completion_times.size),
+                "completion_time_s": self.stats.to_dict(), "driven_distance_m": [float(x) for x in self.driven_m],
+                "planned_distance_m": self.planned_m, "tortuosity": self.tortuosity,
+                "robots_not_finished": [int(x) for x in self.blocked_robots], "seconds": self.seconds,
+                "store": self.store, "seed_streams": "team r, replicate i: SeedSequence(seed, spawn_key=(MAP_STREAM, r, i)), "
+                                                     f"MAP_STREAM = {map_team_seed(0, 1).spawn_key[0]}"}
+
+
+def map_comparison_teams(ceslv_best, simulated_best, asked, simulated) -> dict:
+    """Team -> reasons it is compared: ``asked`` (a tuple, or None for the CESLV-best and simulated-best teams).
+
+    Only teams in ``simulated`` (those with a feasible design and a plan) can be compared.
+    """
+    out = {}
+    if asked is not None:
+        for r in asked:
+            if r in simulated:
+                out.setdefault(int(r), []).append("asked")
+        return {r: tuple(w) for r, w in sorted(out.items())}
+    for r, why in ((ceslv_best, "ceslv-best"), (simulated_best, "simulated-best")):
+        if r is not None and r in simulated:
+            out.setdefault(int(r), []).append(why)
+    return {r: tuple(w) for r, w in sorted(out.items())}
+
+
+def run_map_comparison(mission, team_result, why, *, replicates: int, seed: int, out=None, executor=None,
+                       progress: bool = True) -> MapComparison:
+    """Run ``replicates`` map-mode missions of ``team_result``'s plan and design.
+
+    Parameters
+    ----------
+    mission : Mission
+        Its terrain must have ``slope_mean`` = 0 (map mode's isotropic slope field).
+    team_result : rovsim.study.run.TeamResult
+        The team's design, plan and crossing limits (as simulated in thesis mode).
+    why : tuple of str
+    replicates : int
+    seed : int
+        The run's root seed.
+    out : path or None
+        Run directory: replicates go to ``out/sim_map/team_XX``.
+    executor : rovsim.runtime.parallel.ExecutorOptions or None
+    progress : bool
+    """
+    from rovsim.study.run import CompletionStats, completed_stats, simulate_plan, status_names
+
+    r = team_result.team
+    store = None if out is None else Path(out) / "sim_map" / f"team_{r:02d}"
+    t0 = time.perf_counter()
+    times, records = simulate_plan(mission, team_result.design.design, team_result.plan, replicates=replicates,
+                                   seed=map_team_seed(seed, r), mode="map", traversability=team_result.traversability,
+                                   store=store, executor=executor, progress=progress)
+    seconds = time.perf_counter() - t0
+    if mission.reliability.active:  # the executor with failures: NaN marks an incomplete mission
+        stats = completed_stats(times)
+    else:
+        stats = CompletionStats.from_times(times, status_names([rec["status_code"] for rec in records]))
+    driven = np.array([float(rec.get("driven_distance_m", math.nan)) for rec in records])
+    blocked = np.array([int(rec.get("n_failed_robots", 0)) for rec in records], int)
+    return MapComparison(r, tuple(why), stats, np.asarray(times, float), driven, float(team_result.plan.total_distance),
+                         blocked, seconds, None if store is None else str(store))
