@@ -156,6 +156,13 @@ def _obstacles_along(tmap: TerrainMap, points, margin):
     return tmap.obstacles_in_tiles(tiles)
 
 
+def _chord_slopes(tmap: TerrainMap, ch):
+    """Pitch g·u and roll |g × u| [rad] of each chord of ``ch`` (u its heading, g its cell's slope vector)."""
+    g = tmap.slope_vectors(ch.ix, ch.iy)
+    ux, uy = ch.dx / ch.length, ch.dy / ch.length
+    return g[:, 0] * ux + g[:, 1] * uy, np.abs(g[:, 0] * uy - g[:, 1] * ux)
+
+
 def audit_track(p: LegParams, tmap: TerrainMap, points, A, B) -> TrackAudit:
     """Check a driven polyline against the map: discs touched and slope limits per chord.
 
@@ -183,10 +190,7 @@ def audit_track(p: LegParams, tmap: TerrainMap, points, A, B) -> TrackAudit:
             crossed[kind] = obs["diameter"][sel]
     ch = cell_chords(pts, tmap.slope_cell)
     if ch.n:
-        g = tmap.slope_vectors(ch.ix, ch.iy)
-        ux, uy = ch.dx / ch.length, ch.dy / ch.length
-        pitch = g[:, 0] * ux + g[:, 1] * uy
-        roll = np.abs(g[:, 0] * uy - g[:, 1] * ux)
+        pitch, roll = _chord_slopes(tmap, ch)
         tol = 1e-9  # [rad] rounding of the exact checks
         bad = (pitch > p.theta_up + tol) | (pitch < -p.theta_dn - tol) | (roll > p.theta_cs + tol)
     else:
@@ -197,7 +201,6 @@ def audit_track(p: LegParams, tmap: TerrainMap, points, A, B) -> TrackAudit:
 
 def _straight_line_meets(p: LegParams, tmap: TerrainMap, A, B):
     """What the straight line A -> B would meet that the robot cannot cross: counts and thesis delays [s]."""
-    aud = audit_track(p, tmap, np.array([A, B]), A, B)
     obs = tmap.obstacles_near_segment(A, B, 0.5 * p.width + max(tmap.reach(BUMP), tmap.reach(DITCH)))
     R = 0.5 * (obs["diameter"] + p.width)
     limit = np.where(obs["kind"] == BUMP, p.bump_limit, p.ditch_limit)
@@ -210,9 +213,11 @@ def _straight_line_meets(p: LegParams, tmap: TerrainMap, A, B):
         y = obs["diameter"][met & (obs["kind"] == kind)]
         counts[c] = int(y.size)
         weight[c] = float(es.delay_avoid_obstacle(y.sum(), p.v))  # Eq. (3.4)
-    if aud.chords.n:
-        bad = (aud.pitch > p.theta_up) | (aud.pitch < -p.theta_dn) | (aud.roll > p.theta_cs)
-        up = aud.pitch >= 0
+    ch = cell_chords(np.array([A, B], float), tmap.slope_cell)
+    if ch.n:
+        pitch, roll = _chord_slopes(tmap, ch)
+        bad = (pitch > p.theta_up) | (pitch < -p.theta_dn) | (roll > p.theta_cs)
+        up = pitch >= 0
         counts["usm"] = int(np.sum(bad & up))
         counts["dsm"] = int(np.sum(bad & ~up))
         for c in ("usm", "dsm"):

@@ -271,8 +271,10 @@ class TerrainMap:
         truncated; a larger one whose centre lies in a tile that is not
         collected is missed, with this probability.
     cache_tiles : int
-        Number of tiles kept in memory (LRU).  Tiles are regenerated on demand,
-        identically, so the cache changes speed only.
+        Number of tiles kept in memory (LRU; default 16384, about 190 MB at
+        the Viking Lander 1 density, enough for the corridors of a whole
+        mission replicate).  Tiles are regenerated on demand, identically, so
+        the cache changes speed only.
     block : int
         Tiles are generated ``block`` x ``block`` at a time from one random
         stream (default 4: a 32 m block, about 5,700 rocks and ditches at the
@@ -280,7 +282,7 @@ class TerrainMap:
     """
 
     def __init__(self, mission, seed=None, *, tile_size: float = 8.0, slope_cell: float | None = None,
-                 size_tail: float = 1e-12, cache_tiles: int = 4096, block: int = 4):
+                 size_tail: float = 1e-12, cache_tiles: int = 16384, block: int = 4):
         from rovsim.io.mission import MissionError
 
         t = mission.terrain
