@@ -226,7 +226,7 @@ class MapSource:
     """
 
     def __init__(self, p: LegParams, tmap: TerrainMap, frame: LegFrame, *, corridor: float, margin: float,
-                 chunk: float = 64.0):
+                 chunk: float = 160.0):
         self.p = p
         self.map = tmap
         self.frame = frame
