@@ -35,7 +35,7 @@ def test_traverse_json_matches_engine_and_closed_form(capsys, mission_path, miss
     batch = tv.simulate_thesis(table43, mission, 300.0, 40, rng=5, progress=False)
     assert out["batch"]["mean_time_s"] == batch.mean_time()[0]  # same seed, same numbers
     c = out["comparison"]
-    assert c["eslv_analytic_m_s"] == pytest.approx(tv.analytic_reference(table43, mission)["eslv"], rel=1e-12)
+    assert c["eslv_analytic_m_s"] == pytest.approx(tv.analytic_reference(table43, mission).eslv, rel=1e-12)
     assert abs(c["eslv_sim_m_s"] - c["eslv_analytic_m_s"]) < 4 * c["eslv_se_m_s"]  # seeded, 4 SE
     # the interval is the normal-theory one for E[T] mapped through D / E[T] (docs/simulator.md), checked by hand from the
     # reported mean time and its SE with the tabulated 97.5 % normal quantile 1.959964
@@ -138,8 +138,8 @@ def test_traverse_physics_traversability_uses_the_physics_limits(capsys, mission
     trav = physics_traversability(table43, mission)  # memoised: the same limits the command used
     assert out["traversability"] == trav.to_dict() and out["traversability"]["source"] == "physics"
     # the analytic reference is the closed form for those limits, not the design's own
-    assert out["comparison"]["eslv_analytic_m_s"] == pytest.approx(tv.analytic_reference(table43, mission, trav)["eslv"], rel=1e-12)
-    assert out["comparison"]["eslv_analytic_m_s"] != pytest.approx(tv.analytic_reference(table43, mission)["eslv"], rel=1e-3)
+    assert out["comparison"]["eslv_analytic_m_s"] == pytest.approx(tv.analytic_reference(table43, mission, trav).eslv, rel=1e-12)
+    assert out["comparison"]["eslv_analytic_m_s"] != pytest.approx(tv.analytic_reference(table43, mission).eslv, rel=1e-3)
 
 
 def test_nothing_finished_is_undefined_and_exits_3(capsys, mission_path):

@@ -87,7 +87,7 @@ def test_single_robot_thesis_mean_matches_plan_prediction(table43):
     # exact in expectation for one robot (Eq. D.12), so the sample mean must be within 4 SE of it
     # (two-sided, P(fail) ~ 6e-5 for a correct executor; seeded, so deterministic).
     m = tiny(n_paths=2, sites=5)
-    eslv = analytic_reference(table43, m)["eslv"]
+    eslv = analytic_reference(table43, m).eslv
     plan = make_plan(m, 1, eslv, "natural")
     b = plan_estimate(plan, eslv).time
     p = MissionParams(plan, table43, m)

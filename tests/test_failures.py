@@ -211,7 +211,7 @@ def test_immobilisation_alone_matches_binomial_thinning(table43):
     # crossings per metre of straight line, detours included: K_m is the extra distance per metre (Eq. 3.17,
     # T̂ v of the avoided classes), so the cascade drives D / (1 - K_m) (App. D); the driven distance varies a
     # little, so E[exp(-c X)] exceeds exp(-c E[X]) by about c² Var(X) / 2, far below 4 SE here
-    rate = ref["N"]["bc"] / (1.0 - ref["K_m"])
+    rate = ref.N["bc"] / (1.0 - ref.K_m)
     expected = math.exp(-rate * pbar * D)
     n = 1500
     p = MissionParams(plan, table43, m)

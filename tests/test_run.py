@@ -418,7 +418,7 @@ def _check_physics_run(res, out, doc, truth):
     assert sim["traversability"] == truth.to_dict()
     assert _entry(doc, 2)["design"]["theta_up"] == truth.theta_up  # slope limits stay the design's own
     # ESLV for those limits: Table 3.4 cut at them (the closed form of the traversal engine)
-    assert sim["eslv_simulated_limits_m_s"] == pytest.approx(analytic_reference(tr.design.design, MISSION, truth)["eslv"],
+    assert sim["eslv_simulated_limits_m_s"] == pytest.approx(analytic_reference(tr.design.design, MISSION, truth).eslv,
                                                             rel=REL)
     b_star = max(rb["distance_m"] / sim["eslv_simulated_limits_m_s"] + rb["sampling_time_s"] for rb in sim["plan"]["robots"])
     assert sim["prediction_plan_simulated_limits_s"] == pytest.approx(b_star, rel=REL)

@@ -88,14 +88,14 @@ def run_case(design, mission, leg, n, seed, sensing):
     ratio = {}
     for c in pc:
         nt = pc[c]["NT"][0]
-        a = ref["N"][c] * ref["T_hat"][c]
+        a = ref.N[c] * ref.T_hat[c]
         ratio[c] = (nt / a) if (nt is not None and a > 0) else None
     ok = b.ok
     cover = [covering_number(design, mission, ss, h) for ss, h in
              zip(replicate_seeds(seed, n), b.info.get("heading_rad", [0.0] * n))]
     return {
-        "eslv_sim": est["eslv"], "eslv_lo": est["lo"], "eslv_hi": est["hi"], "eslv_analytic": ref["eslv"],
-        "ratio": (est["eslv"] / ref["eslv"]) if est["eslv"] is not None else None,
+        "eslv_sim": est["eslv"], "eslv_lo": est["lo"], "eslv_hi": est["hi"], "eslv_analytic": ref.eslv,
+        "ratio": (est["eslv"] / ref.eslv) if est["eslv"] is not None else None,
         "ratio_per_class": ratio, "n": b.n, "n_ok": est["n"], "blocked_fraction": float(np.mean(b.status != "ok")),
         "not_finished": est["not_finished"],
         "tortuosity": float(np.mean(b.distance[ok] / b.straight_distance[ok])) if ok.any() else None,

@@ -56,7 +56,7 @@ def cases(mission, design, quick=False):
 def _row(name, mode, m, trav, design, batch, ref, wall):
     est = batch.eslv()
     se = est["se"]
-    z = (est["eslv"] - ref["eslv"]) / se if (se and math.isfinite(se) and se > 0) else float("nan")
+    z = (est["eslv"] - ref.eslv) / se if (se and math.isfinite(se) and se > 0) else float("nan")
     n_avoid = sum(int(batch.counts[c][batch.ok].sum()) for c in ("usm", "dsm", "bm", "dm"))
     extra = float((batch.distance - batch.straight_distance)[batch.ok].sum())
     groups = batch.info.get("groups")
@@ -64,9 +64,9 @@ def _row(name, mode, m, trav, design, batch, ref, wall):
     t = m.terrain
     return {
         "case": name, "mode": mode, "bump_L_per_m2": t.bump_L, "slope_sigma_deg": math.degrees(t.slope_sigma),
-        "limits": "own" if trav is None else "weak", "K_c": ref["K_c"], "K_m": ref["K_m"],
-        "eslv_analytic": ref["eslv"], "eslv_sim": est["eslv"], "ci_lo": est["lo"], "ci_hi": est["hi"], "se": se, "z": z,
-        "ratio_sim_over_analytic": est["eslv"] / ref["eslv"] if ref["eslv"] > 0 else float("nan"),
+        "limits": "own" if trav is None else "weak", "K_c": ref.K_c, "K_m": ref.K_m,
+        "eslv_analytic": ref.eslv, "eslv_sim": est["eslv"], "ci_lo": est["lo"], "ci_hi": est["hi"], "se": se, "z": z,
+        "ratio_sim_over_analytic": est["eslv"] / ref.eslv if ref.eslv > 0 else float("nan"),
         "n_ok": est["n"], "n_not_ok": est["n_not_ok"], "distance_m": float(batch.straight_distance.mean()),
         "extra_per_avoided_m": extra / n_avoid if n_avoid else float("nan"),
         "avoided_per_group": n_avoid / n_groups if n_groups else float("nan"),
@@ -127,10 +127,10 @@ def run(outdir: Path, quick=False, seed=0, quiet=False, map_budget=60.0):
             if batch.ok.any():
                 for c, e in batch.per_class().items():
                     pc_rows.append({"case": name, "mode": mode, "class": c, "N_sim_per_m": e["N"][0], "N_se": e["N"][1],
-                                    "N_table_3_4": ref["N"][c], "T_hat_sim_s": e["T_hat"][0], "T_hat_se": e["T_hat"][1],
-                                    "T_hat_table_3_4": ref["T_hat"][c]})
+                                    "N_table_3_4": ref.N[c], "T_hat_sim_s": e["T_hat"][0], "T_hat_se": e["T_hat"][1],
+                                    "T_hat_table_3_4": ref.T_hat[c]})
             if not quiet:
-                print(f"[{k + 1}/{len(all_cases)}] {name:28s} {mode:6s} K_m {ref['K_m']:.3f} analytic {ref['eslv']:.4f}"
+                print(f"[{k + 1}/{len(all_cases)}] {name:28s} {mode:6s} K_m {ref.K_m:.3f} analytic {ref.eslv:.4f}"
                       f" sim {row['eslv_sim']:.4f} z {row['z']:+.2f} ok {row['n_ok']}/{row['n_ok'] + row['n_not_ok']} ({wall:.1f} s)",
                       file=sys.stderr, flush=True)
     _write_csv(outdir / "eslv_vs_mc.csv", rows)

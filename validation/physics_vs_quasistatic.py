@@ -465,8 +465,8 @@ def _traverse_comparison(design, mission, quick, log, map_replicates=10, summary
     base_T = None
     for name, trav, m in cases:
         ref = tv.analytic_reference(design, m, trav)
-        row = {"mode": "closed form (Table 3.4)", "limits": name, "eslv_m_s": ref["eslv"], "K_c": ref["K_c"], "K_m": ref["K_m"],
-               "time_per_km_s": 1000.0 * ref["time_per_m"],
+        row = {"mode": "closed form (Table 3.4)", "limits": name, "eslv_m_s": ref.eslv, "K_c": ref.K_c, "K_m": ref.K_m,
+               "time_per_km_s": 1000.0 * ref.time_per_m,
                "bump_limit_m": design.h if trav is None else trav.bump_limit, "ditch_limit_m": design.L if trav is None else trav.ditch_limit,
                "rock_limit_m": None if trav is None else trav.rock_limit,
                "t_star_bump_s": m.delays.t_star_bump, "t_star_ditch_s": m.delays.t_star_ditch}
@@ -484,7 +484,7 @@ def _traverse_comparison(design, mission, quick, log, map_replicates=10, summary
             rows.append({"mode": f"map Monte Carlo ({map_replicates} x 100 m)", "limits": name, "eslv_m_s": em["eslv"], "eslv_lo_m_s": em["lo"],
                          "eslv_hi_m_s": em["hi"], "time_per_km_s": 10.0 * Tm, "time_per_km_se_s": 10.0 * sem,
                          "t_star_bump_s": m.delays.t_star_bump, "t_star_ditch_s": m.delays.t_star_ditch})
-        log(f"traverse with {name} limits: ESLV {ref['eslv']:.4f} m/s (closed form), {est['eslv']:.4f} m/s (thesis MC)")
+        log(f"traverse with {name} limits: ESLV {ref.eslv:.4f} m/s (closed form), {est['eslv']:.4f} m/s (thesis MC)")
     for r in rows:
         base = next(x for x in rows if x["mode"] == r["mode"] and x["limits"] == "analytic")
         key = "mission_time_s" if "mission_time_s" in r else "time_per_km_s"

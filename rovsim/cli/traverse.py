@@ -87,21 +87,21 @@ def summarize(batch, ref) -> dict:
         T, T_se = e.get("T_hat") or (None, None)
         N, N_se, T, T_se = (_finite(v) for v in (N, N_se, T, T_se))
         classes[c] = {
-            "N_per_m": N, "N_se": N_se, "N_table_3_4": ref["N"][c],
-            "N_z": z_score(N, ref["N"][c], N_se),
-            "T_hat_s": T, "T_hat_se": T_se, "T_hat_table_3_4": ref["T_hat"][c],
-            "T_hat_z": z_score(T, ref["T_hat"][c], T_se),
+            "N_per_m": N, "N_se": N_se, "N_table_3_4": ref.N[c],
+            "N_z": z_score(N, ref.N[c], N_se),
+            "T_hat_s": T, "T_hat_se": T_se, "T_hat_table_3_4": ref.T_hat[c],
+            "T_hat_z": z_score(T, ref.T_hat[c], T_se),
             "count_mean": _finite(e.get("count_mean")),
         }
     eslv = _finite(est.get("eslv")) if defined else None
     lo, hi = (_finite(est.get("lo")), _finite(est.get("hi"))) if defined else (None, None)
     se = _finite(est.get("se")) if defined else None
-    z = z_score(eslv, ref["eslv"], se)
+    z = z_score(eslv, ref.eslv, se)
     return {
         "eslv_sim_m_s": eslv, "eslv_ci95_m_s": [lo, hi], "eslv_se_m_s": se,
-        "eslv_analytic_m_s": ref["eslv"], "eslv_z": z, "n_ok": n_ok, "n_not_ok": len(statuses) - n_ok,
+        "eslv_analytic_m_s": ref.eslv, "eslv_z": z, "n_ok": n_ok, "n_not_ok": len(statuses) - n_ok,
         "unfinished_reasons": reasons,
-        "K_c": ref["K_c"], "K_m": ref["K_m"], "analytic_finite": ref["finite"], "classes": classes,
+        "K_c": ref.K_c, "K_m": ref.K_m, "analytic_finite": ref.finite, "classes": classes,
     }
 
 

@@ -14,6 +14,8 @@ Units: lengths [m], times [s], speeds [m/s], angles [rad].
 
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass
+
 import numpy as np
 
 from rovsim.model import eslv as es
@@ -24,10 +26,48 @@ from rovsim.sim.sampling import CLASS_INDEX as _I
 from rovsim.runtime.seeds import replicate_seeds
 from rovsim.sim.sampling import RenewalTerrain
 
-__all__ = ["analytic_reference", "simulate_thesis", "iter_thesis", "thesis_replicate"]
+__all__ = ["AnalyticReference", "analytic_reference", "simulate_thesis", "iter_thesis", "thesis_replicate"]
 
 
-def analytic_reference(design, mission, traversability=None) -> dict:
+@dataclass(frozen=True)
+class AnalyticReference:
+    """The closed form for one design and set of crossing limits (what a simulation is compared with).
+
+    Attributes
+    ----------
+    nominal_velocity : float
+        v = c_v (2h + L) [m/s] (Eq. 2.17).
+    eslv : float
+        Eq. (3.15) [m/s] (0 when not finite).
+    finite : bool
+        False when K_m >= 1 (the detour cascade diverges).
+    K_c, K_m : float
+        Crossing and avoidance delay factors (Eqs. 3.11, 3.12) [-].
+    K : dict
+        Class -> N T̂ v, the factor of each Table 3.4 class [-].
+    N : dict
+        Class -> encounters per metre (Table 3.4) [1/m].
+    T_hat : dict
+        Class -> mean delay per encounter (Table 3.4) [s].
+    time_per_m : float
+        E[T] per metre of straight line (Eq. D.12) [s/m].
+    """
+
+    nominal_velocity: float
+    eslv: float
+    finite: bool
+    K_c: float
+    K_m: float
+    K: dict
+    N: dict
+    T_hat: dict
+    time_per_m: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def analytic_reference(design, mission, traversability=None) -> AnalyticReference:
     """The closed form for the limits actually used: Table 3.4 N and T̂, K_c, K_m,
     ESLV (Eq. 3.15) and E[T] per metre (Eq. D.12).
 
@@ -43,18 +83,12 @@ def analytic_reference(design, mission, traversability=None) -> dict:
         k_slope=p.k_slope, t_star_bump=p.t_star_bump, t_star_ditch=p.t_star_ditch, slope_mean=t.slope_mean,
     )
     res = es.eslv(p.v, cls)
-    return {
-        "nominal_velocity": p.v,
-        "eslv": float(res.eslv),
-        "finite": bool(res.finite),
-        "K_c": float(res.K_c),
-        "K_m": float(res.K_m),
-        "K": {c: float(res.K[c]) for c in CLASSES},
-        "N": {c: float(cls.N[c]) for c in CLASSES},
-        "T_hat": {c: float(cls.T_hat[c]) for c in CLASSES},
-        "time_per_m": float(es.expected_time(1.0, p.v, res.K_c, res.K_m)),
-    }
-
+    return AnalyticReference(
+        nominal_velocity=p.v, eslv=float(res.eslv), finite=bool(res.finite), K_c=float(res.K_c), K_m=float(res.K_m),
+        K={c: float(res.K[c]) for c in CLASSES}, N={c: float(cls.N[c]) for c in CLASSES},
+        T_hat={c: float(cls.T_hat[c]) for c in CLASSES},
+        time_per_m=float(es.expected_time(1.0, p.v, res.K_c, res.K_m)),  # Eq. (D.12)
+    )
 
 
 def thesis_replicate(design, mission, distance, seed, traversability=None, *, max_extra_factor: float = 100.0,

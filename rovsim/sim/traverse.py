@@ -17,7 +17,7 @@ from rovsim.sim.legparams import TraverseError
 from rovsim.sim.map_agent import iter_map, map_replicate, simulate_map, traverse_leg
 from rovsim.sim.planner import PlannerOptions
 from rovsim.sim.results import TraverseBatch, TraverseResult
-from rovsim.sim.thesis_engine import analytic_reference, iter_thesis, simulate_thesis, thesis_replicate
+from rovsim.sim.thesis_engine import AnalyticReference, analytic_reference, iter_thesis, simulate_thesis, thesis_replicate
 
 __all__ = [
     "CLASSES",
@@ -25,6 +25,7 @@ __all__ = [
     "TraverseBatch",
     "TraverseError",
     "PlannerOptions",
+    "AnalyticReference",
     "analytic_reference",
     "simulate_thesis",
     "iter_thesis",

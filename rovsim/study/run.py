@@ -489,7 +489,7 @@ def team_traversability(design, mission: Mission, source: str = "analytic", cach
         from rovsim.physics.limits import physics_traversability
 
         trav = physics_traversability(design, mission, cache_dir=None if cache_dir is None else str(cache_dir))
-    return trav, float(analytic_reference(design, mission, trav)["eslv"])
+    return trav, float(analytic_reference(design, mission, trav).eslv)
 
 
 def _map_worker(params, child, conn) -> None:  # pragma: no cover - runs in a child process

@@ -220,7 +220,7 @@ def test_calibrated_t_star_charges_the_measured_delay_under_physics_limits(missi
     charged_at_ystar = {}
     for cls, shape, y_star, s_size in (("bc", "rock", trav.rock_limit, mission.terrain.bump_s),
                                        ("dc", "ditch", trav.ditch_limit, mission.terrain.ditch_s)):
-        per_m = ref["T_hat"][cls] / float(tr.mean_encountered_size(0.0, y_star, width, s_size))  # engine's charge [s/m]
+        per_m = ref.T_hat[cls] / float(tr.mean_encountered_size(0.0, y_star, width, s_size))  # engine's charge [s/m]
         y = np.array(dl.DEFAULT_FRACTIONS) * y_star
         measured = np.array([dl.crossing_delay(model, Obstacle(shape, float(v)), s)[0] for v in y])
         assert np.all(np.isfinite(measured))  # every size up to the limit is crossed

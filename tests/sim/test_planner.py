@@ -113,7 +113,7 @@ def test_empty_map_takes_exactly_D_over_v(mission, table43):
     m = mission.replace(**{"terrain.bump_L": 0.0, "terrain.ditch_L": 0.0, "terrain.slope_sigma": 1e-6, "delays.k_slope": 0.0})
     tmap = TerrainMap.for_design(m, 1, table43)
     r = tv.traverse_leg(table43, m, (10.0, -3.0), (70.0, 77.0), tmap)  # a 3-4-5 leg of 100 m
-    v = tv.analytic_reference(table43, m)["nominal_velocity"]
+    v = tv.analytic_reference(table43, m).nominal_velocity
     assert r.status == "ok"
     assert r.distance == pytest.approx(100.0, rel=1e-12) and r.time == pytest.approx(100.0 / v, rel=1e-12)
 
@@ -213,8 +213,8 @@ def test_low_density_map_eslv_lies_between_the_closed_form_and_v(mission, table4
     ref = tv.analytic_reference(table43, m)
     est = b.eslv()
     assert est["n"] == 4
-    assert est["eslv"] + 4 * est["se"] >= ref["eslv"]
-    assert est["eslv"] <= ref["nominal_velocity"] * (1 + 1e-12)
+    assert est["eslv"] + 4 * est["se"] >= ref.eslv
+    assert est["eslv"] <= ref.nominal_velocity * (1 + 1e-12)
 
 
 def test_audit_of_a_track_that_never_left_its_start(mission, table43, params):

@@ -47,11 +47,11 @@ def test_thesis_mode_matches_closed_form_eslv(mission, table43, name, over, spec
     est = batch.eslv()
     assert est["n_not_ok"] == 0
     # the closed form is exact for the renewal process; 4 SE is a 6e-5 two-sided false-alarm rate
-    assert abs(est["eslv"] - ref["eslv"]) < 4.0 * est["se"], (name, est, ref["eslv"])
+    assert abs(est["eslv"] - ref.eslv) < 4.0 * est["se"], (name, est, ref.eslv)
     # the interval is not so wide that the test is empty: the SE is below 1 % of ESLV
-    assert est["se"] < 0.01 * ref["eslv"]
+    assert est["se"] < 0.01 * ref.eslv
     if name == "hard-Km-0.73":
-        assert ref["K_m"] > 0.7
+        assert ref.K_m > 0.7
 
 
 @pytest.mark.parametrize("name, over, spec", [CASES[0], CASES[2]], ids=[CASES[0][0], CASES[2][0]])
@@ -63,18 +63,18 @@ def test_thesis_mode_per_class_counts_and_delays_match_table_3_4(mission, table4
     for c, e in batch.per_class().items():
         N, N_se = e["N"]
         T, T_se = e["T_hat"]
-        assert abs(N - ref["N"][c]) < 4.0 * N_se, (c, N, ref["N"][c], N_se)  # ratio estimator, delta-method SE
+        assert abs(N - ref.N[c]) < 4.0 * N_se, (c, N, ref.N[c], N_se)  # ratio estimator, delta-method SE
         if c in ("usm", "dsm", "dsc"):
             # deterministic per encounter: Δ/v (Eq. 3.7) and 0 (Eq. 3.6), up to summation rounding
-            assert T == pytest.approx(ref["T_hat"][c], rel=1e-12, abs=1e-15)
+            assert T == pytest.approx(ref.T_hat[c], rel=1e-12, abs=1e-15)
         else:
-            assert abs(T - ref["T_hat"][c]) < 4.0 * T_se, (c, T, ref["T_hat"][c], T_se)
+            assert abs(T - ref.T_hat[c]) < 4.0 * T_se, (c, T, ref.T_hat[c], T_se)
 
 
 def test_thesis_mode_diverges_cleanly_when_Km_at_least_1(mission, table43):
     trav = Traversability(0.2, 0.2, 0.01, 0.01)
     ref = tv.analytic_reference(table43, mission, trav)
-    assert ref["K_m"] >= 1.0 and not ref["finite"]
+    assert ref.K_m >= 1.0 and not ref.finite
     batch = tv.simulate_thesis(table43, mission, 20.0, 3, rng=0, traversability=trav, max_extra_factor=20.0, progress=False)
     assert set(batch.status.tolist()) == {"diverged"} and np.all(np.isinf(batch.time))
     est = batch.eslv()
@@ -104,7 +104,7 @@ def _empty_ground(mission):
 
 def test_zero_obstacle_terrain_takes_exactly_D_over_v(mission, table43):
     m = _empty_ground(mission)
-    v = tv.analytic_reference(table43, m)["nominal_velocity"]
+    v = tv.analytic_reference(table43, m).nominal_velocity
     r = tv.thesis_replicate(table43, m, 1234.5, 1)
     assert r.time == pytest.approx(1234.5 / v, rel=1e-15) and r.distance == 1234.5
     tmap = TerrainMap.for_design(m, 1, table43)
@@ -173,7 +173,7 @@ def test_map_mode_low_density_runs_and_is_reproducible(mission, table43):
     # rocks avoided (map mode counts what the straight line A -> B cuts): Poisson with mean N_bm (Table 3.4,
     # per metre of line) x the straight distance, about 17 here; within 4 sigma, which also keeps the count
     # above zero, so the robot did drive round rocks (the few discs covering A or B are not counted: < 1 sigma)
-    mu = tv.analytic_reference(table43, m)["N"]["bm"] * float(a.straight_distance.sum())
+    mu = tv.analytic_reference(table43, m).N["bm"] * float(a.straight_distance.sum())
     assert abs(int(a.counts["bm"].sum()) - mu) < 4.0 * math.sqrt(mu) and mu > 10.0
     r = tv.map_replicate(table43, m, 60.0, replicate_seeds(4, 3)[1], record_track=True)
     assert r.time == a.time[1] and r.track is not None and r.track.shape[1] == 2
