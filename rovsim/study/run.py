@@ -160,18 +160,19 @@ class RunOptions:
         count("starts", 1)
         count("seed", 0)
         count("map_replicates", 0)
-        if self.map_teams is not None:
-            mt = tuple(self.map_teams)
-            if not mt or any(isinstance(t, bool) or not isinstance(t, (int, np.integer)) or t < 1 for t in mt):
-                problems.append(f"map_teams={self.map_teams!r} is not allowed: team sizes are integers >= 1")
+
+        def team_sizes(name):  # None, or a non-empty set of team sizes (stored sorted)
+            v = getattr(self, name)
+            if v is None:
+                return
+            sizes = tuple(v)
+            if not sizes or any(isinstance(t, bool) or not isinstance(t, (int, np.integer)) or t < 1 for t in sizes):
+                problems.append(f"{name}={v!r} is not allowed: team sizes are integers >= 1")
             else:
-                object.__setattr__(self, "map_teams", tuple(sorted({int(t) for t in mt})))
-        if self.teams is not None:
-            teams = tuple(self.teams)
-            if not teams or any(isinstance(t, bool) or not isinstance(t, (int, np.integer)) or t < 1 for t in teams):
-                problems.append(f"teams={self.teams!r} is not allowed: team sizes are integers >= 1")
-            else:
-                object.__setattr__(self, "teams", tuple(sorted({int(t) for t in teams})))
+                object.__setattr__(self, name, tuple(sorted({int(t) for t in sizes})))
+
+        team_sizes("teams")
+        team_sizes("map_teams")
         if self.mode not in MODES:
             problems.append(f"mode={self.mode!r} is not allowed; allowed: {', '.join(MODES)}")
         if self.route not in ROUTES:
