@@ -601,3 +601,18 @@ def test_cli_says_so_and_exits_3_when_nothing_finished(capsys, tmp_path, monkeyp
     cap = capsys.readouterr()
     assert rc == 3 and json.loads(cap.out) == json.loads((tmp_path / "j" / "run.json").read_text())
     assert "no replicate of any team finished" in cap.err
+
+
+def test_cli_map_mode_defaults_to_the_map_replicate_count(tmp_path):
+    from rovsim.study.run import DEFAULT_MAP_REPLICATES
+
+    out = tmp_path / "m"
+    rc = main(["run", "mars_viking1", "--set", "tasks.n_paths=1", "--set", "tasks.sites_per_path=1",
+               "--set", 'tasks.first_site_distance="20 m"', "--set", 'terrain.bump_L="0.05 1/m^2"',
+               "--set", 'terrain.ditch_L="0.05 1/m^2"', "--teams", "1", "--mode", "map", "--starts", "1",
+               "--no-figures", "--executor", "serial", "--quiet", "--out", str(out)])
+    assert rc == 0
+    doc = json.loads((out / "run.json").read_text())
+    assert doc["run"]["options"]["mode"] == "map" and doc["run"]["options"]["replicates"] == DEFAULT_MAP_REPLICATES
+    assert _entry(doc, 1)["simulation"]["replicates"] == DEFAULT_MAP_REPLICATES
+    assert doc["map_comparison_teams"] == {}  # the simulation is map mode already: no second map-mode run

@@ -62,8 +62,9 @@ def add_arguments(p) -> None:
     add_mission_arguments(p)
     p.add_argument("--teams", type=_teams, default=None, metavar="SIZES",
                    help="team sizes, e.g. 8,11,12,16 or 1-20 (default: the mission's budget.team_sizes)")
-    p.add_argument("--replicates", type=_positive, default=DEFAULT_REPLICATES, metavar="N",
-                   help=f"simulated missions per team (default {DEFAULT_REPLICATES})")
+    p.add_argument("--replicates", type=_positive, default=None, metavar="N",
+                   help=f"simulated missions per team (default {DEFAULT_REPLICATES} in thesis mode, "
+                        f"{DEFAULT_MAP_REPLICATES} in map mode)")
     p.add_argument("--mode", choices=("thesis", "map"), default="thesis",
                    help="thesis: the renewal process of the thesis (fast); map: robots drive a shared terrain map (slow)")
     p.add_argument("--route", choices=("whole", "legs"), default="whole",
@@ -124,7 +125,10 @@ def run(args) -> int:
         raise RunError(f"--map-window {args.map_window!r} is not allowed: it must be a finite length > 0 [m]")
     if not (math.isfinite(args.map_seconds) and args.map_seconds > 0):
         raise RunError(f"--map-seconds {args.map_seconds!r} is not allowed: it must be a finite time > 0 [s]")
-    options = RunOptions(teams=args.teams, replicates=args.replicates, mode=args.mode, planner=args.planner, seed=args.seed,
+    from rovsim.study.run import DEFAULT_MAP_REPLICATES, DEFAULT_REPLICATES
+
+    replicates = args.replicates or (DEFAULT_MAP_REPLICATES if args.mode == "map" else DEFAULT_REPLICATES)
+    options = RunOptions(teams=args.teams, replicates=replicates, mode=args.mode, planner=args.planner, seed=args.seed,
                          starts=args.starts, route=args.route, figures=not args.no_figures, map_window=args.map_window,
                          traversability=args.traversability, map_seconds=args.map_seconds,
                          map_replicates=args.map_replicates, map_teams=args.map_teams)
