@@ -202,6 +202,27 @@ def test_map_comparison_of_a_team_that_cannot_get_through(tmp_path):
     assert "inf" not in text.split("## Map mode")[1].split("##")[0]
 
 
+def test_answer_says_when_the_simulated_best_team_does_not_get_through_in_map_mode(study, tmp_path):
+    import dataclasses
+
+    from rovsim.report.run import write_summary
+
+    res, _, _ = study
+    best = res.best_team
+    other = next(r for r in res.teams if r != best)
+    c = next(iter(res.map_comparison.values()))
+    blocked = CompletionStats.from_times([math.inf] * 3, ["blocked"] * 3)
+    done = CompletionStats.from_times([7200.0, 7300.0, 7400.0])  # mean 2.03 h, by hand
+    comp = {best: dataclasses.replace(c, team=best, why=("simulated-best",), stats=blocked),
+            other: dataclasses.replace(c, team=other, why=("ceslv-best",), stats=done)}
+    write_summary(dataclasses.replace(res, map_comparison=comp), tmp_path / "s.md")
+    answer = (tmp_path / "s.md").read_text().split("## Inputs")[0]
+    assert f"team {best} (simulated-best) finished none of 3 (3 blocked)" in answer
+    assert f"team {other} (ceslv-best) finished 3 of 3, mean 2.03 h" in answer
+    assert f"**On sampled ground the simulated best team {best} does not get through** (0 of 3" in answer
+    assert f"team {other} is the fastest that completes every replicate (2.03 h)" in answer
+
+
 def test_map_comparison_can_be_left_out_or_pointed_at_teams(study, tmp_path):
     import dataclasses
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["map_comparison_section"]
+__all__ = ["map_comparison_section", "map_answer_lines"]
 
 HOUR = 3600.0
 
@@ -86,3 +86,31 @@ def map_comparison_section(result) -> list:
                  f"mode ({_h(done[fastest].stats.mean)} h).")
     L.append("")
     return L
+
+
+def map_answer_lines(result) -> list:
+    """Bullets for the summary's answer: what map mode says of the compared teams (empty without a comparison)."""
+    comp = getattr(result, "map_comparison", None) or {}
+    if not comp:
+        return []
+    parts = []
+    for r, c in sorted(comp.items()):
+        s = c.stats
+        if s.all_finished:
+            parts.append(f"team {r} ({' and '.join(c.why)}) finished {s.n} of {s.n}, mean {_h(s.mean)} h "
+                         f"(95 % CI {_ci(s)} h)")
+        elif s.defined:
+            parts.append(f"team {r} ({' and '.join(c.why)}) finished {s.n_finished} of {s.n} ({s.reasons_text()} did "
+                         f"not), mean of those {_h(s.mean)} h")
+        else:
+            parts.append(f"team {r} ({' and '.join(c.why)}) finished none of {s.n} ({s.reasons_text()})")
+    lines = ["- Map mode (real paths on sampled ground): " + "; ".join(parts) + "."]
+    done = {r: c for r, c in comp.items() if c.stats.all_finished}
+    best = result.best_team
+    if best in comp and best not in done and done:
+        fastest = min(done, key=lambda r: done[r].stats.mean)
+        lines.append(f"- **On sampled ground the simulated best team {best} does not get through** "
+                     f"({comp[best].stats.n_finished} of {comp[best].stats.n} map-mode replicates finished); of the "
+                     f"teams compared in map mode, team {fastest} is the fastest that completes every replicate "
+                     f"({_h(done[fastest].stats.mean)} h).")
+    return lines

@@ -217,7 +217,9 @@ def _unfinished_line(r, s) -> str:
 
 
 def _answer(result, out_name: str) -> list:
-    """The headline bullets: simulated best team, how sure, its design file, CESLV's pick, unfinished teams."""
+    """The headline bullets: simulated best team, how sure, its design file, CESLV's pick, unfinished teams, map mode."""
+    from rovsim.report.map_compare import map_answer_lines
+
     lines = []
     teams = result.teams
     best = result.best_team
@@ -265,6 +267,7 @@ def _answer(result, out_name: str) -> list:
     for r in unfinished:
         lines.append(f"- Did not finish: {_unfinished_line(r, teams[r].stats)}; its statistics use the finished "
                      "replicates only" + (" (none: undefined)." if not teams[r].stats.defined else "."))
+    lines.extend(map_answer_lines(result))
     return lines
 
 
