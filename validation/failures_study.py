@@ -93,7 +93,7 @@ def _exposure(design, mission) -> float:
 
     ref = analytic_reference(design, mission)
     h = crossing_hazard(design, mission)
-    per_m = (ref["N"]["bc"] * h.bump + ref["N"]["dc"] * h.ditch) / (1.0 - ref["K_m"])
+    per_m = (ref.N["bc"] * h.bump + ref.N["dc"] * h.ditch) / (1.0 - ref.K_m)
     return 1000.0 * per_m
 
 
