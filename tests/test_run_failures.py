@@ -95,3 +95,22 @@ def test_cli_prints_completion_probability(tmp_path, capsys):
     assert main(argv) == 0
     printed = capsys.readouterr().out
     assert "P(complete)" in printed and "nan" not in printed
+
+
+def test_map_comparison_with_failures_counts_incomplete_missions(study):
+    # map mode with failures (the executor with failures, on a shared map): an incomplete mission is NaN in the
+    # store and "incomplete" in the statistics; the completed ones give the mean, recomputed here from the store
+    res, out, doc = study
+    assert res.map_comparison
+    for r, c in res.map_comparison.items():
+        with (out / "sim_map" / f"team_{r:02d}" / "replicates.csv").open() as fh:
+            x = np.array([float(row["completion_time_s"]) for row in csv.DictReader(fh)])
+        assert x.size == c.stats.n == 2
+        done = x[np.isfinite(x)]
+        assert c.stats.n_finished == done.size
+        assert c.stats.reasons == ({"incomplete": int(x.size - done.size)} if done.size < x.size else {})
+        ct = next(t for t in doc["teams"] if t["team"] == r)["map_simulation"]["completion_time_s"]
+        if done.size:
+            assert ct["mean"] == pytest.approx(done.mean(), rel=1e-12)
+        else:
+            assert ct["mean"] is None
