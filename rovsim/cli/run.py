@@ -100,8 +100,8 @@ def _map_warning(mission, options) -> None:
         return
     t = mission.tasks
     km = t.n_paths * (t.first_site_distance + (t.sites_per_path - 1) * t.site_spacing) / 1000.0
-    print(f"note: map mode drives at least {km:.3g} km per replicate of every team; at the Viking Lander 1 density "
-          "the planner covers roughly 0.25-0.7 km per second on one core (docs/mission-simulator.md)", file=sys.stderr)
+    print(f"note: map mode drives at least {km:.3g} km per replicate of every team ({options.replicates} replicates "
+          "each); its measured speed at the Viking Lander 1 density is in docs/mission-simulator.md", file=sys.stderr)
 
 
 def _h(stats, value, digits=3) -> str:
