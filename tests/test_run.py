@@ -246,6 +246,12 @@ def test_map_comparison_can_be_left_out_or_pointed_at_teams(study, tmp_path):
                                          map_teams=(1, 7)), out=None, executor=SERIAL, progress=False)
     assert sorted(res2.map_comparison) == [1] and res2.map_comparison[1].stats.n == 1
     assert any("team(s) 7 asked for but not simulated" in n for n in res2.notes)
+    # ground with a mean slope: map mode cannot run (its slope field is isotropic), and the run says so
+    tilted = MISSION.replace(**{"terrain.slope_mean": math.radians(2.0)})
+    res3 = run_study(tilted, RunOptions(teams=(1,), replicates=2, starts=1, seed=SEED, figures=False),
+                     out=None, executor=SERIAL, progress=False)
+    assert res3.map_comparison == {}
+    assert "map-mode comparison not run: map mode needs terrain.slope_mean = 0" in res3.notes
 
 
 def test_predictions_by_hand(study):
