@@ -24,7 +24,8 @@ import numpy as np
 
 from rovsim.report.figure import new_figure
 
-__all__ = ["TeamReliability", "OBJECTIVES", "team_reliability", "best_teams", "most_reliable_team",
+__all__ = ["TeamReliability", "OBJECTIVES", "team_reliability", "best_teams", "most_reliable_team", "wilson_interval",
+           "run_reliability_dict",
            "reliability_section", "write_reliability_figures", "plot_completion_cdf", "plot_reliability_vs_team"]
 
 HOUR = 3600.0  #: [s]
@@ -44,6 +45,20 @@ def _prop(k: int, n: int) -> tuple:
         return math.nan, math.nan
     p = k / n
     return p, math.sqrt(p * (1.0 - p) / n)
+
+
+def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple:
+    """Wilson score interval (low, high) of a binomial proportion k/n [-]; z = 1.96 is 95 %.
+
+    Unlike p ± z·SE it stays inside [0, 1] and is not empty at k = 0 or k = n.
+    """
+    if n <= 0:
+        return math.nan, math.nan
+    p = k / n
+    den = 1.0 + z * z / n
+    mid = (p + z * z / (2.0 * n)) / den
+    half = z * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / den
+    return max(0.0, mid - half), min(1.0, mid + half)
 
 
 def _mean(x) -> tuple:
@@ -131,9 +146,25 @@ class TeamReliability:
                 "p_complete_by_deadline": (self.p_by_deadline, self.p_by_deadline_se),
                 "samples_by_deadline": (self.samples_by_deadline_mean, self.samples_by_deadline_se)}[key]
 
+    def p_complete_ci95(self) -> tuple:
+        """95 % Wilson score interval of P(complete) [-] ((NaN, NaN) without replicates)."""
+        return wilson_interval(round(self.p_complete * self.n) if self.n else 0, self.n)
+
     def to_dict(self) -> dict:
+        """The ``simulation.reliability`` block of a team in ``run.json``.
+
+        Besides the fields: ``p_complete_ci95`` and ``p_by_deadline_ci95`` ([low, high], Wilson; the
+        latter None without a deadline) and
+        ``completion_times_s`` (the sorted completion times of the completed
+        replicates [s], from which the explorer draws the CDF).
+        """
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "completion_times"}
         d["causes"] = dict(self.causes)
+        d["p_complete_ci95"] = list(self.p_complete_ci95())
+        d["p_by_deadline_ci95"] = (list(wilson_interval(round(self.p_by_deadline * self.n), self.n))
+                                   if math.isfinite(self.p_by_deadline) else None)
+        t = self.completion_times
+        d["completion_times_s"] = [] if t is None else [float(x) for x in t]
         d["units"] = "times in s; probabilities and counts dimensionless; time_* over completed replicates only"
         return d
 
@@ -200,6 +231,23 @@ def best_teams(results) -> dict:
                          significant=bool(math.isfinite(se) and se > 0 and abs(d) > 1.96 * se))
         out[key] = entry
     return out
+
+
+def run_reliability_dict(results) -> dict | None:
+    """The top-level ``reliability`` block of ``run.json`` (None without failures).
+
+    ``{"objectives": {key: description}, "higher_is_better": {key: bool}, "best_teams": best_teams(...),
+    "deadline_s"}``; ``results``: team size -> TeamResult.
+    """
+    teams = {r: v for r, v in results.items() if getattr(v, "reliability", None) is not None}
+    if not teams:
+        return None
+    best = best_teams(teams)
+    return {"objectives": {k: d for k, (d, _) in OBJECTIVES.items()},
+            "higher_is_better": {k: h for k, (_, h) in OBJECTIVES.items()},
+            "best_teams": {k: (None if b is None else {kk: (int(v) if kk in ("team", "runner_up") and v is not None else v)
+                                                      for kk, v in b.items()}) for k, b in best.items()},
+            "deadline_s": float(next(iter(teams.values())).reliability.deadline)}
 
 
 def most_reliable_team(results) -> int:

@@ -763,6 +763,10 @@ class RunResult:
                                             "reasons": dict(t.stats.reasons)}
                                    for r, t in sorted(self.teams.items()) if not t.stats.all_finished}
         doc["map_comparison_teams"] = {str(r): list(c.why) for r, c in sorted(self.map_comparison.items())}
+        if self.mission.reliability.active:
+            from rovsim.report.reliability import run_reliability_dict
+
+            doc["reliability"] = run_reliability_dict(self.teams)
         doc["run"] = {"options": self.options.to_dict(), "executor": self.executor, "best_team_simulated": self.best_team,
                       "seconds": dict(self.seconds), "notes": list(self.notes),
                       "seed_streams": "team r, replicate i: SeedSequence(seed, spawn_key=(r, i))"}

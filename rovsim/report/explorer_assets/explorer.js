@@ -483,7 +483,165 @@
   function renderCharts() {
     renderHistory();
     renderTrends();
+    renderFailures();
     markSelected();
+  }
+
+  // ------------------------------------------------------------------ failures
+  /** A team's simulation.reliability block (run.json of a run with failures), or null. */
+  function relOf(t) { var r = get(t, ["simulation", "reliability"]); return r && typeof r === "object" ? r : null; }
+  function hasReliability(run) { return teamsOf(run).some(function (t) { return !!relOf(t); }); }
+  function pct(x) { return isNum(x) ? sig(100 * x, 3) + " %" : "—"; }
+  function hoursText(x) { return isNum(x) ? sig(x / 3600, 4) + " h" : "—"; }
+  function numCell(key, x, text) { return el("td", { "class": "num", "data-key": key, "data-si": siAttr(x), text: text }); }
+
+  /** Empirical CDF of the completion times per team: steps of 1/n at each completed replicate, ending at P(complete). */
+  function cdfChart(i, teams) {
+    var W = 800, H = 400, ml = 70, mr = 170, mt = 34, mb = 50, pw = W - ml - mr, ph = H - mt - mb;
+    var svg = sv("svg", { viewBox: "0 0 " + W + " " + H, role: "img", "aria-label": "completion-time CDF", "data-chart": "failures-cdf" });
+    svg.appendChild(sv("text", { x: ml + pw / 2, y: 20, "text-anchor": "middle", "class": "title", text: "P(complete by t), per team (levels off at P(complete))" }));
+    var all = [], deadline = null;
+    teams.forEach(function (t) { var r = relOf(t); (r.completion_times_s || []).forEach(function (x) { if (isNum(x)) all.push(x / 3600); }); if (isNum(r.deadline) && r.deadline > 0) deadline = r.deadline / 3600; });
+    if (deadline !== null) all.push(deadline);
+    if (!all.length) {
+      svg.appendChild(sv("text", { x: ml + pw / 2, y: mt + ph / 2, "text-anchor": "middle", "class": "label", text: "no replicate completed: no completion times" }));
+      return svg;
+    }
+    var xt = niceTicks(Math.min.apply(null, all), Math.max.apply(null, all), 8), yt = niceTicks(0, 1, 5);
+    function X(x) { return ml + (x - xt.lo) / (xt.hi - xt.lo) * pw; }
+    function Y(y) { return mt + ph - y * ph; }
+    var grid = sv("g", { "class": "grid" }), axes = sv("g", { "class": "axis" });
+    yt.ticks.forEach(function (v) {
+      grid.appendChild(sv("line", { x1: ml, x2: ml + pw, y1: Y(v), y2: Y(v) }));
+      axes.appendChild(sv("text", { x: ml - 6, y: Y(v) + 4, "text-anchor": "end", "class": "tick", text: tickText(v, yt.step) }));
+    });
+    xt.ticks.forEach(function (v) {
+      axes.appendChild(sv("line", { x1: X(v), x2: X(v), y1: mt + ph, y2: mt + ph + 4 }));
+      axes.appendChild(sv("text", { x: X(v), y: mt + ph + 17, "text-anchor": "middle", "class": "tick", text: tickText(v, xt.step) }));
+    });
+    axes.appendChild(sv("path", { d: "M" + ml + "," + mt + "V" + (mt + ph) + "H" + (ml + pw), fill: "none" }));
+    axes.appendChild(sv("text", { x: ml + pw / 2, y: H - 10, "text-anchor": "middle", "class": "label", text: "mission completion time [h]" }));
+    axes.appendChild(sv("text", { x: 16, y: mt + ph / 2, "text-anchor": "middle", "class": "label", transform: "rotate(-90 16 " + (mt + ph / 2) + ")", text: "P(complete by t)" }));
+    svg.appendChild(grid);
+    svg.appendChild(axes);
+    var legend = sv("g", { "class": "legend" }), ly = mt + 4;
+    teams.forEach(function (t, k) {
+      var r = relOf(t), ts = (r.completion_times_s || []).filter(isNum).slice().sort(function (a, b) { return a - b; });
+      var n = r.n, color = PALETTE[k % PALETTE.length];
+      var final = isNum(n) && n > 0 ? ts.length / n : null;
+      var g = sv("g", { "class": "cdf", "data-run": i, "data-team": t.team, "data-n": siAttr(n), "data-completed": ts.length,
+        "data-final": siAttr(final), "data-times": ts.map(String).join(" ") });
+      if (ts.length && isNum(n) && n > 0) {
+        var d = "M" + X(ts[0] / 3600) + "," + Y(0);
+        ts.forEach(function (x, j) { d += "V" + Y((j + 1) / n); if (j + 1 < ts.length) d += "H" + X(ts[j + 1] / 3600); });
+        d += "H" + (ml + pw);
+        g.appendChild(sv("path", { d: d, fill: "none", stroke: color, "stroke-width": 1.8 }, sv("title", { text: "r = " + t.team + ": " + ts.length + " of " + n + " completed" })));
+      }
+      svg.appendChild(g);
+      var e = sv("g", { "class": "legend-entry" });
+      e.appendChild(sv("line", { x1: ml + pw + 14, x2: ml + pw + 40, y1: ly, y2: ly, stroke: color, "stroke-width": 2 }));
+      e.appendChild(sv("text", { x: ml + pw + 46, y: ly + 4, text: "r = " + t.team + (ts.length ? "" : " (none completed)") }));
+      legend.appendChild(e);
+      ly += 18;
+    });
+    if (deadline !== null) {
+      svg.appendChild(sv("line", { x1: X(deadline), x2: X(deadline), y1: mt, y2: mt + ph, stroke: "#000", "stroke-dasharray": "3 3", "class": "deadline", "data-si": siAttr(deadline * 3600) }));
+      legend.appendChild(sv("text", { x: ml + pw + 14, y: ly + 4, "class": "tick", text: "dotted: deadline " + sig(deadline, 4) + " h" }));
+      ly += 18;
+    }
+    svg.appendChild(legend);
+    if (ly + 10 > H) svg.setAttribute("viewBox", "0 0 " + W + " " + (ly + 10));
+    return svg;
+  }
+
+  function failuresTable(i, teams) {
+    var dl = teams.some(function (t) { var r = relOf(t); return isNum(r.deadline) && r.deadline > 0; });
+    var heads = ["r", "replicates", "P(complete)", "95% CI", "no re-plan", "completion p5", "median", "p95", "mean (completed)", "samples taken"];
+    if (dl) heads = heads.concat(["P(by deadline)", "95% CI", "samples by deadline"]);
+    heads = heads.concat(["robots lost", "re-plans"]);
+    var rows = teams.map(function (t) {
+      var r = relOf(t), ci = Array.isArray(r.p_complete_ci95) ? r.p_complete_ci95 : [null, null];
+      var cells = [el("th", { text: String(t.team) }), numCell("n", r.n, String(r.n)),
+        numCell("p_complete", r.p_complete, pct(r.p_complete) + (isNum(r.p_complete_se) ? " ± " + pct(r.p_complete_se) : "")),
+        el("td", { "class": "num", "data-key": "p_complete_ci95", "data-lo": siAttr(ci[0]), "data-hi": siAttr(ci[1]), text: isNum(ci[0]) ? pct(ci[0]) + "–" + pct(ci[1]) : "—" }),
+        numCell("nr_p_complete", r.nr_p_complete, pct(r.nr_p_complete)),
+        numCell("time_p5", r.time_p5, hoursText(r.time_p5)), numCell("time_p50", r.time_p50, hoursText(r.time_p50)),
+        numCell("time_p95", r.time_p95, hoursText(r.time_p95)), numCell("time_mean", r.time_mean, hoursText(r.time_mean)),
+        numCell("samples_mean", r.samples_mean, isNum(r.samples_mean) ? sig(r.samples_mean, 4) + " of " + r.samples_required : "—")];
+      if (dl) {
+        var cd = Array.isArray(r.p_by_deadline_ci95) ? r.p_by_deadline_ci95 : [null, null];
+        cells.push(numCell("p_by_deadline", r.p_by_deadline, pct(r.p_by_deadline)));
+        cells.push(el("td", { "class": "num", "data-key": "p_by_deadline_ci95", "data-lo": siAttr(cd[0]), "data-hi": siAttr(cd[1]), text: isNum(cd[0]) ? pct(cd[0]) + "–" + pct(cd[1]) : "—" }));
+        cells.push(numCell("samples_by_deadline_mean", r.samples_by_deadline_mean, isNum(r.samples_by_deadline_mean) ? sig(r.samples_by_deadline_mean, 4) + (isNum(r.samples_by_deadline_se) ? " ± " + sig(r.samples_by_deadline_se, 2) : "") : "—"));
+      }
+      cells.push(numCell("failed_mean", r.failed_mean, sig(r.failed_mean, 3)));
+      cells.push(numCell("replans_mean", r.replans_mean, sig(r.replans_mean, 3)));
+      return el("tr", { "data-team": t.team }, cells);
+    });
+    return el("table", { id: "failures-table-" + i, "class": "failures-table" }, [el("thead", null, el("tr", null, heads.map(function (h) { return el("th", { "class": "num", text: h }); }))), el("tbody", null, rows)]);
+  }
+
+  function bestList(i) {
+    var blk = get(RUNS[i], ["data", "reliability"]);
+    if (!blk || typeof blk !== "object" || !blk.best_teams) return null;
+    var desc = blk.objectives || {}, items = [];
+    Object.keys(blk.best_teams).forEach(function (k) {
+      var b = blk.best_teams[k], label = desc[k] || k;
+      if (!b) { items.push(el("li", { "data-key": k, "class": "none", text: label + ": — (" + (k.indexOf("deadline") >= 0 ? "no deadline set" : "no replicate completed") + ")" })); return; }
+      var show = k === "time_completed" ? hoursText : (k.indexOf("p_") === 0 ? pct : function (x) { return sig(x, 4); });
+      var text = label + ": ";
+      if (b.all_equal) text += "every team equal (" + show(b.value) + ")";
+      else {
+        text += "team " + b.team + " (" + show(b.value) + ")";
+        if (b.tied_with && b.tied_with.length) text += ", tied with team(s) " + b.tied_with.join(", ");
+        else if (b.runner_up !== null && b.runner_up !== undefined) text += "; runner-up team " + b.runner_up + " (" + show(b.runner_up_value) + "), difference " + (b.significant ? "significant" : "not significant") + " at 95 %";
+      }
+      items.push(el("li", { "data-key": k, "data-team": b.all_equal ? null : b.team, "data-si": siAttr(b.value), text: text }));
+    });
+    return el("ul", { id: "failures-best-" + i, "class": "failures-best" }, items);
+  }
+
+  function renderFailures() {
+    var sec = byId("failures"), nav = byId("nav-failures"), box = clear(byId("failures-body"));
+    var idx = RUNS.map(function (r, i) { return i; }).filter(function (i) { return hasReliability(RUNS[i]); });
+    sec.hidden = !idx.length;
+    if (nav) nav.hidden = !idx.length;
+    if (!idx.length) return;
+    var shown = idx.filter(function (i) { return state.visible[i]; });
+    if (!shown.length) { box.appendChild(el("p", { "class": "hint", id: "failures-hidden", text: "The runs with failures are hidden: tick them under Loaded runs to show them." })); return; }
+    shown.forEach(function (i) {
+      var teams = teamsOf(RUNS[i]).filter(function (t) { return !!relOf(t); });
+      var wrap = el("div", { "class": "failures-run", "data-run": i });
+      wrap.appendChild(el("h3", null, [el("span", { "class": "swatch", style: "background:" + runColor(i) }), runName(i)]));
+      wrap.appendChild(failuresTable(i, teams));
+      var bl = bestList(i);
+      if (bl) { wrap.appendChild(el("p", { text: "Best team size under each objective:" })); wrap.appendChild(bl); }
+      var grid = el("div", { "class": "chart-grid" });
+      grid.appendChild(el("div", { "class": "chart", id: "chart-failures-cdf-" + i }, cdfChart(i, teams)));
+      var pc = { name: "P(complete), re-planning (band: 95% CI)", color: runColor(i), attrs: { "data-run": i, "data-series": "p_complete" }, points: [], band: [] };
+      var nr = { name: "P(complete), no re-planning", color: "#7f7f7f", dash: "5 3", marker: "square", attrs: { "data-run": i, "data-series": "nr_p_complete" }, points: [] };
+      var pd = { name: "P(complete by the deadline)", color: "#d55e00", dash: "2 3", marker: "triangle", attrs: { "data-run": i, "data-series": "p_by_deadline" }, points: [] };
+      teams.forEach(function (t) {
+        var r = relOf(t), ci = Array.isArray(r.p_complete_ci95) ? r.p_complete_ci95 : [null, null];
+        pc.points.push({ x: t.team, y: r.p_complete, run: i, team: t.team, tip: "r = " + t.team + ": P(complete) " + pct(r.p_complete) + (isNum(ci[0]) ? ", 95% CI " + pct(ci[0]) + "–" + pct(ci[1]) : "") });
+        pc.band.push({ x: t.team, lo: ci[0], hi: ci[1] });
+        nr.points.push({ x: t.team, y: r.nr_p_complete, run: i, team: t.team, tip: "r = " + t.team + ": no re-planning " + pct(r.nr_p_complete) });
+        if (isNum(r.p_by_deadline)) pd.points.push({ x: t.team, y: r.p_by_deadline, run: i, team: t.team, tip: "r = " + t.team + ": by the deadline " + pct(r.p_by_deadline) });
+      });
+      var series = [pc, nr].concat(pd.points.length ? [pd] : []);
+      grid.appendChild(el("div", { "class": "chart", id: "chart-failures-p-" + i }, lineChart({ id: "failures-p", title: "P(mission completes) against team size", xLabel: "team size r [robots]", yLabel: "P(complete) [-]", xInteger: true, yZero: true, series: series })));
+      var sb = { name: "samples by the deadline (band: ± 2 SE)", color: runColor(i), attrs: { "data-run": i, "data-series": "samples_by_deadline" }, points: [], band: [] };
+      teams.forEach(function (t) {
+        var r = relOf(t);
+        if (!isNum(r.samples_by_deadline_mean)) return;
+        var se = isNum(r.samples_by_deadline_se) ? r.samples_by_deadline_se : 0;
+        sb.points.push({ x: t.team, y: r.samples_by_deadline_mean, run: i, team: t.team, tip: "r = " + t.team + ": " + sig(r.samples_by_deadline_mean, 4) + " samples by the deadline (of " + r.samples_required + ")" });
+        sb.band.push({ x: t.team, lo: r.samples_by_deadline_mean - 2 * se, hi: r.samples_by_deadline_mean + 2 * se });
+      });
+      if (sb.points.length) grid.appendChild(el("div", { "class": "chart", id: "chart-failures-samples-" + i }, lineChart({ id: "failures-samples", title: "Samples expected by the deadline", xLabel: "team size r [robots]", yLabel: "samples [-]", xInteger: true, yZero: true, series: [sb] })));
+      wrap.appendChild(grid);
+      box.appendChild(wrap);
+    });
   }
 
   // ------------------------------------------------------------------ detail
