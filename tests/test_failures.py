@@ -307,3 +307,62 @@ def test_partial_failure_slows_the_rest_of_the_drives(table43):
             assert run.completion_time <= T + plan.distances[0] / v + 1e-6
             assert math.isfinite(run.robots[0].partial_time)
     within_4se(slow, n, 1.0 - math.exp(-0.6))
+
+
+# ----------------------------------------------------------------------------
+# Sampling only the ground a robot can reach (rovsim.sim.failures._reach)
+# ----------------------------------------------------------------------------
+def _uncut(monkeypatch):
+    """Sample every leg in full, as before the reach cut (the reference for the tests below)."""
+    from rovsim.sim import failures
+
+    monkeypatch.setattr(failures, "_reach", lambda robot, speed: math.inf)
+
+
+def test_reach_cut_changes_nothing_leg_by_leg(table43, monkeypatch):
+    # leg by leg every leg has its own stream and the leg across the reach is driven whole,
+    # so every leg a robot drives is the same draw: the records are identical
+    m = harsh(tiny(n_paths=3, sites=3))
+    p = MissionParams(make_plan(m, 3, 0.7, "makespan", rng=0), table43, m, route="legs")
+    cut = [failure_replicate(c, p) for c in seeds(12, 21)]
+    _uncut(monkeypatch)
+    full = [failure_replicate(c, p) for c in seeds(12, 21)]
+    assert sum(r["n_failed"] for r in cut) >= 3  # failures happen, so the cut was exercised
+    for a, b in zip(cut, full):
+        assert a.keys() == b.keys()
+        assert all(a[k] == b[k] or (isinstance(a[k], float) and math.isnan(a[k]) and math.isnan(b[k])) for k in a)
+
+
+def test_reach_cut_on_flat_ground_is_exact(table43, monkeypatch):
+    # obstacle-free: time = driven / v and driven = D on any stretch, so drawing the route up to the reach
+    # gives the same timeline as drawing all of it (to round-off)
+    m = flat(tiny(n_paths=2, sites=3, spacing=200.0, first=200.0))
+    m = with_rel(m, failure_rate_time=0.3 / 3600.0, failure_rate_distance=5e-4)
+    p = MissionParams(make_plan(m, 2, 0.7, "makespan", rng=0), table43, m)
+    cut = [run_mission_failures(p, c) for c in seeds(20, 22)]
+    _uncut(monkeypatch)
+    full = [run_mission_failures(p, c) for c in seeds(20, 22)]
+    assert sum(r.cause != "none" for run in cut for r in run.robots) >= 5
+    for a, b in zip(cut, full):
+        assert a.samples_taken == b.samples_taken and a.complete == b.complete
+        assert [r.cause for r in a.robots] == [r.cause for r in b.robots]
+        for ra, rb in zip(a.robots, b.robots):
+            assert ra.stop_time == pytest.approx(rb.stop_time, rel=RTOL)
+
+
+def test_reach_cut_keeps_the_distribution_of_whole_routes(table43, monkeypatch):
+    # a whole route is one traverse: with the cut it is drawn over the reach only, a different draw of the same
+    # renewal process, so the outcomes agree in distribution: P(complete) and mean samples within 4 SE of the
+    # difference of two estimates (SEs added in quadrature: conservative, the two share their failure clocks)
+    m = harsh(tiny(n_paths=3, sites=3))
+    p = MissionParams(make_plan(m, 3, 0.7, "makespan", rng=0), table43, m)
+    n = 300
+    cut = [failure_replicate(c, p) for c in seeds(n, 23)]
+    _uncut(monkeypatch)
+    full = [failure_replicate(c, p) for c in seeds(n, 23)]
+    for key in ("complete", "samples_taken", "n_failed"):
+        a = np.array([r[key] for r in cut], float)
+        b = np.array([r[key] for r in full], float)
+        se = math.hypot(a.std(ddof=1), b.std(ddof=1)) / math.sqrt(n)
+        assert abs(a.mean() - b.mean()) <= 4.0 * se, (key, a.mean(), b.mean(), se)
+    assert sum(r["n_failed"] for r in cut) >= 30  # the rates fail about one robot in two: the cut is exercised

@@ -107,10 +107,6 @@ class _Tails:
         k = C.argmin(axis=0)
         return C[k, np.arange(items.size)], k
 
-    def best_insertion(self, b, i) -> tuple:
-        c, k = self.insertions(b, [i])
-        return float(c[0]), int(k[0])
-
     def two_opt(self, b, max_passes: int = 1000) -> None:
         """Best segment reversal of tail b until none shortens it (open path: start = the survivor, free end)."""
         t = self.tails[b]
@@ -187,20 +183,23 @@ def replan_orphans(orphans, survivors, max_moves: int | None = None) -> dict:
         a = int(F.argmax())
         if T.m < 2 or not T.tails[a]:
             break
-        best = (F[a] - 1e-9 * max(F[a], 1.0), None)
-        for idx, i in enumerate(T.tails[a]):
-            rest = T.tails[a][:idx] + T.tails[a][idx + 1:]
-            fa = T.finish(a, rest)
-            for b in range(T.m):
-                if b == a:
-                    continue
-                extra, k = T.best_insertion(b, i)
-                score = max(fa, F[b] + extra / T.v[b] + T.samp[i])
-                if score < best[0]:
-                    best = (score, (idx, b, k))
-        if best[1] is None:
+        # every move (stop idx of a's tail -> survivor b at its cheapest place) scored at once; the first of the
+        # lowest scores in (idx, b) order, as a scan that keeps the first strictly better move would pick
+        tail_a = T.tails[a]
+        items = np.array(tail_a, dtype=int)
+        fa = np.array([T.finish(a, tail_a[:idx] + tail_a[idx + 1:]) for idx in range(len(tail_a))])
+        score = np.full((items.size, T.m), np.inf)
+        place = np.zeros((items.size, T.m), dtype=int)
+        for b in range(T.m):
+            if b == a:
+                continue
+            extra, place[:, b] = T.insertions(b, items)
+            score[:, b] = np.maximum(fa, F[b] + extra / T.v[b] + T.samp[items])
+        flat = int(score.argmin())
+        idx, b = divmod(flat, T.m)
+        if not score[idx, b] < F[a] - 1e-9 * max(F[a], 1.0):
             break
-        idx, b, k = best[1]
+        k = int(place[idx, b])
         i = T.tails[a].pop(idx)
         T.tails[b].insert(k, i)
         F[a], F[b] = T.finish(a), T.finish(b)

@@ -53,7 +53,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rovsim.planning.tasks import PlanError, RobotPlan, Stop
+from rovsim.planning.tasks import Leg, PlanError, RobotPlan, Stop
 from rovsim.planning.replan import Survivor, replan_orphans
 from rovsim.runtime.seeds import as_seed_sequence, child as child_key
 from rovsim.sim.executor import ExecutorError, MissionParams, replicate_map, route_legs
@@ -224,6 +224,7 @@ class _Robot:
         self.stuck_op = math.inf  # operating time at which a diverged/blocked traverse stops it [s]
         self.slow_from = math.inf  # operating time of the partial failure (applied) [s]
         self.failed = None  # (cause, clock, op) once failed
+        self.cut = False  # True once legs beyond its reach were appended unsampled (see _reach)
 
     # -- building ------------------------------------------------------------
     def end_xy(self):
@@ -338,15 +339,60 @@ class _Robot:
 # ----------------------------------------------------------------------------
 # Driving
 # ----------------------------------------------------------------------------
+def _reach(robot: _Robot, speed: float) -> float:
+    """Straight-line distance [m] the robot can still cover before a component-failure clock runs out.
+
+    An upper bound, from the clocks alone (drawn before any terrain): the
+    distance driven is at least the straight distance, and the operating
+    time at least the distance driven over v (``speed``; delays and half
+    speed only add).  ``inf`` when neither clock can run out.
+    """
+    if robot.cut:
+        return 0.0
+    d = robot.life.distance - robot.dist_end
+    o = speed * (robot.life.operating - robot.op_end) if math.isfinite(robot.life.operating) else math.inf
+    return max(0.0, min(d, o))
+
+
+def _split_legs(legs, reach: float, split: bool) -> tuple:
+    """(legs within straight distance ``reach``, legs beyond).  A leg across ``reach`` is split there (its
+    first part ending with no stop) when ``split``, else kept whole among the near legs."""
+    if not math.isfinite(reach):
+        return list(legs), []
+    near, far, acc = [], [], 0.0
+    for leg in legs:
+        if acc + leg.length <= reach or (not split and acc < reach):
+            near.append(leg)
+        elif acc >= reach:
+            far.append(leg)
+        else:
+            f = (reach - acc) / leg.length
+            xm, ym = leg.x0 + f * (leg.x1 - leg.x0), leg.y0 + f * (leg.y1 - leg.y0)
+            near.append(Leg(leg.x0, leg.y0, xm, ym, reach - acc, None))
+            far.append(Leg(xm, ym, leg.x1, leg.y1, leg.length - (reach - acc), leg.stop))
+        acc += leg.length
+    return near, far
+
+
 def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: CrossingHazard, own: bool,
-           not_before: float, slow: bool) -> None:
-    """Traverse ``legs`` (the executor's way), append their drives and samples to ``robot``, draw immobilisation."""
+           not_before: float, slow: bool, speed: float) -> None:
+    """Traverse ``legs`` (the executor's way), append their drives and samples to ``robot``, draw immobilisation.
+
+    Thesis mode samples terrain only up to the robot's :func:`_reach` (``speed``: the design's v [m/s]): the
+    robot fails before it gets further, so the ground beyond is never driven.  The legs beyond are appended
+    unsampled (at v, with no delays), so that the stops on them go back into the pool when the robot fails.
+    Leg by leg this changes nothing the robot drives; a whole route (one traverse) is then drawn over the
+    reach instead of the whole distance (docs/failures.md, "Sampling only the ground reached").
+    """
     leg_by_leg = params.mode == "map" or params.route == "legs"
+    # leg by leg, each leg has its own stream, so keeping the leg across the reach whole leaves every leg
+    # the robot drives exactly as without the cut; a whole route is one traverse, cut at the reach
+    near, far = _split_legs(legs, _reach(robot, speed) if params.mode == "thesis" else math.inf, split=not leg_by_leg)
     results = []  # per leg: (time, driven, ok)
     counts_b = counts_d = 0
     total_driven = 0.0
     if leg_by_leg:
-        for k, leg in enumerate(legs):
+        for k, leg in enumerate(near):
             seed = seeds(k)
             if params.mode == "map":
                 r = traverse_leg(params.design, params.mission, (leg.x0, leg.y0), (leg.x1, leg.y1), tmap,
@@ -366,21 +412,23 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
             if r.status != "ok":
                 break
     else:
-        D = float(sum(leg.length for leg in legs))
+        D = float(sum(leg.length for leg in near))
         if D > 0.0:
             r = thesis_replicate(params.design, params.mission, D, seeds(None), params.traversability,
                                  max_extra_factor=params.max_extra_factor)
             counts_b, counts_d, total_driven = r.counts["bc"], r.counts["dc"], r.distance
             if r.status == "ok":
-                results = [(r.time * leg.length / D, r.distance * leg.length / D, True) for leg in legs]
+                results = [(r.time * leg.length / D, r.distance * leg.length / D, True) for leg in near]
             else:
                 results = [(0.0, 0.0, False)]
         else:
-            results = [(0.0, 0.0, True) for _ in legs]
+            results = [(0.0, 0.0, True) for _ in near]
     d_start = robot.dist_end
     first = True
-    for leg, (t, d, ok) in zip(legs, results):
-        a = _Act("drive", (2.0 if slow else 1.0) * t, d, leg.stop, own=own, xy0=(leg.x0, leg.y0), xy1=(leg.x1, leg.y1))
+    stuck = False
+    slow_f = 2.0 if slow else 1.0
+    for leg, (t, d, ok) in zip(near, results):
+        a = _Act("drive", slow_f * t, d, leg.stop, own=own, xy0=(leg.x0, leg.y0), xy1=(leg.x1, leg.y1))
         if first:
             a.not_before, first = not_before, False
         if not ok:
@@ -388,11 +436,23 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
             robot.acts.append(a)
             robot.retime()
             robot.stuck_op = min(robot.stuck_op, a.op0)
+            stuck = True
             break
         robot.acts.append(a)
         if leg.stop is not None:
             robot.acts.append(_Act("sample", leg.stop.sampling_time, 0.0, leg.stop, samples=leg.stop.samples, own=own,
                                    xy0=(leg.x1, leg.y1), xy1=(leg.x1, leg.y1)))
+    if far and not stuck:
+        robot.cut = True
+        for leg in far:  # never reached: unsampled, at v
+            a = _Act("drive", slow_f * leg.length / speed, leg.length, leg.stop, own=own, xy0=(leg.x0, leg.y0),
+                     xy1=(leg.x1, leg.y1))
+            if first:
+                a.not_before, first = not_before, False
+            robot.acts.append(a)
+            if leg.stop is not None:
+                robot.acts.append(_Act("sample", leg.stop.sampling_time, 0.0, leg.stop, samples=leg.stop.samples,
+                                       own=own, xy0=(leg.x1, leg.y1), xy1=(leg.x1, leg.y1)))
     robot.retime()
     f = first_immobilisation(robot.gen, counts_b, counts_d, hazard)
     if math.isfinite(f):
@@ -448,6 +508,7 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
     if eslv is None:
         eslv = _plan_speed(params)
     hazard = crossing_hazard(params.design, params.mission, params.traversability)
+    v = params.nominal_velocity
     tmap = replicate_map(params, child) if params.mode == "map" else None
     robots = []
     for j, rp in enumerate(params.plan.robots):
@@ -458,7 +519,7 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
             seeds = (lambda k, j=j: child_key(child, 2, j, k))
         else:
             seeds = (lambda k, j=j: child_key(child, 1, j))
-        _drive(params, legs, rb, tmap, seeds=seeds, hazard=hazard, own=True, not_before=0.0, slow=False)
+        _drive(params, legs, rb, tmap, seeds=seeds, hazard=hazard, own=True, not_before=0.0, slow=False, speed=v)
         rb.apply_partial()
         robots.append(rb)
     need = {}
@@ -512,7 +573,7 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
             else:
                 seeds = (lambda k, e=events, jj=b.j: child_key(child, 5, e, jj))
             _drive(params, legs, b, tmap, seeds=seeds, hazard=hazard, own=False, not_before=max(t_f, b.clock_end),
-                   slow=math.isfinite(b.slow_from))
+                   slow=math.isfinite(b.slow_from), speed=v)
             b.apply_partial()
         events += 1
     return _outcome(robots, own, need, events)
