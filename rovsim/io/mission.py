@@ -340,12 +340,20 @@ class Reliability:
     partial_failure_rate: float = 0.0  #: partial failures (speed halved for good) per operating hour [1/s]
     replanning: bool = True  #: re-plan the lost robot's tasks across the survivors (False: they are lost)
     deadline: float = 0.0  #: mission deadline for the by-deadline outputs [s]; 0 = none
+    #: p(y) per crossing: "power_law" p_max (y/y*)^n, or "physics": P(the pymunk crossing fails) with the soil
+    #: and friction drawn within the bounds below (rovsim.physics.immobilisation)
+    immobilisation: str = "power_law"
+    physics_cohesion_range: float = 0.0  #: soil cohesion varies in c ± this [Pa]
+    physics_friction_angle_range: float = 0.0  #: soil friction angle varies in φ ± this [rad]
+    physics_obstacle_friction_range: float = 0.0  #: wheel-obstacle friction varies in μ ± this [-]
+    physics_samples: int = 16  #: soil/friction conditions drawn per design and obstacle type [-]
+    physics_seed: int = 0  #: seed of those draws (the same conditions for every design)
 
     @property
     def active(self) -> bool:
-        """True when any failure mechanism has a non-zero rate or probability."""
+        """True when any failure mechanism has a non-zero rate or probability (the physics p(y) always is one)."""
         return (self.failure_rate_time > 0.0 or self.failure_rate_distance > 0.0 or self.immobilisation_p_max > 0.0
-                or self.partial_failure_rate > 0.0)
+                or self.partial_failure_rate > 0.0 or self.immobilisation == "physics")
 
 
 @dataclass(frozen=True)
@@ -463,6 +471,12 @@ class Mission:
         if self.reliability == Reliability():
             # written only when set: a mission without failures keeps its content hash (result stores stay resumable)
             d.pop("reliability")
+        else:  # the physics-immobilisation fields only when they are set: earlier failure runs keep their hash too
+            base = Reliability()
+            for name in ("immobilisation", "physics_cohesion_range", "physics_friction_angle_range",
+                         "physics_obstacle_friction_range", "physics_samples", "physics_seed"):
+                if getattr(self.reliability, name) == getattr(base, name):
+                    d["reliability"].pop(name)
         d["budget"]["team_sizes"] = list(self.budget.team_sizes)
         d["overrides"] = [list(p) for p in self.overrides]
         d["changes"] = [c.to_dict() for c in self.changes]
@@ -586,6 +600,12 @@ FIELD_SPECS: dict[str, tuple[type, dict[str, _Spec]]] = {
             "partial_failure_rate": Q(u.FREQ, lo=0, default="0 1/h"),
             "replanning": BOOL(default=True),
             "deadline": Q(u.TIME, lo=0, default="0 s"),
+            "immobilisation": CHOICE("power_law", "physics", default="power_law"),
+            "physics_cohesion_range": Q(u.PRESSURE, lo=0, default="0 Pa"),
+            "physics_friction_angle_range": Q(u.ANGLE, lo=0, default="0 deg"),
+            "physics_obstacle_friction_range": NUM(lo=0, default=0.0),
+            "physics_samples": INT(lo=1, hi=10000, default=16),
+            "physics_seed": INT(lo=0, default=0),
         },
     ),
 }
@@ -799,6 +819,7 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=(), si: bo
     c = sections.get("constants")
     if c and c["max_sinkage_ratio"] >= 1:
         problems.append(("constants.max_sinkage_ratio", "must be < 1"))
+    _physics_bounds(sections.get("reliability"), sections.get("soil"), c, problems)
     plans = _read_plans(raw.get("plans"), sections.get("tasks"), problems)
     if problems:
         raise MissionError(source, problems)
@@ -811,6 +832,26 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=(), si: bo
         plans=plans,
         **built,
     )
+
+
+def _physics_bounds(rel, soil, constants, problems: list) -> None:
+    """The bounds of the physics-derived immobilisation must stay physical: c - Δc >= 0, 0 < φ ± Δφ < 90°,
+    0 < μ - Δμ and μ + Δμ <= 5 (the pymunk model's friction range)."""
+    if not rel or rel.get("immobilisation") != "physics" or not soil or not constants:
+        return
+    c, dc = soil["cohesion"], rel["physics_cohesion_range"]
+    if c - dc < 0.0:
+        problems.append(("reliability.physics_cohesion_range", f"{dc!r} Pa is larger than soil.cohesion = {c!r} Pa; "
+                         "the cohesion c ± range must stay >= 0"))
+    phi, dphi = soil["friction_angle"], rel["physics_friction_angle_range"]
+    if not 0.0 < phi - dphi or not phi + dphi < 0.5 * math.pi:
+        problems.append(("reliability.physics_friction_angle_range",
+                         f"{math.degrees(dphi):g} deg around soil.friction_angle = {math.degrees(phi):g} deg leaves "
+                         "(0, 90) deg; the friction angle φ ± range must stay inside it"))
+    mu, dmu = constants["obstacle_friction"], rel["physics_obstacle_friction_range"]
+    if not 0.0 < mu - dmu or not mu + dmu <= 5.0:
+        problems.append(("reliability.physics_obstacle_friction_range",
+                         f"{dmu!r} around constants.obstacle_friction = {mu!r} leaves (0, 5]; μ ± range must stay inside it"))
 
 
 def _rock_abundance(raw_terrain, problems: list):

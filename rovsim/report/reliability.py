@@ -286,9 +286,14 @@ def _n(x, se=None, d=1) -> str:
 
 def _rates(rel) -> str:
     k = f", Weibull shape {rel.weibull_shape:g}" if rel.lifetime == "weibull" else ""
+    if rel.immobilisation == "physics":
+        im = (f"immobilisation p(y) = P(the pymunk crossing fails) with soil cohesion ± {rel.physics_cohesion_range:g} Pa, "
+              f"friction angle ± {math.degrees(rel.physics_friction_angle_range):g} deg and obstacle friction ± "
+              f"{rel.physics_obstacle_friction_range:g} ({rel.physics_samples} draws, seed {rel.physics_seed})")
+    else:
+        im = f"immobilisation p(y) = {rel.immobilisation_p_max:g} (y/y*)^{rel.immobilisation_exponent:g} per crossing"
     return (f"component failures {rel.failure_rate_time * HOUR:g} per operating hour and {rel.failure_rate_distance * 1000:g} "
-            f"per km driven ({rel.lifetime}{k}); immobilisation p(y) = {rel.immobilisation_p_max:g} (y/y*)^"
-            f"{rel.immobilisation_exponent:g} per crossing; partial failures (half speed) {rel.partial_failure_rate * HOUR:g} "
+            f"per km driven ({rel.lifetime}{k}); {im}; partial failures (half speed) {rel.partial_failure_rate * HOUR:g} "
             f"per operating hour; re-planning {'on' if rel.replanning else 'off'}; "
             + (f"deadline {rel.deadline / HOUR:g} h" if rel.deadline > 0 else "no deadline"))
 
