@@ -98,12 +98,12 @@ class _Tails:
         if not t:
             return self.Ds[b, items].astype(float), np.zeros(items.size, dtype=int)
         tt = np.array(t)
-        rows = [self.Ds[b, items] + self.Dz[items, tt[0]] - self.Ds[b, tt[0]]]  # before the first stop
+        C = np.empty((len(t) + 1, items.size))
+        C[0] = self.Ds[b, items] + self.Dz[items, tt[0]] - self.Ds[b, tt[0]]  # before the first stop
         if len(t) > 1:  # between consecutive stops
-            rows += list(self.Dz[tt[:-1, None], items[None, :]] + self.Dz[items[None, :], tt[1:, None]]
-                         - self.Dz[tt[:-1], tt[1:]][:, None])
-        rows.append(self.Dz[tt[-1], items])  # after the last
-        C = np.vstack(rows)
+            C[1:-1] = (self.Dz[tt[:-1, None], items[None, :]] + self.Dz[items[None, :], tt[1:, None]]
+                       - self.Dz[tt[:-1], tt[1:]][:, None])
+        C[-1] = self.Dz[tt[-1], items]  # after the last
         k = C.argmin(axis=0)
         return C[k, np.arange(items.size)], k
 

@@ -374,24 +374,66 @@ def _split_legs(legs, reach: float, split: bool) -> tuple:
     return near, far
 
 
+def _expected_reach(robot: _Robot, speed: float) -> float:
+    """Straight-line distance [m] at which a component-failure clock is *expected* to run out, from the robot's
+    own driving so far (its driven distance and operating time per straight metre); ``inf`` without history."""
+    straight = op = 0.0
+    for a in robot.acts:
+        if a.kind == "drive":
+            straight += math.hypot(a.x1 - a.x0, a.y1 - a.y0)
+            op += a.dur
+    if not straight > 0.0 or not robot.dist_end > 0.0 or not op > 0.0:
+        return math.inf
+    d = (robot.life.distance - robot.dist_end) * straight / robot.dist_end
+    o = (robot.life.operating - robot.op_end) * straight / op if math.isfinite(robot.life.operating) else math.inf
+    return max(0.0, min(d, o))
+
+
+def _append(robot: _Robot, legs, results, *, own: bool, not_before, slow_f: float) -> bool:
+    """Append the drives (and samples) of ``legs`` with their (time, driven, ok); False if a traverse got stuck.
+    ``not_before`` (None: none) holds the first drive back until then [s]."""
+    for leg, (t, d, ok) in zip(legs, results):
+        a = _Act("drive", slow_f * t, d, leg.stop, own=own, xy0=(leg.x0, leg.y0), xy1=(leg.x1, leg.y1))
+        if not_before is not None:
+            a.not_before, not_before = not_before, None
+        if not ok:
+            a.stuck, a.dur, a.dist = True, 0.0, 0.0
+            robot.acts.append(a)
+            robot.retime()
+            robot.stuck_op = min(robot.stuck_op, a.op0)
+            return False
+        robot.acts.append(a)
+        if leg.stop is not None:
+            robot.acts.append(_Act("sample", leg.stop.sampling_time, 0.0, leg.stop, samples=leg.stop.samples, own=own,
+                                   xy0=(leg.x1, leg.y1), xy1=(leg.x1, leg.y1)))
+    robot.retime()
+    return True
+
+
 def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: CrossingHazard, own: bool,
            not_before: float, slow: bool, speed: float) -> None:
     """Traverse ``legs`` (the executor's way), append their drives and samples to ``robot``, draw immobilisation.
 
-    Thesis mode samples terrain only up to the robot's :func:`_reach` (``speed``: the design's v [m/s]): the
-    robot fails before it gets further, so the ground beyond is never driven.  The legs beyond are appended
-    unsampled (at v, with no delays), so that the stops on them go back into the pool when the robot fails.
-    Leg by leg this changes nothing the robot drives; a whole route (one traverse) is then drawn over the
-    reach instead of the whole distance (docs/failures.md, "Sampling only the ground reached").
+    Thesis mode samples terrain only as far as the robot can get (``speed``: the design's v [m/s];
+    docs/failures.md, "Sampling only the ground reached"):
+
+    * never beyond its :func:`_reach`, where a component-failure clock has surely run out;
+    * a whole route (one traverse) whose reach is finite is drawn in pieces: first up to where the clock is
+      expected to run out (:func:`_expected_reach`), then up to the reach from there; a piece with an
+      immobilising crossing ends the sampling;
+    * leg by leg, the leg across the reach is driven whole, so every leg the robot drives is unchanged.
+
+    The legs not sampled are appended at v with no delays, so that their stops go back into the pool when
+    the robot fails, which it does before it gets there.  A route within the reach is one traverse, as in
+    the executor.
     """
-    leg_by_leg = params.mode == "map" or params.route == "legs"
-    # leg by leg, each leg has its own stream, so keeping the leg across the reach whole leaves every leg
-    # the robot drives exactly as without the cut; a whole route is one traverse, cut at the reach
-    near, far = _split_legs(legs, _reach(robot, speed) if params.mode == "thesis" else math.inf, split=not leg_by_leg)
-    results = []  # per leg: (time, driven, ok)
-    counts_b = counts_d = 0
-    total_driven = 0.0
-    if leg_by_leg:
+    slow_f = 2.0 if slow else 1.0
+    d_start = robot.dist_end
+    if params.mode == "map" or params.route == "legs":
+        near, far = _split_legs(legs, _reach(robot, speed) if params.mode == "thesis" else math.inf, split=False)
+        results = []  # per leg: (time, driven, ok)
+        counts_b = counts_d = 0
+        total_driven = 0.0
         for k, leg in enumerate(near):
             seed = seeds(k)
             if params.mode == "map":
@@ -411,52 +453,53 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
             results.append((r.time, r.distance, r.status == "ok"))
             if r.status != "ok":
                 break
+        ok = _append(robot, near, results, own=own, not_before=not_before, slow_f=slow_f)
+        not_before = None if near else not_before
+        f = first_immobilisation(robot.gen, counts_b, counts_d, hazard)
+        if math.isfinite(f):
+            robot.immob = min(robot.immob, d_start + f * total_driven)
     else:
-        D = float(sum(leg.length for leg in near))
-        if D > 0.0:
-            r = thesis_replicate(params.design, params.mission, D, seeds(None), params.traversability,
-                                 max_extra_factor=params.max_extra_factor)
-            counts_b, counts_d, total_driven = r.counts["bc"], r.counts["dc"], r.distance
-            if r.status == "ok":
-                results = [(r.time * leg.length / D, r.distance * leg.length / D, True) for leg in near]
+        pending, piece, ok = list(legs), 0, True
+        while pending and ok:
+            reach = _reach(robot, speed)
+            target = min(reach, _expected_reach(robot, speed)) if piece == 0 and math.isfinite(reach) else reach
+            near, rest = _split_legs(pending, target, split=True)
+            if not near:
+                break
+            pending = rest
+            D = float(sum(leg.length for leg in near))
+            d0 = robot.dist_end
+            counts_b = counts_d = 0
+            total_driven = 0.0
+            if D > 0.0:
+                seed = seeds(None) if piece == 0 else child_key(seeds(None), piece)
+                r = thesis_replicate(params.design, params.mission, D, seed, params.traversability,
+                                     max_extra_factor=params.max_extra_factor)
+                counts_b, counts_d, total_driven = r.counts["bc"], r.counts["dc"], r.distance
+                results = ([(r.time * leg.length / D, r.distance * leg.length / D, True) for leg in near]
+                           if r.status == "ok" else [(0.0, 0.0, False)])
             else:
-                results = [(0.0, 0.0, False)]
-        else:
-            results = [(0.0, 0.0, True) for _ in near]
-    d_start = robot.dist_end
-    first = True
-    stuck = False
-    slow_f = 2.0 if slow else 1.0
-    for leg, (t, d, ok) in zip(near, results):
-        a = _Act("drive", slow_f * t, d, leg.stop, own=own, xy0=(leg.x0, leg.y0), xy1=(leg.x1, leg.y1))
-        if first:
-            a.not_before, first = not_before, False
-        if not ok:
-            a.stuck, a.dur, a.dist = True, 0.0, 0.0
-            robot.acts.append(a)
-            robot.retime()
-            robot.stuck_op = min(robot.stuck_op, a.op0)
-            stuck = True
-            break
-        robot.acts.append(a)
-        if leg.stop is not None:
-            robot.acts.append(_Act("sample", leg.stop.sampling_time, 0.0, leg.stop, samples=leg.stop.samples, own=own,
-                                   xy0=(leg.x1, leg.y1), xy1=(leg.x1, leg.y1)))
-    if far and not stuck:
+                results = [(0.0, 0.0, True) for _ in near]
+            ok = _append(robot, near, results, own=own, not_before=not_before, slow_f=slow_f)
+            not_before = None
+            f = first_immobilisation(robot.gen, counts_b, counts_d, hazard)
+            if math.isfinite(f):
+                robot.immob = min(robot.immob, d0 + f * total_driven)
+                break  # it stops in this piece: the rest is never reached
+            piece += 1
+        far = pending
+    if far and ok:
         robot.cut = True
         for leg in far:  # never reached: unsampled, at v
             a = _Act("drive", slow_f * leg.length / speed, leg.length, leg.stop, own=own, xy0=(leg.x0, leg.y0),
                      xy1=(leg.x1, leg.y1))
-            if first:
-                a.not_before, first = not_before, False
+            if not_before is not None:
+                a.not_before, not_before = not_before, None
             robot.acts.append(a)
             if leg.stop is not None:
                 robot.acts.append(_Act("sample", leg.stop.sampling_time, 0.0, leg.stop, samples=leg.stop.samples,
                                        own=own, xy0=(leg.x1, leg.y1), xy1=(leg.x1, leg.y1)))
-    robot.retime()
-    f = first_immobilisation(robot.gen, counts_b, counts_d, hazard)
-    if math.isfinite(f):
-        robot.immob = min(robot.immob, d_start + f * total_driven)
+        robot.retime()
 
 
 def _tail_legs(start, stops) -> tuple:
@@ -511,10 +554,14 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
     v = params.nominal_velocity
     tmap = replicate_map(params, child) if params.mode == "map" else None
     robots = []
+    need = {}
     for j, rp in enumerate(params.plan.robots):
         gen = np.random.default_rng(child_key(child, 3, j))
         rb = _Robot(j, tuple(rp.start), sample_lifetimes(rel, gen), gen)
         legs = route_legs(rp, params.window)
+        for leg in legs:
+            if leg.stop is not None:
+                need[leg.stop.site.key] = need.get(leg.stop.site.key, 0) + leg.stop.samples
         if params.mode == "map" or params.route == "legs":
             seeds = (lambda k, j=j: child_key(child, 2, j, k))
         else:
@@ -522,11 +569,6 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
         _drive(params, legs, rb, tmap, seeds=seeds, hazard=hazard, own=True, not_before=0.0, slow=False, speed=v)
         rb.apply_partial()
         robots.append(rb)
-    need = {}
-    for rp in params.plan.robots:
-        for leg in route_legs(rp, params.window):
-            if leg.stop is not None:
-                need[leg.stop.site.key] = need.get(leg.stop.site.key, 0) + leg.stop.samples
 
     # the baseline: every robot on its own route (appending never changes it)
     own = []
