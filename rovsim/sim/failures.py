@@ -38,7 +38,10 @@ executor does; keys 0-2 are the executor's and are used unchanged):
   on does not perturb the terrain;
 * ``child + (5, e, j)``: robot j's appended route after re-planning event e
   (thesis ``route="whole"``); ``child + (6, e, j, k)``: its leg k
-  (leg by leg, and map mode's tie breaks).
+  (leg by leg, and map mode's tie breaks);
+* ``child + (1, j, c)`` and ``child + (5, e, j, c)``: piece c >= 1 of a whole
+  route that is drawn in pieces because a failure clock runs out on it
+  (:func:`_drive`).
 
 With every rate zero the robots drive exactly the executor's traverses (the
 tests check it); ``rovsim run`` then uses the executor itself.
