@@ -159,22 +159,49 @@ def test_varied_friction_gives_a_monotone_probability_zero_below_every_limit(tab
 
 
 def test_crossing_hazard_uses_the_physics_table(table43):
+    from rovsim.physics.immobilisation import with_crossing_failure
     from rovsim.sim.reliability import crossing_hazard
     from rovsim.sim.traversability import Traversability
 
     m = physics(obstacle_friction=0.3).replace(**{"reliability.physics_samples": 2})
+    with pytest.raises(MissionError, match="with_crossing_failure"):  # the sim layer cannot run pymunk itself
+        crossing_hazard(table43, m)
     y0 = crossing_limit(table43, m, "bump").limit
     # the design's own h lies below every drawn physics limit (Table 4.3: h = 0.144 m, limits about 0.27 m),
     # so nothing it crosses fails: p̄ = 0 exactly
-    h = crossing_hazard(table43, m)
+    h = crossing_hazard(table43, m, with_crossing_failure(table43, m))
     t = crossing_failure_table(table43, m, "bump", table43.h, int(m.reliability.physics_seed), samples=2)
     assert t.limits.min() > table43.h and h.bump == 0.0
     # with y* above the limits, p̄ is the table's mean, between the step bounds of the two limits
     trav = Traversability(table43.theta_up, table43.theta_dn, 1.3 * y0, table43.L, None, "analytic")
-    hb = crossing_hazard(table43, m, trav).bump
+    hb = crossing_hazard(table43, m, with_crossing_failure(table43, m, trav)).bump
     tb = crossing_failure_table(table43, m, "bump", 1.3 * y0, int(m.reliability.physics_seed), samples=2)
     s, c = m.terrain.bump_s, table43.C + 2.0 * table43.b_w
     assert hb == mean_failure_probability(tb, s, c)
     lo, hi = tb.limits.min(), tb.limits.max()
     du = 1.3 * y0 / (GRID - 1)
     assert _density_ratio(hi + du, 1.3 * y0, 1.3 * y0, s, c) <= hb <= _density_ratio(max(lo - du, 0.0), 1.3 * y0, 1.3 * y0, s, c)
+
+
+def test_run_with_the_physics_immobilisation(tmp_path):
+    # rovsim run end to end: the tables are made per design above the sim layer and carried in run.json
+    import json
+
+    from rovsim.runtime.parallel import ExecutorOptions
+    from rovsim.study.run import RunOptions, run_study
+
+    m = MARS.replace(**PHYS, **{"tasks.n_paths": 2, "tasks.sites_per_path": 2, "terrain.bump_L": 0.05,
+                                "terrain.ditch_L": 0.05, "reliability.physics_samples": 1,
+                                "reliability.physics_obstacle_friction_range": 0.1})
+    res = run_study(m, RunOptions(teams=(2,), replicates=3, starts=1, seed=1, figures=False, map_replicates=0),
+                    out=tmp_path / "run", executor=ExecutorOptions(executor="serial", progress=False), progress=False)
+    tr = res.teams[2].traversability
+    assert tr is not None and tr.source == "analytic" and len(tr.crossing_failure) == 2
+    design = res.teams[2].design.design
+    t = crossing_failure_table(design, m, "bump", design.h, 0, samples=1)
+    assert tr.crossing_failure[0] == mean_failure_probability(t, m.terrain.bump_s, design.C + 2.0 * design.b_w)
+    doc = json.loads((tmp_path / "run" / "run.json").read_text(encoding="utf-8"))
+    entry = next(e for e in doc["teams"] if e["team"] == 2)["simulation"]
+    assert entry["traversability"]["crossing_failure"] == list(tr.crossing_failure)
+    assert entry["reliability"]["n"] == 3
+    assert "pymunk crossing fails" in (tmp_path / "run" / "summary.md").read_text(encoding="utf-8")

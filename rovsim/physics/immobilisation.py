@@ -46,7 +46,7 @@ from rovsim.physics.limits import DEFAULT_TOL, LRU_SIZE, crossing_limit
 from rovsim.physics.physics import PhysicsSettings, rover_model
 
 __all__ = ["Conditions", "FailureTable", "sample_conditions", "crossing_failure_table", "mean_failure_probability",
-           "clear_tables"]
+           "with_crossing_failure", "clear_tables"]
 
 #: Grid points of u = y / y* in a table.
 GRID = 101
@@ -250,3 +250,40 @@ def mean_failure_probability(table: FailureTable, s: float, width: float, points
     if not den > 0.0:
         return 0.0
     return float(min(max(np.trapezoid(table.probability(y) * w, y) / den, 0.0), 1.0))
+
+
+def with_crossing_failure(design, mission, traversability=None, cache_dir=None):
+    """``traversability`` (None: the design's own limits) with ``crossing_failure`` = (p̄ bump, p̄ ditch) set.
+
+    The tables are made for the limits the traversal engine uses: a box bump
+    up to the analytic h, a spherical rock up to the physics rock limit when
+    ``traversability`` has one, and the ditch up to its ditch limit; seeded by
+    ``reliability.physics_seed``, so every design sees the same conditions.
+    An obstacle type that the terrain does not have gets p̄ = 0.
+
+    Parameters
+    ----------
+    design : rovsim.RobotDesign
+    mission : rovsim.Mission
+    traversability : Traversability, optional
+    cache_dir : str or Path, optional
+        On-disk cache of the crossing limits.
+
+    Returns
+    -------
+    Traversability
+    """
+    from rovsim.sim.traversability import Traversability
+
+    trav = Traversability.analytic(design) if traversability is None else traversability
+    t, seed = mission.terrain, int(mission.reliability.physics_seed)
+    width = float(design.C + 2.0 * design.b_w)
+    out = []
+    for shape, y_star, L, s in (("bump" if trav.rock_limit is None else "rock", float(trav.rock_or_bump_limit),
+                                 t.bump_L, t.bump_s), ("ditch", float(trav.ditch_limit), t.ditch_L, t.ditch_s)):
+        if L <= 0.0 or y_star <= 0.0:  # nothing of this type is crossed
+            out.append(0.0)
+            continue
+        table = crossing_failure_table(design, mission, shape, y_star, seed, cache_dir=cache_dir)
+        out.append(mean_failure_probability(table, s, width))
+    return dataclasses.replace(trav, crossing_failure=(out[0], out[1]))

@@ -184,38 +184,29 @@ def crossing_hazard(design, mission, traversability: Traversability | None = Non
 
     The limits y* are the traversal engine's (the rock-or-bump limit and the
     ditch limit of ``traversability``; None = the design's own h and L).
-    With ``immobilisation = "physics"`` p(y) is the pymunk crossing model's
-    failure probability under the stated soil and friction bounds
-    (:mod:`rovsim.physics.immobilisation`; tables memoised per design).
+    With ``immobilisation = "physics"`` the two p̄ are those carried by
+    ``traversability.crossing_failure``: the pymunk crossing model's failure
+    probability under the stated soil and friction bounds, computed above
+    this layer (:func:`rovsim.physics.immobilisation.with_crossing_failure`).
     """
     rel = mission.reliability
     trav = Traversability.analytic(design) if traversability is None else traversability
     width = float(design.C + 2.0 * design.b_w)
     t = mission.terrain
     if rel.immobilisation == "physics":
-        return _physics_hazard(design, mission, trav, width)
+        if trav.crossing_failure is None:
+            from rovsim.io.mission import MissionError
+
+            raise MissionError(mission.path or mission.name, [(
+                "reliability.immobilisation", "'physics' needs the pymunk crossing-failure tables of the design: pass "
+                "the Traversability of rovsim.physics.immobilisation.with_crossing_failure(design, mission) "
+                "(rovsim run does), or use 'power_law'")])
+        return CrossingHazard(float(trav.crossing_failure[0]), float(trav.crossing_failure[1]))
     pb = mean_crossing_probability(float(trav.rock_or_bump_limit), t.bump_s, width, rel.immobilisation_p_max,
                                    rel.immobilisation_exponent)
     pd = mean_crossing_probability(float(trav.ditch_limit), t.ditch_s, width, rel.immobilisation_p_max,
                                    rel.immobilisation_exponent)
     return CrossingHazard(pb, pd)
-
-
-def _physics_hazard(design, mission, trav: Traversability, width: float) -> CrossingHazard:
-    """p̄ from the pymunk crossing model (``immobilisation = "physics"``): :mod:`rovsim.physics.immobilisation`
-    tables for the bump (a rock when the limits are the physics ones) and the ditch, seeded by ``physics_seed``."""
-    from rovsim.physics.immobilisation import crossing_failure_table, mean_failure_probability
-
-    t, seed = mission.terrain, int(mission.reliability.physics_seed)
-    out = []
-    for shape, y_star, L, s in (("bump" if trav.rock_limit is None else "rock", float(trav.rock_or_bump_limit),
-                                 t.bump_L, t.bump_s), ("ditch", float(trav.ditch_limit), t.ditch_L, t.ditch_s)):
-        if L <= 0.0 or y_star <= 0.0:  # nothing of this type is crossed
-            out.append(0.0)
-            continue
-        table = crossing_failure_table(design, mission, shape, y_star, seed)
-        out.append(mean_failure_probability(table, s, width))
-    return CrossingHazard(out[0], out[1])
 
 
 def first_immobilisation(gen: np.random.Generator, n_bump: int, n_ditch: int, hazard: CrossingHazard) -> float:

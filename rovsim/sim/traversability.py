@@ -31,6 +31,11 @@ class Traversability:
         (§2.2.1, Fig. 2.5) and ``bump_limit`` applies.
     source : str
         "analytic" or "physics".
+    crossing_failure : tuple of float or None
+        (p̄ bump, p̄ ditch): the probability that one crossing immobilises the
+        robot, from the pymunk crossing model under the mission's soil and
+        friction bounds (``[reliability] immobilisation = "physics"``; made by
+        :func:`rovsim.physics.immobilisation.with_crossing_failure`), or None.
     """
 
     theta_up: float
@@ -39,6 +44,7 @@ class Traversability:
     ditch_limit: float
     rock_limit: float | None = None
     source: str = "analytic"
+    crossing_failure: tuple | None = None
 
     @property
     def rock_or_bump_limit(self) -> float:
@@ -51,4 +57,9 @@ class Traversability:
         return cls(float(design.theta_up), float(design.theta_dn), float(design.h), float(design.L), None, "analytic")
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        if self.crossing_failure is None:  # only with the physics immobilisation
+            d.pop("crossing_failure")
+        else:
+            d["crossing_failure"] = list(self.crossing_failure)
+        return d

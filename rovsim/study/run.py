@@ -856,6 +856,16 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
     else:
         for r in feasible:
             limits[r] = team_traversability(ts.teams[r].design, mission, "analytic")
+    if mission.reliability.immobilisation == "physics":  # p(y) from the pymunk crossing model (docs/failures.md)
+        from rovsim.physics.immobilisation import with_crossing_failure
+
+        t0 = time.perf_counter()
+        _say(f"      crossing-failure tables (pymunk) for {len(feasible)} design(s)", show)
+        cache = None if out is None else out / "physics_limits"
+        for r in feasible:
+            trav, eslv_r = limits[r]
+            limits[r] = (with_crossing_failure(ts.teams[r].design, mission, trav, cache), eslv_r)
+        seconds["crossing_failure"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     results = {}
@@ -865,7 +875,7 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
             plan, natural = planned[r]
             trav, limits_eslv = limits[r]
             _say(f"[3/3] simulating team {r} ({k + 1}/{len(feasible)}): {options.replicates} {options.mode}-mode replicates"
-                 + ("" if trav is None else ", physics limits"), show)
+                 + ("" if trav is None or trav.source != "physics" else ", physics limits"), show)
             store = None if out is None else out / "sim" / f"team_{r:02d}"
             times, records = simulate_plan(mission, td.design, plan, replicates=options.replicates,
                                            seed=team_seed(options.seed, r), mode=options.mode, route=options.route,
