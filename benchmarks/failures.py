@@ -11,7 +11,8 @@ timed with the canonical mission (rates zero: the executor) and with
 ``missions/mars_viking1_failures.toml`` (component failures per hour and per
 km, immobilisation, partial failures all non-zero; re-planning on), in
 alternating rounds, serial executor (one core, so other jobs on the machine
-hit both alike); the best of ``--repeats`` rounds is kept.  Reported: both
+hit both alike), after an untimed warm-up of each; the best of ``--repeats``
+rounds is kept.  Reported: both
 wall times and their ratio (goal: failures at most 2x the rates-zero time),
 and how much more the robots drive with failures (re-planned tails), which is
 where the extra time goes.
@@ -61,6 +62,9 @@ def main(argv=None) -> int:
             driven += sum(x["driven_distance_m"] for x in recs)
         return time.perf_counter() - t, driven
 
+    for mission in (base, fail):  # warm-up, untimed: imports and first-call costs would otherwise land on round 1
+        r = feasible[0]
+        simulate_plan(mission, ts.teams[r].design, plans[r], replicates=1, seed=team_seed(0, r), executor=ex, progress=False)
     zero, with_f = [], []
     for _ in range(repeats):
         zero.append(sweep(base))

@@ -61,7 +61,7 @@ from rovsim.planning.replan import Survivor, replan_orphans
 from rovsim.runtime.seeds import as_seed_sequence, child as child_key
 from rovsim.sim.executor import ExecutorError, MissionParams, replicate_map, route_legs
 from rovsim.sim.reliability import CrossingHazard, crossing_hazard, first_immobilisation, sample_lifetimes
-from rovsim.sim.traverse import thesis_replicate, traverse_leg
+from rovsim.sim.traverse import analytic_reference, thesis_replicate, traverse_leg
 
 __all__ = ["CAUSES", "RobotOutcome", "FailureRun", "run_mission_failures", "failure_replicate", "failure_record_columns"]
 
@@ -377,19 +377,37 @@ def _split_legs(legs, reach: float, split: bool) -> tuple:
     return near, far
 
 
-def _expected_reach(robot: _Robot, speed: float) -> float:
-    """Straight-line distance [m] at which a component-failure clock is *expected* to run out, from the robot's
-    own driving so far (its driven distance and operating time per straight metre); ``inf`` without history."""
+def _expected_reach(robot: _Robot, prior: tuple) -> float:
+    """Straight-line distance [m] at which a component-failure clock is *expected* to run out.
+
+    From the robot's own driving so far (its driven distance and operating time per straight metre), or,
+    before it has driven, from ``prior`` = (driven distance [m], time [s]) per straight metre of the closed
+    form: 1/(1 - K_m) and Eq. (D.12)'s (1 + K_c)/(v (1 - K_m)) (:func:`_prior`).
+    """
     straight = op = 0.0
     for a in robot.acts:
         if a.kind == "drive":
             straight += math.hypot(a.x1 - a.x0, a.y1 - a.y0)
             op += a.dur
-    if not straight > 0.0 or not robot.dist_end > 0.0 or not op > 0.0:
+    if straight > 0.0 and robot.dist_end > 0.0 and op > 0.0:
+        per_m, t_per_m = robot.dist_end / straight, op / straight
+    else:
+        per_m, t_per_m = prior
+    if not (per_m > 0.0 and t_per_m > 0.0 and math.isfinite(per_m) and math.isfinite(t_per_m)):
         return math.inf
-    d = (robot.life.distance - robot.dist_end) * straight / robot.dist_end
-    o = (robot.life.operating - robot.op_end) * straight / op if math.isfinite(robot.life.operating) else math.inf
+    d = (robot.life.distance - robot.dist_end) / per_m
+    o = (robot.life.operating - robot.op_end) / t_per_m if math.isfinite(robot.life.operating) else math.inf
     return max(0.0, min(d, o))
+
+
+def _prior(params: MissionParams) -> tuple:
+    """(driven distance [m], time [s]) per straight metre expected in thesis mode (inf when K_m >= 1)."""
+    if params.mode != "thesis":
+        return (math.inf, math.inf)
+    ref = analytic_reference(params.design, params.mission, params.traversability)
+    if not ref.K_m < 1.0:
+        return (math.inf, math.inf)
+    return (1.0 / (1.0 - ref.K_m), float(ref.time_per_m))  # the cascade's geometric series; Eq. (D.12)
 
 
 def _append(robot: _Robot, legs, results, *, own: bool, not_before, slow_f: float) -> bool:
@@ -414,16 +432,16 @@ def _append(robot: _Robot, legs, results, *, own: bool, not_before, slow_f: floa
 
 
 def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: CrossingHazard, own: bool,
-           not_before: float, slow: bool, speed: float) -> None:
+           not_before: float, slow: bool, speed: float, prior: tuple = (math.inf, math.inf)) -> None:
     """Traverse ``legs`` (the executor's way), append their drives and samples to ``robot``, draw immobilisation.
 
     Thesis mode samples terrain only as far as the robot can get (``speed``: the design's v [m/s];
     docs/failures.md, "Sampling only the ground reached"):
 
     * never beyond its :func:`_reach`, where a component-failure clock has surely run out;
-    * a whole route (one traverse) whose reach is finite is drawn in pieces: first up to where the clock is
-      expected to run out (:func:`_expected_reach`), then up to the reach from there; a piece with an
-      immobilising crossing ends the sampling;
+    * a whole route (one traverse) longer than its reach is drawn in pieces: first up to where the clock is
+      expected to run out (:func:`_expected_reach`, from the robot's driving so far or the closed-form
+      ``prior``), then up to the reach from there; a piece with an immobilising crossing ends the sampling;
     * leg by leg, the leg across the reach is driven whole, so every leg the robot drives is unchanged.
 
     The legs not sampled are appended at v with no delays, so that their stops go back into the pool when
@@ -465,7 +483,11 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
         pending, piece, ok = list(legs), 0, True
         while pending and ok:
             reach = _reach(robot, speed)
-            target = min(reach, _expected_reach(robot, speed)) if piece == 0 and math.isfinite(reach) else reach
+            # a route on which a clock surely runs out starts with a piece to where it is expected to
+            if piece == 0 and reach < sum(leg.length for leg in pending):
+                target = min(reach, _expected_reach(robot, prior))
+            else:
+                target = reach
             near, rest = _split_legs(pending, target, split=True)
             if not near:
                 break
@@ -555,6 +577,7 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
         eslv = _plan_speed(params)
     hazard = crossing_hazard(params.design, params.mission, params.traversability)
     v = params.nominal_velocity
+    prior = _prior(params) if params.route == "whole" else (math.inf, math.inf)
     tmap = replicate_map(params, child) if params.mode == "map" else None
     robots = []
     need = {}
@@ -569,7 +592,8 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
             seeds = (lambda k, j=j: child_key(child, 2, j, k))
         else:
             seeds = (lambda k, j=j: child_key(child, 1, j))
-        _drive(params, legs, rb, tmap, seeds=seeds, hazard=hazard, own=True, not_before=0.0, slow=False, speed=v)
+        _drive(params, legs, rb, tmap, seeds=seeds, hazard=hazard, own=True, not_before=0.0, slow=False, speed=v,
+               prior=prior)
         rb.apply_partial()
         robots.append(rb)
 
@@ -618,7 +642,7 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
             else:
                 seeds = (lambda k, e=events, jj=b.j: child_key(child, 5, e, jj))
             _drive(params, legs, b, tmap, seeds=seeds, hazard=hazard, own=False, not_before=max(t_f, b.clock_end),
-                   slow=math.isfinite(b.slow_from), speed=v)
+                   slow=math.isfinite(b.slow_from), speed=v, prior=prior)
             b.apply_partial()
         events += 1
     return _outcome(robots, own, need, events)
