@@ -33,7 +33,7 @@ def _helpers():
     return load_module(Path(__file__).with_name("test_explore.py"), "_rovsim_explore_test_helpers")
 
 
-def _require_browser():
+def require_browser():
     missing = []
     try:
         import playwright.sync_api  # noqa: F401
@@ -50,7 +50,7 @@ def _require_browser():
 
 @pytest.fixture(scope="module")
 def browser():
-    _require_browser()
+    require_browser()
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
@@ -72,7 +72,7 @@ def site(tmp_path_factory):
     return {"url": out.as_uri(), "runs": runs}
 
 
-class _Page:
+class BrowserPage:
     """A fresh tab on the explorer that records console errors, page errors and requests."""
 
     def __init__(self, browser, url):
@@ -92,7 +92,7 @@ class _Page:
 
 @pytest.fixture
 def tab(browser, site):
-    t = _Page(browser, site["url"])
+    t = BrowserPage(browser, site["url"])
     yield t
     t.page.close()
 
@@ -240,7 +240,7 @@ def test_real_optimizer_output_in_the_browser(browser, tmp_path):
 
     path = _helpers().write_optimizer_results(tmp_path / "optimizer")
     truth = json.loads(path.read_text(encoding="utf-8"))
-    t = _Page(browser, ex.build_page([path.parent]).write(tmp_path / "e.html").as_uri())
+    t = BrowserPage(browser, ex.build_page([path.parent]).write(tmp_path / "e.html").as_uri())
     try:
         assert t.page.eval_on_selector_all("#chart-history-ceslv g.trace", "gs => gs.length") == 1
         t.page.click('#chart-history-ceslv .point[data-run="0"][data-team="11"]')
@@ -259,7 +259,7 @@ def test_real_optimizer_output_in_the_browser(browser, tmp_path):
 
 
 def test_hiding_a_run_and_deep_links(browser, site):
-    t = _Page(browser, site["url"] + "#sel=1:11")
+    t = BrowserPage(browser, site["url"] + "#sel=1:11")
     try:
         assert t.page.get_attribute("#detail-header", "data-run") == "1"
         assert t.page.get_attribute("#detail-header", "data-team") == "11"
@@ -295,7 +295,7 @@ def test_the_simulated_best_team_is_ringed_listed_and_opened(browser, failures):
     means = {t["team"]: t["simulation"]["completion_time_s"]["mean"] for t in run["teams"] if "simulation" in t}
     # the truth, from the file: the fastest mean belongs to a team with unfinished replicates, so it is not the best
     assert (sb, cb) == (10, 12) and min((v, r) for r, v in means.items() if v is not None)[1] == 12
-    t = _Page(browser, failures["url"])
+    t = BrowserPage(browser, failures["url"])
     try:
         p = t.page
         # opens on the simulated best team
@@ -333,7 +333,7 @@ def tab_si(t, selector):
 
 def test_failed_replicates_are_shown_as_such(browser, failures):
     run = failures["run"]
-    t = _Page(browser, failures["url"])
+    t = BrowserPage(browser, failures["url"])
     try:
         p = t.page
         text = p.text_content("#runs-table td.unfinished")
@@ -354,7 +354,7 @@ def test_failed_replicates_are_shown_as_such(browser, failures):
 
 
 def test_hiding_the_only_simulated_run_says_so(browser, failures):
-    t = _Page(browser, failures["url"])
+    t = BrowserPage(browser, failures["url"])
     try:
         t.page.uncheck('#runs-table input[data-run="0"]')
         assert "hidden" in t.page.text_content("#history-time-hidden")
@@ -364,7 +364,7 @@ def test_hiding_the_only_simulated_run_says_so(browser, failures):
 
 
 def test_points_are_reachable_by_keyboard_and_detail_comes_into_view(browser, failures):
-    t = _Page(browser, failures["url"])
+    t = BrowserPage(browser, failures["url"])
     try:
         p = t.page
         assert p.get_attribute('#chart-history-ceslv .point[data-team="9"]', "tabindex") == "0"

@@ -162,7 +162,7 @@ def test_a_run_without_failures_has_no_reliability_data(runs):
 @pytest.fixture(scope="module")
 def browser():
     h = _browser_module()
-    h._require_browser()  # SKIP without chromium/playwright, FAIL under CI
+    h.require_browser()  # SKIP without chromium/playwright, FAIL under CI
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
@@ -172,7 +172,7 @@ def browser():
 
 
 def _open(browser, path):
-    return _browser_module()._Page(browser, path.as_uri())
+    return _browser_module().BrowserPage(browser, path.as_uri())
 
 
 def test_failures_panel_shows_run_json_values(browser, runs):
