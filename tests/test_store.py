@@ -320,9 +320,11 @@ def _wait_for_lines(table: Path, k: int, proc, timeout=60.0):
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
 def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, sig):
-    n, seed = 30, 77
+    # 40 replicates of >= 0.1 s on 2 workers: after the 6th is stored, at least 1.7 s of work is left, so the
+    # signal lands while the run is busy even on a loaded machine (with 30 x 0.03 s it could finish first)
+    n, seed = 40, 77
     log = tmp_path / "calls.log"
-    params = dict(PARAMS, log=str(log), sleep=0.03)
+    params = dict(PARAMS, log=str(log), sleep=0.1)
     proc = _start(tmp_path, params, seed, n, "process")
     table = tmp_path / "results" / TABLE_NAME
     _wait_for_lines(table, 6, proc)
