@@ -287,7 +287,10 @@ def test_resume_extends_a_finished_run_without_redoing_it(tmp_path):
 # Interruption: SIGKILL and Ctrl-C, then --resume
 # ----------------------------------------------------------------------------
 _SCRIPT = """
-import json, sys
+import json, signal, sys
+# a job started in the background of a non-interactive shell inherits SIGINT ignored; a terminal's Ctrl-C
+# (what the test simulates) reaches a process with Python's default handler, so restore it
+signal.signal(signal.SIGINT, signal.default_int_handler)
 sys.path.insert(0, {tests!r})
 import _parallel_helpers as helpers
 from rovsim.runtime.parallel import run_replicates
