@@ -508,19 +508,7 @@ class LegPlanner:
             else:
                 seeds, scost = np.array([win.node(iP, jP)], np.int64), np.zeros(1)
             cost, par = win.search(self, seeds, scost)
-            target = None
-            if final:
-                gn, gc = self._site_nodes(win, self.iB)
-                tot = cost.ravel()[gn] + gc
-                if np.any(np.isfinite(tot)):
-                    k = int(gn[np.argmin(tot)])
-                    target = (k // win.nj, k % win.nj)
-            else:
-                col = cost[-1]
-                if np.any(np.isfinite(col)):
-                    jj = np.arange(win.nj) + win.j_lo
-                    rest = np.hypot((self.iB - i_hi) * h, jj * h) / self.p.v
-                    target = (win.ni - 1, int(np.argmin(col + rest)))
+            target = self._goal_target(win, cost) if final else self._far_target(win, cost, i_hi)
             if target is None:
                 if not full:
                     b *= 2
@@ -619,18 +607,10 @@ class LegPlanner:
             target = None
             goal = False
             if self.iB <= i_hi:
-                gn, gc = self._site_nodes(win, self.iB)
-                tot = cost.ravel()[gn] + gc
-                if np.any(np.isfinite(tot)):
-                    k = int(gn[np.argmin(tot)])
-                    target = (k // win.nj, k % win.nj)
-                    goal = True
+                target = self._goal_target(win, cost)
+                goal = target is not None
             if target is None and not final:
-                col = cost[-1]
-                if np.any(np.isfinite(col)):
-                    jj = np.arange(win.nj) + win.j_lo
-                    rest = np.hypot((self.iB - i_hi) * h, jj * h) / self.p.v
-                    target = (win.ni - 1, int(np.argmin(col + rest)))
+                target = self._far_target(win, cost, i_hi)
             if target is None:
                 if not full:
                     b *= 2
@@ -682,6 +662,24 @@ class LegPlanner:
                 need_hi = 0
             if done:
                 return self._result(pts_i, pts_j, "ok", None)
+
+    def _goal_target(self, win: Window, cost):
+        """The cheapest reached node of the goal site (search cost + approach), local (i, j); None if none."""
+        gn, gc = self._site_nodes(win, self.iB)
+        tot = cost.ravel()[gn] + gc
+        if not np.any(np.isfinite(tot)):
+            return None
+        k = int(gn[np.argmin(tot)])
+        return k // win.nj, k % win.nj
+
+    def _far_target(self, win: Window, cost, i_hi):
+        """The reached node of the window's far edge with the least cost + straight time on to B; None if none."""
+        col = cost[-1]
+        if not np.any(np.isfinite(col)):
+            return None
+        jj = np.arange(win.nj) + win.j_lo
+        rest = np.hypot((self.iB - i_hi) * self.h, jj * self.h) / self.p.v
+        return win.ni - 1, int(np.argmin(col + rest))
 
     def _result(self, pi, pj, status, blocked) -> LegPlan:
         t = np.asarray(pi, float) * self.h
