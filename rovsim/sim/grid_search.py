@@ -113,15 +113,29 @@ def _cell_of(t, d, ax, ay, ex, ey, a, cx0, cy0):
 
 
 @njit(cache=True)
+def _bucket_box(ax, ay, bx, by, x0, y0, bs, nbx, nby):
+    """Bucket index ranges (i0, i1, j0, j1) covering segment a-b's bounding box, one bucket of slack each side."""
+    i0 = max(0, int(math.floor((min(ax, bx) - x0) / bs)) - 1)
+    i1 = min(nbx - 1, int(math.floor((max(ax, bx) - x0) / bs)) + 1)
+    j0 = max(0, int(math.floor((min(ay, by) - y0) / bs)) - 1)
+    j1 = min(nby - 1, int(math.floor((max(ay, by) - y0) / bs)) + 1)
+    return i0, i1, j0, j1
+
+
+@njit(cache=True)
+def _dist2_to_segment(qx, qy, sx, sy, den):
+    """Squared distance [m²] from point q (relative to the segment's start) to the segment s (den = |s|²)."""
+    f = 0.0
+    if den > 0.0:
+        f = min(1.0, max(0.0, (qx * sx + qy * sy) / den))
+    rx = qx - f * sx
+    ry = qy - f * sy
+    return rx * rx + ry * ry
+
+
+@njit(cache=True)
 def segment_disc_ok(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, bt0, bd0, bs, nbt, nbd):
-    lo_t = min(p0t, p1t)
-    hi_t = max(p0t, p1t)
-    lo_d = min(p0d, p1d)
-    hi_d = max(p0d, p1d)
-    b0 = max(0, int(math.floor((lo_t - bt0) / bs)) - 1)
-    b1 = min(nbt - 1, int(math.floor((hi_t - bt0) / bs)) + 1)
-    c0 = max(0, int(math.floor((lo_d - bd0) / bs)) - 1)
-    c1 = min(nbd - 1, int(math.floor((hi_d - bd0) / bs)) + 1)
+    b0, b1, c0, c1 = _bucket_box(p0t, p0d, p1t, p1d, bt0, bd0, bs, nbt, nbd)
     sx = p1t - p0t
     sy = p1d - p0d
     den = sx * sx + sy * sy
@@ -130,18 +144,7 @@ def segment_disc_ok(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, bt0, bd0, bs,
             bb = b * nbd + c
             for q in range(bstart[bb], bstart[bb + 1]):
                 k = bitems[q]
-                qx = dt[k] - p0t
-                qy = dd[k] - p0d
-                s = 0.0
-                if den > 0.0:
-                    s = (qx * sx + qy * sy) / den
-                    if s < 0.0:
-                        s = 0.0
-                    elif s > 1.0:
-                        s = 1.0
-                rx = qx - s * sx
-                ry = qy - s * sy
-                if rx * rx + ry * ry < R[k] * R[k]:
+                if _dist2_to_segment(dt[k] - p0t, dd[k] - p0d, sx, sy, den) < R[k] * R[k]:
                     return False
     return True
 
@@ -465,10 +468,7 @@ def discs_touched(px, py, cx, cy, R, bstart, bitems, bgeo):
     nby = int(bgeo[4])
     for s in range(px.size - 1):
         ax, ay, bx, by = px[s], py[s], px[s + 1], py[s + 1]
-        i0 = max(0, int(math.floor((min(ax, bx) - x0) / bs)) - 1)
-        i1 = min(nbx - 1, int(math.floor((max(ax, bx) - x0) / bs)) + 1)
-        j0 = max(0, int(math.floor((min(ay, by) - y0) / bs)) - 1)
-        j1 = min(nby - 1, int(math.floor((max(ay, by) - y0) / bs)) + 1)
+        i0, i1, j0, j1 = _bucket_box(ax, ay, bx, by, x0, y0, bs, nbx, nby)
         sx = bx - ax
         sy = by - ay
         den = sx * sx + sy * sy
@@ -479,13 +479,6 @@ def discs_touched(px, py, cx, cy, R, bstart, bitems, bgeo):
                     k = bitems[q]
                     if hit[k]:
                         continue
-                    qx = cx[k] - ax
-                    qy = cy[k] - ay
-                    f = 0.0
-                    if den > 0.0:
-                        f = min(1.0, max(0.0, (qx * sx + qy * sy) / den))
-                    rx = qx - f * sx
-                    ry = qy - f * sy
-                    if rx * rx + ry * ry < R[k] * R[k]:
+                    if _dist2_to_segment(cx[k] - ax, cy[k] - ay, sx, sy, den) < R[k] * R[k]:
                         hit[k] = True
     return hit
