@@ -366,3 +366,39 @@ def test_reach_cut_keeps_the_distribution_of_whole_routes(table43, monkeypatch):
         se = math.hypot(a.std(ddof=1), b.std(ddof=1)) / math.sqrt(n)
         assert abs(a.mean() - b.mean()) <= 4.0 * se, (key, a.mean(), b.mean(), se)
     assert sum(r["n_failed"] for r in cut) >= 30  # the rates fail about one robot in two: the cut is exercised
+
+
+@pytest.mark.parametrize("route", ["whole", "legs"])
+def test_a_stuck_robot_hands_its_stops_to_the_survivors(table43, route, monkeypatch):
+    """Robot 0's first traverse is made to diverge: it stops where it starts (cause "stuck"), and
+    every one of its stops goes back into the pool.  With no other failure (rates zero, flat ground)
+    the survivors then take every sample; without re-planning robot 0's samples are the missing ones."""
+    import dataclasses
+
+    import rovsim.sim.failures as fmod
+
+    real, calls = fmod.thesis_replicate, []
+
+    def first_diverges(*args, **kw):
+        r = real(*args, **kw)
+        calls.append(1)
+        return dataclasses.replace(r, status="diverged", time=math.inf) if len(calls) == 1 else r
+
+    monkeypatch.setattr(fmod, "thesis_replicate", first_diverges)
+    m = flat(tiny(n_paths=3, sites=3))
+    plan = make_plan(m, 3, 0.7, "makespan", rng=0)
+    own0 = {s.site.key: s.samples for s in plan.robots[0].stops}
+    assert own0  # the test needs robot 0 to have work
+    for replanning in (True, False):
+        calls.clear()
+        run = run_mission_failures(MissionParams(plan, table43, m, route=route), 3, replanning=replanning)
+        r0 = run.robots[0]
+        assert r0.cause == "stuck" and r0.samples == 0 and r0.driven_distance == 0.0
+        assert (r0.x, r0.y) == pytest.approx(tuple(plan.robots[0].start))  # stopped where it started
+        assert run.samples_taken + sum(run.missing.values()) == run.samples_required
+        if replanning:
+            assert run.complete and not run.missing and run.replans == 1
+            assert sum(o.samples - o.samples_own for o in run.robots[1:]) == sum(own0.values())
+        else:
+            assert not run.complete
+            assert {k: v for k, v in run.missing.items()} == {f"{k[0]}:{k[1]}": n for k, n in sorted(own0.items())}

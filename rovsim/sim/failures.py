@@ -304,6 +304,8 @@ class _Robot:
     def where(self, op: float) -> tuple:
         """(clock time, x, y, index of the activity under way) at operating time ``op``."""
         for i, a in enumerate(self.acts):
+            if a.stuck and a.op0 <= op:  # it never gets past a stuck traverse's start
+                return a.clock0 + (op - a.op0), a.x0, a.y0, i
             if a.op0 + a.dur > op or i == len(self.acts) - 1:
                 f = 0.0 if a.dur <= 0 else min(max((op - a.op0) / a.dur, 0.0), 1.0)
                 if a.kind == "drive":
@@ -315,6 +317,8 @@ class _Robot:
         """[(clock time of each sample finished by operating time ``op``, site key)]."""
         out = []
         for a in self.acts:
+            if a.stuck:  # nothing after a stuck traverse is ever reached
+                break
             if a.kind != "sample" or (own_only and not a.own):
                 continue
             st = a.stop.site.sample_time
@@ -326,9 +330,13 @@ class _Robot:
 
     def remaining_stops(self, op: float) -> list:
         """Stops (with the samples not yet finished) at or after operating time ``op``."""
-        out = []
+        out, beyond = [], False
         for a in self.acts:
+            beyond = beyond or a.stuck  # nothing after a stuck traverse is ever reached
             if a.kind != "sample":
+                continue
+            if beyond:
+                out.append(Stop(a.stop.site, a.samples))
                 continue
             st = a.stop.site.sample_time
             done = 0 if st <= 0 else int(min(max(math.floor((op - a.op0) / st + 1e-12), 0), a.samples))
@@ -410,18 +418,42 @@ def _prior(params: MissionParams) -> tuple:
     return (1.0 / (1.0 - ref.K_m), float(ref.time_per_m))  # the cascade's geometric series; Eq. (D.12)
 
 
-def _append(robot: _Robot, legs, results, *, own: bool, not_before, slow_f: float) -> bool:
+def _append_unreached(robot: _Robot, legs, *, own: bool, not_before, slow_f: float, speed: float) -> None:
+    """Append ``legs`` unsampled, at ``speed`` [m/s] with no delays: the robot fails before it gets there, and
+    their stops go back into the pool when it does."""
+    for leg in legs:
+        a = _Act("drive", slow_f * leg.length / speed, leg.length, leg.stop, own=own, xy0=(leg.x0, leg.y0),
+                 xy1=(leg.x1, leg.y1))
+        if not_before is not None:
+            a.not_before, not_before = not_before, None
+        robot.acts.append(a)
+        if leg.stop is not None:
+            robot.acts.append(_Act("sample", leg.stop.sampling_time, 0.0, leg.stop, samples=leg.stop.samples,
+                                   own=own, xy0=(leg.x1, leg.y1), xy1=(leg.x1, leg.y1)))
+    robot.retime()
+
+
+def _append(robot: _Robot, legs, results, *, own: bool, not_before, slow_f: float, speed: float) -> bool:
     """Append the drives (and samples) of ``legs`` with their (time, driven, ok); False if a traverse got stuck.
-    ``not_before`` (None: none) holds the first drive back until then [s]."""
-    for leg, (t, d, ok) in zip(legs, results):
+    ``not_before`` (None: none) holds the first drive back until then [s].
+
+    A traverse that got stuck (diverged, or blocked in map mode) stops the robot at the start of its leg
+    (``stuck_op``).  Its stop and every later leg are still appended, unsampled (:func:`_append_unreached`),
+    so that they go back into the pool when the robot is taken out at that point.
+    """
+    for k, (leg, (t, d, ok)) in enumerate(zip(legs, results)):
         a = _Act("drive", slow_f * t, d, leg.stop, own=own, xy0=(leg.x0, leg.y0), xy1=(leg.x1, leg.y1))
         if not_before is not None:
             a.not_before, not_before = not_before, None
         if not ok:
             a.stuck, a.dur, a.dist = True, 0.0, 0.0
             robot.acts.append(a)
-            robot.retime()
+            if leg.stop is not None:
+                robot.acts.append(_Act("sample", leg.stop.sampling_time, 0.0, leg.stop, samples=leg.stop.samples,
+                                       own=own, xy0=(leg.x1, leg.y1), xy1=(leg.x1, leg.y1)))
+            _append_unreached(robot, legs[k + 1:], own=own, not_before=None, slow_f=slow_f, speed=speed)
             robot.stuck_op = min(robot.stuck_op, a.op0)
+            robot.cut = True  # nothing after this point is ever reached: sample no more terrain for it
             return False
         robot.acts.append(a)
         if leg.stop is not None:
@@ -449,6 +481,9 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
     the executor.
     """
     slow_f = 2.0 if slow else 1.0
+    if math.isfinite(robot.stuck_op):  # it is stuck before any of these legs: none is ever reached
+        _append_unreached(robot, list(legs), own=own, not_before=not_before, slow_f=slow_f, speed=speed)
+        return
     d_start = robot.dist_end
     if params.mode == "map" or params.route == "legs":
         near, far = _split_legs(legs, _reach(robot, speed) if params.mode == "thesis" else math.inf, split=False)
@@ -474,7 +509,7 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
             results.append((r.time, r.distance, r.status == "ok"))
             if r.status != "ok":
                 break
-        ok = _append(robot, near, results, own=own, not_before=not_before, slow_f=slow_f)
+        ok = _append(robot, near, results, own=own, not_before=not_before, slow_f=slow_f, speed=speed)
         not_before = None if near else not_before
         f = first_immobilisation(robot.gen, counts_b, counts_d, hazard)
         if math.isfinite(f):
@@ -505,7 +540,7 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
                            if r.status == "ok" else [(0.0, 0.0, False)])
             else:
                 results = [(0.0, 0.0, True) for _ in near]
-            ok = _append(robot, near, results, own=own, not_before=not_before, slow_f=slow_f)
+            ok = _append(robot, near, results, own=own, not_before=not_before, slow_f=slow_f, speed=speed)
             not_before = None
             f = first_immobilisation(robot.gen, counts_b, counts_d, hazard)
             if math.isfinite(f):
@@ -513,18 +548,10 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
                 break  # it stops in this piece: the rest is never reached
             piece += 1
         far = pending
-    if far and ok:
-        robot.cut = True
-        for leg in far:  # never reached: unsampled, at v
-            a = _Act("drive", slow_f * leg.length / speed, leg.length, leg.stop, own=own, xy0=(leg.x0, leg.y0),
-                     xy1=(leg.x1, leg.y1))
-            if not_before is not None:
-                a.not_before, not_before = not_before, None
-            robot.acts.append(a)
-            if leg.stop is not None:
-                robot.acts.append(_Act("sample", leg.stop.sampling_time, 0.0, leg.stop, samples=leg.stop.samples,
-                                       own=own, xy0=(leg.x1, leg.y1), xy1=(leg.x1, leg.y1)))
-        robot.retime()
+    if far:  # never reached: after a stuck traverse, or beyond the reach
+        if ok:
+            robot.cut = True
+        _append_unreached(robot, far, own=own, not_before=not_before if ok else None, slow_f=slow_f, speed=speed)
 
 
 def _tail_legs(start, stops) -> tuple:
