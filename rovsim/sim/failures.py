@@ -33,9 +33,10 @@ expected time per metre is the same everywhere, Eq. D.12).
 Random streams (extending the replicate's ``child`` spawn key, as the
 executor does; keys 0-2 are the executor's and are used unchanged):
 
-* ``child + (3, j)``: robot j's failure draws (clocks, then one
-  immobilisation draw per traverse in driving order), so switching failures
-  on does not perturb the terrain;
+* ``child + (3, j)``: robot j's failure draws (three clocks, then the
+  driven distance to its first immobilising crossing, used in thesis mode;
+  in map mode one immobilisation draw per traverse follows, in driving
+  order), so switching failures on does not perturb the terrain;
 * ``child + (5, e, j)``: robot j's appended route after re-planning event e
   (thesis ``route="whole"``); ``child + (6, e, j, k)``: its leg k
   (leg by leg, and map mode's tie breaks);
@@ -360,7 +361,7 @@ def _reach(robot: _Robot, speed: float) -> float:
     """
     if robot.cut:
         return 0.0
-    d = robot.life.distance - robot.dist_end
+    d = min(robot.life.distance, robot.immob) - robot.dist_end
     o = speed * (robot.life.operating - robot.op_end) if math.isfinite(robot.life.operating) else math.inf
     return max(0.0, min(d, o))
 
@@ -403,9 +404,26 @@ def _expected_reach(robot: _Robot, prior: tuple) -> float:
         per_m, t_per_m = prior
     if not (per_m > 0.0 and t_per_m > 0.0 and math.isfinite(per_m) and math.isfinite(t_per_m)):
         return math.inf
-    d = (robot.life.distance - robot.dist_end) / per_m
+    d = (min(robot.life.distance, robot.immob) - robot.dist_end) / per_m
     o = (robot.life.operating - robot.op_end) / t_per_m if math.isfinite(robot.life.operating) else math.inf
     return max(0.0, min(d, o))
+
+
+def _immobilisation_rate(params: MissionParams, hazard: CrossingHazard) -> float:
+    """Immobilising crossings per metre driven in thesis mode [1/m]: ρ = N_bc p̄_bump + N_dc p̄_ditch.
+
+    N_bc, N_dc are the crossed bumps and ditches per metre of path (Table 3.4, from Eq. 2.5 with the
+    traversal engine's limits).  Thesis mode meets them as a Poisson stream along the distance driven,
+    detours included (App. D: every layer of the cascade is exposed to the same statistics), and each
+    crossing immobilises with probability p̄ independently of the delay sums; thinning that stream leaves a
+    Poisson stream of rate ρ, so the driven distance to the first immobilising crossing is Exp(ρ), drawn
+    before any terrain.  0 in map mode, whose crossings are those of the driven path
+    (:func:`rovsim.sim.reliability.first_immobilisation` per traverse).
+    """
+    if params.mode != "thesis" or not (hazard.bump > 0.0 or hazard.ditch > 0.0):
+        return 0.0
+    ref = analytic_reference(params.design, params.mission, params.traversability)
+    return float(ref.N["bc"] * hazard.bump + ref.N["dc"] * hazard.ditch)
 
 
 def _prior(params: MissionParams) -> tuple:
@@ -470,10 +488,11 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
     Thesis mode samples terrain only as far as the robot can get (``speed``: the design's v [m/s];
     docs/failures.md, "Sampling only the ground reached"):
 
-    * never beyond its :func:`_reach`, where a component-failure clock has surely run out;
-    * a whole route (one traverse) longer than its reach is drawn in pieces: first up to where the clock is
+    * never beyond its :func:`_reach`, where a failure clock has surely run out (a component clock, or the
+      driven distance to its first immobilising crossing, drawn up front: :func:`_immobilisation_rate`);
+    * a whole route (one traverse) longer than its reach is drawn in pieces: first up to where a clock is
       expected to run out (:func:`_expected_reach`, from the robot's driving so far or the closed-form
-      ``prior``), then up to the reach from there; a piece with an immobilising crossing ends the sampling;
+      ``prior``), then up to the reach from there;
     * leg by leg, the leg across the reach is driven whole, so every leg the robot drives is unchanged.
 
     The legs not sampled are appended at v with no delays, so that their stops go back into the pool when
@@ -511,9 +530,10 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
                 break
         ok = _append(robot, near, results, own=own, not_before=not_before, slow_f=slow_f, speed=speed)
         not_before = None if near else not_before
-        f = first_immobilisation(robot.gen, counts_b, counts_d, hazard)
-        if math.isfinite(f):
-            robot.immob = min(robot.immob, d_start + f * total_driven)
+        if params.mode == "map":  # thesis mode drew its immobilisation clock up front (thesis_immobilisation_rate)
+            f = first_immobilisation(robot.gen, counts_b, counts_d, hazard)
+            if math.isfinite(f):
+                robot.immob = min(robot.immob, d_start + f * total_driven)
     else:
         pending, piece, ok = list(legs), 0, True
         while pending and ok:
@@ -528,24 +548,16 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
                 break
             pending = rest
             D = float(sum(leg.length for leg in near))
-            d0 = robot.dist_end
-            counts_b = counts_d = 0
-            total_driven = 0.0
             if D > 0.0:
                 seed = seeds(None) if piece == 0 else child_key(seeds(None), piece)
                 r = thesis_replicate(params.design, params.mission, D, seed, params.traversability,
                                      max_extra_factor=params.max_extra_factor)
-                counts_b, counts_d, total_driven = r.counts["bc"], r.counts["dc"], r.distance
                 results = ([(r.time * leg.length / D, r.distance * leg.length / D, True) for leg in near]
                            if r.status == "ok" else [(0.0, 0.0, False)])
             else:
                 results = [(0.0, 0.0, True) for _ in near]
             ok = _append(robot, near, results, own=own, not_before=not_before, slow_f=slow_f, speed=speed)
             not_before = None
-            f = first_immobilisation(robot.gen, counts_b, counts_d, hazard)
-            if math.isfinite(f):
-                robot.immob = min(robot.immob, d0 + f * total_driven)
-                break  # it stops in this piece: the rest is never reached
             piece += 1
         far = pending
     if far:  # never reached: after a stuck traverse, or beyond the reach
@@ -605,12 +617,16 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
     hazard = crossing_hazard(params.design, params.mission, params.traversability)
     v = params.nominal_velocity
     prior = _prior(params) if params.route == "whole" else (math.inf, math.inf)
+    rho = _immobilisation_rate(params, hazard)
     tmap = replicate_map(params, child) if params.mode == "map" else None
     robots = []
     need = {}
     for j, rp in enumerate(params.plan.robots):
         gen = np.random.default_rng(child_key(child, 3, j))
         rb = _Robot(j, tuple(rp.start), sample_lifetimes(rel, gen), gen)
+        e_immob = float(gen.standard_exponential())  # always drawn: the stream stays aligned
+        if rho > 0.0:
+            rb.immob = e_immob / rho  # driven distance to the first immobilising crossing [m]
         legs = route_legs(rp, params.window)
         for leg in legs:
             if leg.stop is not None:
