@@ -3,6 +3,7 @@
     python benchmarks/failures.py                 # teams 1-20, 100 replicates each (a few minutes on 2 cores)
     python benchmarks/failures.py --quick         # two teams, a few replicates (smoke test)
     python benchmarks/failures.py --json out.json
+    python benchmarks/failures.py --end-to-end    # also the whole `rovsim run` of both missions (~10 min)
 
 The designs (tradespace, ``--starts``) and plans (makespan planner) are made
 once and shared.  Then the simulation step of ``rovsim run`` -- every
@@ -16,6 +17,14 @@ rounds is kept.  Reported: both
 wall times and their ratio (goal: failures at most 2x the rates-zero time),
 and how much more the robots drive with failures (re-planned tails), which is
 where the extra time goes.
+
+With ``--end-to-end`` it also times the whole default thesis-mode run, the
+command a user types, ``python -m rovsim run MISSION --map-replicates 0``
+(tradespace, planning, simulation, report and figures; the map-mode
+comparison is left out, being map mode), for ``missions/mars_viking1.toml``
+and ``missions/mars_viking1_failures.toml``, in alternating rounds of fresh
+processes (``--e2e-executor``, default serial: one core), best of
+``--e2e-repeats``, and reports that ratio too.
 """
 
 from __future__ import annotations
@@ -34,6 +43,9 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=None)
     ap.add_argument("--starts", type=int, default=None)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--end-to-end", action="store_true", help="also time the whole `rovsim run` of both missions")
+    ap.add_argument("--e2e-repeats", type=int, default=1)
+    ap.add_argument("--e2e-executor", choices=("serial", "process"), default="serial")
     a = ap.parse_args(argv)
 
     from rovsim.io.mission import MISSIONS_DIR, load_mission
@@ -82,10 +94,43 @@ def main(argv=None) -> int:
     print(f"  ratio failures / rates zero: {tf / tz:8.2f}  (goal <= 2: {'met' if tf / tz <= 2 else 'NOT met'}); "
           f"distance ratio {df / dz:.2f}")
     print(f"  load average at the end: {load[0]:.2f}")
+    if a.end_to_end:
+        out["end_to_end"] = end_to_end(a.e2e_repeats, a.e2e_executor, a.quick)
+        e = out["end_to_end"]
+        print(f"whole `rovsim run --map-replicates 0` ({e['options']}), best of {e['repeats']}:")
+        print(f"  rates zero: {e['rates_zero_s']:8.1f} s   failures: {e['failures_s']:8.1f} s   "
+              f"ratio {e['ratio']:.2f} (goal <= 2: {'met' if e['ratio'] <= 2 else 'NOT met'})")
     if a.json:
         with open(a.json, "w", encoding="utf-8") as fh:
             json.dump(out, fh, indent=1)
     return 0
+
+
+def end_to_end(repeats: int, executor: str, quick: bool) -> dict:
+    """Wall time [s] of ``python -m rovsim run`` for both missions, fresh processes, best of ``repeats``."""
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    opts = ["--map-replicates", "0", "--executor", executor, "--quiet"]
+    if quick:
+        opts += ["--teams", "4,12", "--replicates", "5", "--starts", "2"]
+    env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    times = {"mars_viking1": [], "mars_viking1_failures": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(max(1, repeats)):
+            for name in times:
+                cmd = [sys.executable, "-m", "rovsim", "run", str(root / "missions" / f"{name}.toml"),
+                       "--out", str(Path(tmp) / f"{name}_{k}")] + opts
+                t = time.perf_counter()
+                res = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True)
+                times[name].append(time.perf_counter() - t)
+                if res.returncode != 0:
+                    raise SystemExit(f"{' '.join(cmd)} failed ({res.returncode}):\n{res.stderr[-2000:]}")
+    tz, tf = min(times["mars_viking1"]), min(times["mars_viking1_failures"])
+    return {"options": " ".join(opts), "repeats": max(1, repeats), "rates_zero_s": tz, "failures_s": tf,
+            "ratio": tf / tz, "all_s": times}
 
 
 if __name__ == "__main__":
