@@ -286,6 +286,26 @@ def test_replan_orphans_shares_work_and_merges_split_sites():
     assert {s.site.index for s in tails[0]} == set(range(5)) and {s.site.index for s in tails[1]} == set(range(5, 10))
 
 
+def test_replan_orphans_kernel_matches_the_numpy_reference():
+    """The numba re-planner against the numpy version it was ported from (tests/_replan_reference.py), on
+    random cases: one to 9 survivors, 1 to 40 orphaned stops (some sites split in two), unequal ready times and
+    speeds, and sites on a coarse grid so that equal distances (ties) occur.  The same algorithm with the same
+    floating-point operations in the same order (sums pairwise, as numpy does) gives the same tails exactly."""
+    from _replan_reference import replan_orphans_reference
+
+    rng = np.random.default_rng(31)
+    for case in range(300):
+        n, m = int(rng.integers(1, 41)), int(rng.integers(1, 10))
+        coarse = case % 3 == 0
+        xy = rng.integers(0, 6, (n, 2)).astype(float) if coarse else rng.uniform(-500.0, 500.0, (n, 2))
+        sites = [Site(0, k, float(x), float(y), 2, float(rng.choice([0.0, 30.0, 600.0]))) for k, (x, y) in enumerate(xy)]
+        orphans = [Stop(st, 1) for st in sites] + [Stop(st, 1) for st in sites if rng.random() < 0.3]
+        surv = [Survivor(int(j), float(rng.uniform(-500, 500)), float(rng.uniform(-500, 500)),
+                         float(rng.choice([0.0, rng.uniform(0, 3600.0)])), float(rng.choice([0.5, 1.0, 1.7])))
+                for j in rng.permutation(20)[:m]]
+        assert replan_orphans(orphans, surv) == replan_orphans_reference(orphans, surv), case
+
+
 def test_partial_failure_slows_the_rest_of_the_drives(table43):
     """Only partial failures, obstacle-free, one robot: the mission is slower than T exactly when the half-speed
     clock runs out before the end of the last drive (operating time t_d), P = 1 - exp(-λ t_d); then it
