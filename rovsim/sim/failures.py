@@ -318,15 +318,16 @@ class _Robot:
         """[(clock time of each sample finished by operating time ``op``, site key)]."""
         out = []
         for a in self.acts:
-            if a.stuck:  # nothing after a stuck traverse is ever reached
+            if a.stuck or a.op0 > op:  # nothing after a stuck traverse is reached; acts are in time order
                 break
             if a.kind != "sample" or (own_only and not a.own):
                 continue
-            st = a.stop.site.sample_time
+            site = a.stop.site
+            st, key = site.sample_time, site.key
             for q in range(a.samples):
                 end_op = a.op0 + (q + 1) * st
                 if end_op <= op:
-                    out.append((a.clock0 + (q + 1) * st, a.stop.site.key))
+                    out.append((a.clock0 + (q + 1) * st, key))
         return out
 
     def remaining_stops(self, op: float) -> list:
