@@ -46,6 +46,7 @@ def main(argv=None) -> int:
     ap.add_argument("--end-to-end", action="store_true", help="also time the whole `rovsim run` of both missions")
     ap.add_argument("--e2e-repeats", type=int, default=1)
     ap.add_argument("--e2e-executor", choices=("serial", "process"), default="serial")
+    ap.add_argument("--e2e-out", default=None, help="keep the runs' output directories under this directory")
     a = ap.parse_args(argv)
 
     from rovsim.io.mission import MISSIONS_DIR, load_mission
@@ -95,7 +96,7 @@ def main(argv=None) -> int:
           f"distance ratio {df / dz:.2f}")
     print(f"  load average at the end: {load[0]:.2f}")
     if a.end_to_end:
-        out["end_to_end"] = end_to_end(a.e2e_repeats, a.e2e_executor, a.quick)
+        out["end_to_end"] = end_to_end(a.e2e_repeats, a.e2e_executor, a.quick, a.e2e_out)
         e = out["end_to_end"]
         print(f"whole `rovsim run --map-replicates 0` ({e['options']}), best of {e['repeats']}:")
         print(f"  rates zero: {e['rates_zero_s']:8.1f} s   failures: {e['failures_s']:8.1f} s   "
@@ -106,7 +107,7 @@ def main(argv=None) -> int:
     return 0
 
 
-def end_to_end(repeats: int, executor: str, quick: bool) -> dict:
+def end_to_end(repeats: int, executor: str, quick: bool, keep: str | None = None) -> dict:
     """Wall time [s] of ``python -m rovsim run`` for both missions, fresh processes, best of ``repeats``."""
     import subprocess
     import tempfile
@@ -118,7 +119,8 @@ def end_to_end(repeats: int, executor: str, quick: bool) -> dict:
         opts += ["--teams", "4,12", "--replicates", "5", "--starts", "2"]
     env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     times = {"mars_viking1": [], "mars_viking1_failures": []}
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as scratch:
+        tmp = keep or scratch
         for k in range(max(1, repeats)):
             for name in times:
                 cmd = [sys.executable, "-m", "rovsim", "run", str(root / "missions" / f"{name}.toml"),
