@@ -650,13 +650,16 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
         own.append((cause, clock, rb.samples_until(stop_op, own_only=True)))
 
     events = 0
+    next_failure = {}  # robot -> (clock, robot, op, cause) of its next failure, or None; kept until its work changes
     while True:
         cands = []
         for rb in robots:
             if rb.failed is None:
-                op, cause = rb.first_failure()
-                if math.isfinite(op):
-                    cands.append((rb.where(op)[0], rb.j, op, cause))
+                if rb.j not in next_failure:
+                    op, cause = rb.first_failure()
+                    next_failure[rb.j] = (rb.where(op)[0], rb.j, op, cause) if math.isfinite(op) else None
+                if next_failure[rb.j] is not None:
+                    cands.append(next_failure[rb.j])
         if not cands:
             break
         t_f, j, op_f, cause = min(cands)
@@ -688,6 +691,7 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
             _drive(params, legs, b, tmap, seeds=seeds, hazard=hazard, own=False, not_before=max(t_f, b.clock_end),
                    slow=math.isfinite(b.slow_from), speed=v, prior=prior)
             b.apply_partial()
+            next_failure.pop(b.j, None)
         events += 1
     return _outcome(robots, own, need, events)
 
