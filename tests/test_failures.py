@@ -422,3 +422,28 @@ def test_a_stuck_robot_hands_its_stops_to_the_survivors(table43, route, monkeypa
         else:
             assert not run.complete
             assert {k: v for k, v in run.missing.items()} == {f"{k[0]}:{k[1]}": n for k, n in sorted(own0.items())}
+
+
+def test_a_blocked_map_leg_hands_the_robots_stops_to_the_survivors(table43, monkeypatch):
+    """Map mode: robot 0's first leg is made "blocked" (no path in the corridor).  It stops at that leg's
+    start and its stops go to the other robot, which takes every sample on flat ground."""
+    import dataclasses
+
+    import rovsim.sim.failures as fmod
+
+    real, calls = fmod.traverse_leg, []
+
+    def first_blocked(*args, **kw):
+        r = real(*args, **kw)
+        calls.append(1)
+        return dataclasses.replace(r, status="blocked", time=math.inf) if len(calls) == 1 else r
+
+    monkeypatch.setattr(fmod, "traverse_leg", first_blocked)
+    m = flat(tiny(n_paths=2, sites=2, spacing=3.0, first=3.0))
+    plan = make_plan(m, 2, 0.7, "natural")
+    own0 = sum(s.samples for s in plan.robots[0].stops)
+    assert own0 > 0 and plan.robots[1].stops
+    run = run_mission_failures(MissionParams(plan, table43, m, mode="map"), 5)
+    assert run.robots[0].cause == "stuck" and run.robots[0].samples == 0
+    assert run.complete and not run.missing and run.replans == 1
+    assert run.robots[1].samples - run.robots[1].samples_own == own0
