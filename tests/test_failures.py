@@ -388,23 +388,30 @@ def test_reach_cut_keeps_the_distribution_of_whole_routes(table43, monkeypatch):
     assert sum(r["n_failed"] for r in cut) >= 30  # the rates fail about one robot in two: the cut is exercised
 
 
+def _first_traverse_fails(monkeypatch, name: str, status: str) -> list:
+    """Make the first call of rovsim.sim.failures.<name> (a traverse) end with ``status``; returns the call log
+    (clear it to make the next call the first again)."""
+    import dataclasses
+
+    import rovsim.sim.failures as fmod
+
+    real, calls = getattr(fmod, name), []
+
+    def wrapped(*args, **kw):
+        r = real(*args, **kw)
+        calls.append(1)
+        return dataclasses.replace(r, status=status, time=math.inf) if len(calls) == 1 else r
+
+    monkeypatch.setattr(fmod, name, wrapped)
+    return calls
+
+
 @pytest.mark.parametrize("route", ["whole", "legs"])
 def test_a_stuck_robot_hands_its_stops_to_the_survivors(table43, route, monkeypatch):
     """Robot 0's first traverse is made to diverge: it stops where it starts (cause "stuck"), and
     every one of its stops goes back into the pool.  With no other failure (rates zero, flat ground)
     the survivors then take every sample; without re-planning robot 0's samples are the missing ones."""
-    import dataclasses
-
-    import rovsim.sim.failures as fmod
-
-    real, calls = fmod.thesis_replicate, []
-
-    def first_diverges(*args, **kw):
-        r = real(*args, **kw)
-        calls.append(1)
-        return dataclasses.replace(r, status="diverged", time=math.inf) if len(calls) == 1 else r
-
-    monkeypatch.setattr(fmod, "thesis_replicate", first_diverges)
+    calls = _first_traverse_fails(monkeypatch, "thesis_replicate", "diverged")
     m = flat(tiny(n_paths=3, sites=3))
     plan = make_plan(m, 3, 0.7, "makespan", rng=0)
     own0 = {s.site.key: s.samples for s in plan.robots[0].stops}
@@ -427,18 +434,7 @@ def test_a_stuck_robot_hands_its_stops_to_the_survivors(table43, route, monkeypa
 def test_a_blocked_map_leg_hands_the_robots_stops_to_the_survivors(table43, monkeypatch):
     """Map mode: robot 0's first leg is made "blocked" (no path in the corridor).  It stops at that leg's
     start and its stops go to the other robot, which takes every sample on flat ground."""
-    import dataclasses
-
-    import rovsim.sim.failures as fmod
-
-    real, calls = fmod.traverse_leg, []
-
-    def first_blocked(*args, **kw):
-        r = real(*args, **kw)
-        calls.append(1)
-        return dataclasses.replace(r, status="blocked", time=math.inf) if len(calls) == 1 else r
-
-    monkeypatch.setattr(fmod, "traverse_leg", first_blocked)
+    _first_traverse_fails(monkeypatch, "traverse_leg", "blocked")
     m = flat(tiny(n_paths=2, sites=2, spacing=3.0, first=3.0))
     plan = make_plan(m, 2, 0.7, "natural")
     own0 = sum(s.samples for s in plan.robots[0].stops)
