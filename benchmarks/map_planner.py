@@ -8,8 +8,9 @@ Usage::
 Measures, in one process (one core), at the Viking Lander 1 density
 (L = 5.61 m^-2, s = 12.05 m^-1, σ = 24.98°):
 
-1. the baseline: ONE Dijkstra over the whole corridor of a 60 m leg (window
-   = the whole leg, band = the corridor, the same kernels), s/km;
+1. the baseline: ONE search over the whole corridor of a 60 m leg (window
+   = the whole leg, band = the corridor, the same kernels: A* to the goal
+   site), s/km;
 2. the windowed planner on the same 60 m leg, and the ratio baseline / windowed;
 3. the windowed planner on a ``--distance`` leg (default 12 km; 1 km with
    ``--quick``) for the Table 4.3 design and the 12-robot CESLV optimum,
@@ -79,14 +80,14 @@ def main(argv=None) -> int:
     _leg(designs["ceslv_12"], mission, 20.0, 0, full)  # warm-up: numba kernels load or compile
     _leg(designs["ceslv_12"], mission, 20.0, 0, sens)
 
-    # 1-2: one global Dijkstra over the corridor vs the windowed search, same 60 m leg and map
+    # 1-2: one global search over the corridor vs the windowed search, same 60 m leg and map
     Lb = 60.0
     glob = PlannerOptions(window=Lb + 10.0, band=full.corridor)
     base = _leg(designs["ceslv_12"], mission, Lb, 1, glob)
     win = _leg(designs["ceslv_12"], mission, Lb, 1, full)
     out["baseline_global_dijkstra_60m"] = base
     out["windowed_60m"] = win
-    print(f"baseline: one Dijkstra over the {2 * full.corridor:g} m corridor of a {Lb:g} m leg: {base['s_per_km']:.1f} s/km "
+    print(f"baseline: one search over the {2 * full.corridor:g} m corridor of a {Lb:g} m leg: {base['s_per_km']:.1f} s/km "
           f"(status {base['status']}, driven/straight {base['tortuosity']})")
     print(f"windowed planner, same leg: {win['s_per_km']:.1f} s/km; baseline time / windowed time = "
           f"{base['s_per_km'] / win['s_per_km']:.2f} (driven/straight {win['tortuosity']})")

@@ -37,6 +37,7 @@ __all__ = [
     "stamp_cost",
     "slope_masks",
     "dijkstra",
+    "astar",
     "segment_disc_ok",
     "segment_slope",
     "string_pull",
@@ -373,6 +374,149 @@ def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, 
                     hk, hv = hk2, hv2
                 n = _push(hk, hv, n, nc, np.int64(i2 * nj + j2))
     return cost, par
+
+
+@njit(cache=True)
+def astar(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo, discs, bstart, bitems,
+          bgeo, lim, goal, exit_cost):
+    """A* on a window grid towards a set of target nodes, each with an exit cost; returns (cost, parent, best, settled).
+
+    The moves, their checks and their costs are those of :func:`dijkstra`.
+    The heap is keyed by g(n) + h(n) with h(n) = |n - goal| / v, the straight
+    time to ``goal`` (leg frame).  Every move of length l costs at least
+    l / v (crossing delays and climbing only add), so h is consistent:
+    h(p) <= w(p, q) + h(q) by the triangle inequality, and a popped node's
+    cost is final.  A target n is left through a virtual sink edge of cost
+    ``exit_cost[n]``; when n is settled the sink is pushed with key
+    g(n) + exit_cost[n], which is >= g(n) + h(n) as long as
+    exit_cost[n] >= |n - goal| / v (true of both uses: the straight time
+    from a far-edge node to B, and twice the approach of a goal-site node).
+    The first sink popped is therefore a target minimising g + exit_cost,
+    the same optimum as a full Dijkstra followed by a minimum over the
+    targets (only equal-cost ties may be resolved differently).
+
+    Parameters
+    ----------
+    clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo, discs, bstart, bitems, bgeo, lim
+        As :func:`dijkstra`.
+    goal : ndarray (2,)
+        Leg-frame point (t, d) [m] the heuristic aims at (B).
+    exit_cost : ndarray (ni nj,)
+        Cost [s] of leaving each node to the sink (inf: not a target).
+
+    Returns
+    -------
+    cost : ndarray (ni, nj) float64
+        Cost to come [s]; final at settled nodes, tentative (an upper bound)
+        at the other reached ones, inf where not reached.  When ``best`` is
+        -1 the heap was exhausted, every reachable node is settled and
+        ``cost`` equals the full Dijkstra's.
+    par : ndarray (ni, nj) int8
+        As :func:`dijkstra`; backtrack only from settled nodes (``best``).
+    best : int
+        Flat index of the best target, -1 when no target is reachable.
+    settled : int
+        Number of nodes settled.
+    """
+    ni, nj = clr.shape
+    t0, d0, h = geo[0], geo[1], geo[2]
+    dt, dd, R = discs[0], discs[1], discs[2]
+    bt0, bd0, bs = bgeo[0], bgeo[1], bgeo[2]
+    nbt = int(bgeo[3])
+    nbd = int(bgeo[4])
+    gt, gd = goal[0], goal[1]
+    cost = np.full((ni, nj), np.inf)
+    par = np.full((ni, nj), -2, np.int8)
+    done = np.zeros((ni, nj), np.bool_)
+    cap = 1024
+    hk = np.empty(cap)
+    hv = np.empty(cap, np.int64)
+    n = 0
+    for s in range(seeds.size):
+        i = seeds[s] // nj
+        j = seeds[s] % nj
+        if seed_cost[s] < cost[i, j]:
+            cost[i, j] = seed_cost[s]
+            par[i, j] = -1
+            if n >= cap:
+                cap *= 2
+                hk2 = np.empty(cap)
+                hv2 = np.empty(cap, np.int64)
+                hk2[:n] = hk[:n]
+                hv2[:n] = hv[:n]
+                hk, hv = hk2, hv2
+            x = t0 + i * h - gt
+            y = d0 + j * h - gd
+            n = _push(hk, hv, n, seed_cost[s] + inv_v * math.sqrt(x * x + y * y), seeds[s])
+    nd = dirs.shape[0]
+    best = -1
+    settled = 0
+    while n > 0:
+        _, u, n = _pop(hk, hv, n)
+        if u < 0:  # the sink, entered from target -1 - u
+            best = -1 - u
+            break
+        i = u // nj
+        j = u % nj
+        if done[i, j]:
+            continue
+        done[i, j] = True
+        settled += 1
+        c = cost[i, j]
+        if exit_cost[u] < np.inf:
+            if n >= cap:
+                cap *= 2
+                hk2 = np.empty(cap)
+                hv2 = np.empty(cap, np.int64)
+                hk2[:n] = hk[:n]
+                hv2[:n] = hv[:n]
+                hk, hv = hk2, hv2
+            n = _push(hk, hv, n, c + exit_cost[u], -1 - u)
+        cp = clr[i, j]
+        pxc = cell[0, i, j]
+        pyc = cell[1, i, j]
+        for k in range(nd):
+            i2 = i + dirs[k, 0]
+            j2 = j + dirs[k, 1]
+            if i2 < 0 or i2 >= ni or j2 < 0 or j2 >= nj or done[i2, j2]:
+                continue
+            c2 = clr[i2, j2]
+            ln = dir_len[k]
+            if c2 <= 0.0:
+                continue
+            if cp + c2 <= ln:  # the end balls do not cover the move: check it exactly
+                if not segment_disc_ok(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, dt, dd, R, bstart, bitems,
+                                       bt0, bd0, bs, nbt, nbd):
+                    continue
+            qxc = cell[0, i2, j2]
+            qyc = cell[1, i2, j2]
+            if qxc == pxc and qyc == pyc:
+                if (masks[pxc, pyc] & (np.uint32(1) << np.uint32(k))) == 0:
+                    continue
+            else:  # crosses a slope cell boundary: every cell crossed must allow the heading
+                ok, _ = segment_slope(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, gvec, geo, lim[0], lim[1], lim[2],
+                                      0.0, True)
+                if not ok:
+                    continue
+            w = ln * (inv_v + 0.5 * (gam[i, j] + gam[i2, j2]))
+            dz = gvec[pxc, pyc, 0] * wxy[k, 0] + gvec[pxc, pyc, 1] * wxy[k, 1]
+            if dz > 0.0:
+                w += climb_k * dz
+            nc = c + w
+            if nc < cost[i2, j2]:
+                cost[i2, j2] = nc
+                par[i2, j2] = k
+                if n >= cap:
+                    cap *= 2
+                    hk2 = np.empty(cap)
+                    hv2 = np.empty(cap, np.int64)
+                    hk2[:n] = hk[:n]
+                    hv2[:n] = hv[:n]
+                    hk, hv = hk2, hv2
+                x = t0 + i2 * h - gt
+                y = d0 + j2 * h - gd
+                n = _push(hk, hv, n, nc + inv_v * math.sqrt(x * x + y * y), np.int64(i2 * nj + j2))
+    return cost, par, best, settled
 
 
 @njit(cache=True)

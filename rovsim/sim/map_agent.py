@@ -62,7 +62,7 @@ class MapLegInfo:
     windows, widenings, backups, cut_tests : int
         Planner work: search windows, band widenings, back-ups, exact cut tests.
     nodes : int
-        Grid nodes reached over all searches.
+        Grid nodes settled over all searches (A* stops at its target; an exhaustive search settles every reachable node).
     site_growths : int
         Times a site radius was doubled because the site was enclosed.
     max_band_m, max_excursion_m : float

@@ -8,10 +8,22 @@ limit θ_cs of Eq. B.3); climbing costs the Eq. (3.5) delay by height climbed.
 
 Search (:mod:`rovsim.sim.grid_search`): a 32-connected grid of side h in the
 leg frame, searched window by window along the corridor (a receding horizon):
-each window runs Dijkstra from the robot's committed position over
-[t - back, t + window + lookahead] x a lateral band; the path to the best node
-of the window's far edge (cost + straight time to B) is committed up to
-t + window and string-pulled.  The band is widened (x2, up to the corridor
+each window searches from the robot's committed position over
+[t - back, t + window + lookahead] x a lateral band for the best node of the
+window's far edge (cost + straight time to B; in the last window, the goal
+site's node with the least cost + approach), and the path to it is
+committed up to t + window and string-pulled.  The window search is A*
+with h(n) = |n - B| / v: every move costs at least its length / v
+(crossing delays and climbing only add), so h is consistent, and with each
+target left through a sink edge of cost its straight time to B (or its
+approach) the first sink popped is the target a full Dijkstra would pick,
+with the same optimal value (ties aside).  When no target is reachable A*
+has exhausted the reachable set, exactly as Dijkstra does.  Measured
+(``benchmarks/window_search.py --quick``, same windows, one process): the
+full-knowledge searches settle 14-19 % fewer nodes and run 1.15 x faster
+(the heuristic is weak: paths cost 1.2-1.3 x their straight time), the
+sensing-radius ones, on mostly unseen flat ground, 7-16 x fewer nodes and
+5-10 x faster.  The band is widened (x2, up to the corridor
 half-width W) when no far node is reachable or the path touches the band's
 edge.  When even the full corridor width fails, an exact cut test decides:
 Dijkstra seeded from *every* free node of the window's back edge; if that
@@ -153,7 +165,7 @@ class PlanStats:
     widenings: int = 0
     backups: int = 0
     cut_tests: int = 0
-    nodes: int = 0
+    nodes: int = 0  # grid nodes settled by the window searches
     max_band: float = 0.0
     max_excursion: float = 0.0
     site_growths: int = 0
@@ -328,6 +340,25 @@ class Window:
                                 np.stack([s.kt, s.kd, s.kR]), start, items, bgeo, planner.lim)
         planner.stats.nodes += int(np.isfinite(cost).sum())
         return cost, par
+
+    def search_to(self, planner, seeds, seed_cost, exit_cost):
+        """A* to the target nodes (``exit_cost`` finite, flat): (cost, par, best local (i, j) or None).
+
+        When no target is reachable the search has settled every reachable
+        node and ``cost`` is the full Dijkstra's; otherwise it is final only
+        at settled nodes (backtrack from ``best`` only).
+        """
+        if self._buckets is None:
+            self._buckets = self.buckets()
+        bgeo, start, items = self._buckets
+        s = self.scene
+        goal = np.array([planner.frame.D, 0.0])
+        cost, par, best, settled = gs.astar(self.clr, self.gam, self.masks, s.gvec, self.cell, seeds, seed_cost,
+                                            gs.DIRS[:planner.ndir], planner.dir_len, planner.wxy, 1.0 / planner.p.v,
+                                            planner.climb_k, self.geo, np.stack([s.kt, s.kd, s.kR]), start, items, bgeo,
+                                            planner.lim, goal, exit_cost)
+        planner.stats.nodes += settled
+        return cost, par, (None if best < 0 else (best // self.nj, best % self.nj))
 
     def node(self, i, j):
         return (i - self.i_lo) * self.nj + (j - self.j_lo)
@@ -507,8 +538,8 @@ class LegPlanner:
                 seeds, scost = self._site_nodes(win, 0)
             else:
                 seeds, scost = np.array([win.node(iP, jP)], np.int64), np.zeros(1)
-            cost, par = win.search(self, seeds, scost)
-            target = self._goal_target(win, cost) if final else self._far_target(win, cost, i_hi)
+            exit_cost = self._goal_exit(win) if final else self._far_exit(win, i_hi)
+            cost, par, target = win.search_to(self, seeds, scost, exit_cost)
             if target is None:
                 if not full:
                     b *= 2
@@ -603,13 +634,11 @@ class LegPlanner:
                 seeds, scost = self._site_nodes(win, 0)
             else:
                 seeds, scost = np.array([win.node(iP, jP)], np.int64), np.zeros(1)
-            cost, par = win.search(self, seeds, scost)
-            target = None
-            goal = False
-            if self.iB <= i_hi:
-                target = self._goal_target(win, cost)
-                goal = target is not None
-            if target is None and not final:
+            goal = self.iB <= i_hi
+            exit_cost = self._goal_exit(win) if goal else self._far_exit(win, i_hi)
+            cost, par, target = win.search_to(self, seeds, scost, exit_cost)
+            if target is None and goal and not final:  # B unreachable: the search was exhausted, cost is complete
+                goal = False
                 target = self._far_target(win, cost, i_hi)
             if target is None:
                 if not full:
@@ -663,23 +692,33 @@ class LegPlanner:
             if done:
                 return self._result(pts_i, pts_j, "ok", None)
 
-    def _goal_target(self, win: Window, cost):
-        """The cheapest reached node of the goal site (search cost + approach), local (i, j); None if none."""
+    def _goal_exit(self, win: Window):
+        """Exit costs (flat, inf elsewhere) of the goal site's free nodes: the approach, charged as in the search."""
         gn, gc = self._site_nodes(win, self.iB)
-        tot = cost.ravel()[gn] + gc
-        if not np.any(np.isfinite(tot)):
-            return None
-        k = int(gn[np.argmin(tot)])
-        return k // win.nj, k % win.nj
+        out = np.full(win.ni * win.nj, np.inf)
+        out[gn] = gc
+        return out
+
+    def _far_rest(self, win: Window, i_hi):
+        """Straight time [s] from each node of the window's far edge (global row ``i_hi``) on to B."""
+        jj = np.arange(win.nj) + win.j_lo
+        return np.hypot((self.iB - i_hi) * self.h, jj * self.h) / self.p.v
+
+    def _far_exit(self, win: Window, i_hi):
+        """Exit costs (flat, inf elsewhere) of the far edge's nodes: the straight time on to B."""
+        out = np.full(win.ni * win.nj, np.inf)
+        out[(win.ni - 1) * win.nj:] = self._far_rest(win, i_hi)
+        return out
 
     def _far_target(self, win: Window, cost, i_hi):
-        """The reached node of the window's far edge with the least cost + straight time on to B; None if none."""
+        """The reached node of the window's far edge with the least cost + straight time on to B; None if none.
+
+        ``cost`` must be final on the whole far edge (an exhausted search).
+        """
         col = cost[-1]
         if not np.any(np.isfinite(col)):
             return None
-        jj = np.arange(win.nj) + win.j_lo
-        rest = np.hypot((self.iB - i_hi) * self.h, jj * self.h) / self.p.v
-        return win.ni - 1, int(np.argmin(col + rest))
+        return win.ni - 1, int(np.argmin(col + self._far_rest(win, i_hi)))
 
     def _result(self, pi, pj, status, blocked) -> LegPlan:
         t = np.asarray(pi, float) * self.h
