@@ -19,11 +19,12 @@ target left through a sink edge of cost its straight time to B (or its
 approach) the first sink popped is the target a full Dijkstra would pick,
 with the same optimal value (ties aside).  When no target is reachable A*
 has exhausted the reachable set, exactly as Dijkstra does.  Measured
-(``benchmarks/window_search.py --quick``, same windows, one process): the
-full-knowledge searches settle 14-19 % fewer nodes and run 1.15 x faster
-(the heuristic is weak: paths cost 1.2-1.3 x their straight time), the
-sensing-radius ones, on mostly unseen flat ground, 7-16 x fewer nodes and
-5-10 x faster.  The band is widened (x2, up to the corridor
+(``benchmarks/window_search.py --quick``: both searches on the same windows
+of 1 km legs, one process, 3 runs): with full knowledge A* settles 13-19 %
+fewer nodes and is 1.03-1.17 x faster (the heuristic is weak there: paths
+cost 1.2-1.3 x their straight time); with the sensing radius, whose windows
+are mostly unseen flat ground, 7-16 x fewer nodes and 4.8-10 x faster.
+The band is widened (x2, up to the corridor
 half-width W) when no far node is reachable or the path touches the band's
 edge.  When even the full corridor width fails, an exact cut test decides:
 Dijkstra seeded from *every* free node of the window's back edge; if that
