@@ -221,6 +221,86 @@ def segment_slope(p0t, p0d, p1t, p1d, gvec, geo, theta_up, theta_dn, theta_cs, c
     return True, cost
 
 
+#: Slack [m] added round a disc's bounding square and a segment's bounding box when they are
+#: bucketed, far above the rounding of the coordinates (~1e-15 m), so no candidate is lost at a bucket edge.
+FAT_SLACK = 1e-9
+
+
+@njit(cache=True)
+def _fat_box(t_lo, t_hi, d_lo, d_hi, geo):
+    """Bucket index ranges (i0, i1, j0, j1) of the box [t_lo, t_hi] x [d_lo, d_hi] grown by FAT_SLACK."""
+    t0, d0, bs = geo[0], geo[1], geo[2]
+    i0 = max(0, int(math.floor((t_lo - FAT_SLACK - t0) / bs)))
+    i1 = min(int(geo[3]) - 1, int(math.floor((t_hi + FAT_SLACK - t0) / bs)))
+    j0 = max(0, int(math.floor((d_lo - FAT_SLACK - d0) / bs)))
+    j1 = min(int(geo[4]) - 1, int(math.floor((d_hi + FAT_SLACK - d0) / bs)))
+    return i0, i1, j0, j1
+
+
+@njit(cache=True)
+def bucket_fat_discs(t, d, R, side):
+    """Bucket grid listing each disc (centre t, d, radius R [m]) in every bucket its bounding square overlaps.
+
+    Returns (geometry [t0, d0, side, nbt, nbd], CSR start, items).  A segment
+    can then meet only the discs listed in the buckets its own bounding box
+    overlaps (:func:`segment_clear_fat`): a point of the segment inside a disc
+    lies in both boxes, hence in a bucket of both (FAT_SLACK covers rounding).
+    """
+    n = t.size
+    geo = np.array([0.0, 0.0, side, 1.0, 1.0])
+    if n == 0:
+        return geo, np.zeros(2, np.int64), np.zeros(0, np.int64)
+    t0 = np.inf
+    d0 = np.inf
+    t1 = -np.inf
+    d1 = -np.inf
+    for k in range(n):
+        t0 = min(t0, t[k] - R[k])
+        d0 = min(d0, d[k] - R[k])
+        t1 = max(t1, t[k] + R[k])
+        d1 = max(d1, d[k] + R[k])
+    t0 -= side
+    d0 -= side
+    nbt = int((t1 - t0) // side) + 2
+    nbd = int((d1 - d0) // side) + 2
+    geo[0], geo[1], geo[3], geo[4] = t0, d0, nbt, nbd
+    start = np.zeros(nbt * nbd + 1, np.int64)
+    for k in range(n):
+        i0, i1, j0, j1 = _fat_box(t[k] - R[k], t[k] + R[k], d[k] - R[k], d[k] + R[k], geo)
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                start[i * nbd + j + 1] += 1
+    for b in range(nbt * nbd):
+        start[b + 1] += start[b]
+    items = np.empty(start[-1], np.int64)
+    fill = start[:-1].copy()
+    for k in range(n):
+        i0, i1, j0, j1 = _fat_box(t[k] - R[k], t[k] + R[k], d[k] - R[k], d[k] + R[k], geo)
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                items[fill[i * nbd + j]] = k
+                fill[i * nbd + j] += 1
+    return geo, start, items
+
+
+@njit(cache=True)
+def segment_clear_fat(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, bgeo):
+    """True when segment p0-p1 comes no closer than R to any disc (t, d, R) of a :func:`bucket_fat_discs` grid."""
+    nbd = int(bgeo[4])
+    i0, i1, j0, j1 = _fat_box(min(p0t, p1t), max(p0t, p1t), min(p0d, p1d), max(p0d, p1d), bgeo)
+    sx = p1t - p0t
+    sy = p1d - p0d
+    den = sx * sx + sy * sy
+    for b in range(i0, i1 + 1):
+        for c in range(j0, j1 + 1):
+            bb = b * nbd + c
+            for q in range(bstart[bb], bstart[bb + 1]):
+                k = bitems[q]
+                if _dist2_to_segment(dt[k] - p0t, dd[k] - p0d, sx, sy, den) < R[k] * R[k]:
+                    return False
+    return True
+
+
 @njit(cache=True)
 def _push(hk, hv, n, key, val):
     i = n
@@ -279,7 +359,8 @@ def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, 
         limits (θ_up, θ_dn, θ_cs) [rad], for the exact checks of moves that
         pass close to a disc or cross a slope cell boundary.
     discs, bstart, bitems, bgeo : ndarray
-        Keep-out discs (3, n): t, d, R [m] and their bucket grid.
+        Keep-out discs (3, n): t, d, R [m] and their bucket grid of
+        :func:`bucket_fat_discs` (each disc listed in every bucket it overlaps).
     seeds : ndarray of int64
         Flat node indices (i nj + j) of the sources; ``seed_cost`` their costs [s].
     wxy : ndarray (32, 2)
@@ -299,9 +380,6 @@ def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, 
     ni, nj = clr.shape
     t0, d0, h = geo[0], geo[1], geo[2]
     dt, dd, R = discs[0], discs[1], discs[2]
-    bt0, bd0, bs = bgeo[0], bgeo[1], bgeo[2]
-    nbt = int(bgeo[3])
-    nbd = int(bgeo[4])
     cost = np.full((ni, nj), np.inf)
     par = np.full((ni, nj), -2, np.int8)
     done = np.zeros((ni, nj), np.bool_)
@@ -344,8 +422,8 @@ def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, 
             if c2 <= 0.0:
                 continue
             if cp + c2 <= ln:  # the end balls do not cover the move: check it exactly
-                if not segment_disc_ok(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, dt, dd, R, bstart, bitems,
-                                       bt0, bd0, bs, nbt, nbd):
+                if not segment_clear_fat(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, dt, dd, R, bstart, bitems,
+                                         bgeo):
                     continue
             qxc = cell[0, i2, j2]
             qyc = cell[1, i2, j2]

@@ -304,6 +304,10 @@ class MapSource:
         return Scene(kt, kd, kR, ct, cd, cR, cdelay, gv, cx0, cy0, kid, cid)
 
 
+#: Side of the buckets of the search's exact disc checks, in grid sides.
+FAT_BUCKET = 4.0
+
+
 class Window:
     """Rasterised search window (grid of side h, nodes on the global leg-frame lattice)."""
 
@@ -314,6 +318,7 @@ class Window:
         self.t0, self.d0 = i_lo * h, j_lo * h
         self.scene = scene
         self._buckets = None
+        self._fat = None
         p = planner.p
         cap = 2.5 * h
         self.clr = np.full((self.ni, self.nj), cap)
@@ -332,10 +337,10 @@ class Window:
                               np.floor(y / planner.a).astype(np.int32) - scene.cy0])
 
     def search(self, planner, seeds, seed_cost):
-        if self._buckets is None:
-            self._buckets = self.buckets()
-        bgeo, start, items = self._buckets
         s = self.scene
+        if self._fat is None:  # buckets of about 4 grid sides: a move's box touches 1-4 of them
+            self._fat = gs.bucket_fat_discs(s.kt, s.kd, s.kR, FAT_BUCKET * planner.h)
+        bgeo, start, items = self._fat
         cost, par = gs.dijkstra(self.clr, self.gam, self.masks, s.gvec, self.cell, seeds, seed_cost,
                                 gs.DIRS[:planner.ndir], planner.dir_len, planner.wxy, 1.0 / planner.p.v, planner.climb_k, self.geo,
                                 np.stack([s.kt, s.kd, s.kR]), start, items, bgeo, planner.lim)

@@ -1,0 +1,68 @@
+"""Compiled planner kernels against plain-numpy reference implementations on small random inputs.
+
+The references are brute force (every disc against every segment, every
+point against every stop) and share no code with the kernels, so a kernel
+that drops a candidate (a bucket edge, a clipped range) or changes a
+comparison fails here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rovsim.sim import grid_search as gs
+
+
+def _brute_clear(p0, p1, c, R):
+    """True when segment p0-p1 keeps a distance >= R from every centre c (exact point-segment distance)."""
+    s = p1 - p0
+    den = float(s @ s)
+    q = c - p0
+    f = np.clip((q @ s) / den, 0.0, 1.0) if den > 0 else np.zeros(len(c))
+    r = q - f[:, None] * s
+    return bool(np.all((r * r).sum(axis=1) >= R * R))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_fat_buckets_decide_every_segment_as_brute_force(seed):
+    # random discs of mixed sizes in a 6 m x 3 m box and short and long random segments
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(0, 60))
+    t = rng.uniform(-1.0, 5.0, n)
+    d = rng.uniform(-1.5, 1.5, n)
+    R = rng.exponential(0.15, n) + 0.01
+    side = float(rng.choice([0.05, 0.2, 0.7]))
+    geo, start, items = gs.bucket_fat_discs(t, d, R, side)
+    c = np.stack([t, d], axis=1)
+    n_blocked = 0
+    for _ in range(400):
+        p0 = rng.uniform([-1.5, -2.0], [5.5, 2.0])
+        p1 = p0 + rng.normal(0.0, float(rng.choice([0.05, 0.3, 2.0])), 2)
+        want = _brute_clear(p0, p1, c, R) if n else True
+        got = gs.segment_clear_fat(p0[0], p0[1], p1[0], p1[1], t, d, R, start, items, geo)
+        assert got == want, (p0, p1)
+        n_blocked += not want
+    assert n == 0 or n_blocked > 0  # the scenes do exercise blocked segments
+
+
+def test_fat_buckets_list_each_disc_in_every_bucket_its_square_overlaps():
+    # 0.2 m buckets from t0 = min(t - R) - 0.2 = -0.25, d0 = min(d - R) - 0.2 = -0.45 (set by disc 2).
+    # disc 0, (0.5, 0.5) R 0.24: square [0.26, 0.74]^2 -> t buckets 2..4, d buckets 3..5: 9 buckets;
+    # disc 1, (3, 0) R 0.1: t [2.9, 3.1] -> (2.9 + 0.25) / 0.2 = 15.75 .. 16.75: 15..16; d [-0.1, 0.1] -> 1..2: 4;
+    # disc 2, (0, -0.2) R 0.05: its square starts on a bucket edge; the slack adds the bucket before: 2 x 2 = 4.
+    t, d, R = np.array([0.5, 3.0, 0.0]), np.array([0.5, 0.0, -0.2]), np.array([0.24, 0.1, 0.05])
+    geo, start, items = gs.bucket_fat_discs(t, d, R, 0.2)
+    assert geo[0] == pytest.approx(-0.25, abs=1e-15) and geo[1] == pytest.approx(-0.45, abs=1e-15)
+    nbd = int(geo[4])
+    lists = [set(items[start[b]:start[b + 1]].tolist()) for b in range(start.size - 1)]
+    holding = {k: sorted((b // nbd, b % nbd) for b, s in enumerate(lists) if k in s) for k in range(3)}
+    assert holding[0] == [(i, j) for i in (2, 3, 4) for j in (3, 4, 5)]
+    assert holding[1] == [(i, j) for i in (15, 16) for j in (1, 2)]
+    assert holding[2] == [(i, j) for i in (0, 1) for j in (0, 1)]
+    assert start[-1] == 9 + 4 + 4
+
+
+def test_fat_buckets_of_no_discs_clear_every_segment():
+    geo, start, items = gs.bucket_fat_discs(np.zeros(0), np.zeros(0), np.zeros(0), 0.3)
+    assert gs.segment_clear_fat(0.0, 0.0, 5.0, 1.0, np.zeros(0), np.zeros(0), np.zeros(0), start, items, geo)
