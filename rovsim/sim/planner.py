@@ -48,6 +48,7 @@ Units: lengths [m], times [s], angles [rad].
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -232,75 +233,87 @@ class MapSource:
     Rocks and ditches whose keep-out disc covers A or B are dropped: the robot
     stands at A at the start and at B at the end, so nothing lies under it there.
 
-    The map is read in chunks of ``chunk`` metres along the leg, each over the
-    whole corridor width: a chunk's obstacles are transformed to the leg frame,
-    classified (keep-out or crossable, Eq. (3.2) delay) and sorted by t once, and
-    its slope cells fetched once; a window then takes a slice.
+    Each obstacle tile of the map is read once: its rocks and ditches are
+    transformed to the leg frame and classified (keep-out or crossable,
+    Eq. (3.2) delay) and kept in a small LRU cache (``cache_tiles``); a window
+    gathers the tiles that can hold a disc centre it needs, keeps the centres
+    inside its rectangle and sorts them by t.  The slope cells of a window are
+    read from the map directly.
     """
 
     def __init__(self, p: LegParams, tmap: TerrainMap, frame: LegFrame, *, corridor: float, margin: float,
-                 chunk: float = 160.0):
+                 cache_tiles: int = 1024):
         self.p = p
         self.map = tmap
         self.frame = frame
         self.a = tmap.slope_cell
         self.reach = 0.5 * p.width + max(tmap.reach(BUMP), tmap.reach(1))
-        self.half = corridor + margin + self.reach  # |d| of every disc centre a window may need [m]
         self.margin = margin
-        self.chunk = chunk
-        self.band_slack = 4.0  # [m] loaded beyond a window's band, on each side, for the next windows
-        self._c = None  # (t_lo, t_hi, arrays sorted by t, slope grid, cx0, cy0)
+        self._tiles = OrderedDict()  # (I, J) -> leg-frame (keep-out arrays, crossable arrays) of the tile
+        self._cache_max = int(cache_tiles)
 
     def _cells(self, t_lo, t_hi, d_lo, d_hi):
         cx, cy = self.frame.to_world(np.array([t_lo, t_lo, t_hi, t_hi]), np.array([d_lo, d_hi, d_lo, d_hi]))
         return (int(math.floor(cx.min() / self.a)) - 1, int(math.floor(cx.max() / self.a)) + 1,
                 int(math.floor(cy.min() / self.a)) - 1, int(math.floor(cy.max() / self.a)) + 1)
 
-    def _chunk(self, t_lo, t_hi, d_lo, d_hi):
-        """Load the chunk [t_lo, max(t_hi, t_lo + chunk)] x [d_lo, d_hi] (disc centres in it)."""
+    def _tile(self, I: int, J: int):
+        """Keep-out and crossable discs of obstacle tile (I, J), leg frame: (t, d, R, delay, id) each."""
+        key = (I, J)
+        hit = self._tiles.get(key)
+        if hit is not None:
+            self._tiles.move_to_end(key)
+            return hit
         f = self.frame
-        t_hi = max(t_hi, t_lo + self.chunk)
-        dc = 0.5 * (d_lo + d_hi)
-        a = np.array(f.to_world(t_lo, dc), float)
-        b = np.array(f.to_world(t_hi, dc), float)
-        obs = self.map.obstacles_near_segment(a, b, 0.5 * (d_hi - d_lo) * math.sqrt(2.0))
+        obs = self.map.tile_obstacles(I, J)
         t, d = f.to_leg(obs["x"], obs["y"])
-        inside = (t >= t_lo) & (t <= t_hi) & (d >= d_lo) & (d <= d_hi)
-        obs = {k: v[inside] for k, v in obs.items()}
-        t, d = t[inside], d[inside]
         R = 0.5 * (obs["diameter"] + self.p.width)
         at_ends = (t * t + d * d < R * R) | ((t - f.D) ** 2 + d * d < R * R)
         limit = np.where(obs["kind"] == BUMP, self.p.bump_limit, self.p.ditch_limit)
         keep_out = (obs["diameter"] > limit) & ~at_ends
         tstar = np.where(obs["kind"] == BUMP, self.p.t_star_bump, self.p.t_star_ditch)
         delay = tstar * obs["diameter"] / limit  # Eq. (3.2)
-        sets = []
-        for sel in (keep_out, ~(obs["diameter"] > limit) & ~at_ends):
-            o = np.argsort(t[sel], kind="stable")
-            sets.append((t[sel][o], d[sel][o], R[sel][o], delay[sel][o], obs["id"][sel][o]))
-        m = self.margin
-        cx0, cx1, cy0, cy1 = self._cells(t_lo - m, t_hi + m, d_lo - m, d_hi + m)
-        g = self.map.slope_grid(cx0, cx1, cy0, cy1)
-        self._c = (t_lo, t_hi, d_lo, d_hi, sets, g, cx0, cy0)
+        out = tuple((t[sel], d[sel], R[sel], delay[sel], obs["id"][sel])
+                    for sel in (keep_out, ~(obs["diameter"] > limit) & ~at_ends))
+        self._tiles[key] = out
+        while len(self._tiles) > self._cache_max:
+            self._tiles.popitem(last=False)
+        return out
+
+    def _tiles_over(self, t_lo, t_hi, d_lo, d_hi):
+        """Obstacle tiles (I, J) whose square may reach the leg-frame rectangle (1 µm of slack for rounding)."""
+        T = self.map.tile_size
+        f = self.frame
+        cx, cy = f.to_world(np.array([t_lo, t_lo, t_hi, t_hi]), np.array([d_lo, d_hi, d_lo, d_hi]))
+        I, J = np.meshgrid(np.arange(int(math.floor(cx.min() / T)) - 1, int(math.floor(cx.max() / T)) + 2),
+                           np.arange(int(math.floor(cy.min() / T)) - 1, int(math.floor(cy.max() / T)) + 2), indexing="ij")
+        tc, dc = f.to_leg((I.ravel() + 0.5) * T, (J.ravel() + 0.5) * T)
+        gap_t = np.maximum(np.maximum(t_lo - tc, tc - t_hi), 0.0)
+        gap_d = np.maximum(np.maximum(d_lo - dc, dc - d_hi), 0.0)
+        # a point of the tile lies within T/sqrt(2) of the tile's centre
+        near = np.hypot(gap_t, gap_d) <= T * math.sqrt(0.5) + 1e-6
+        return I.ravel()[near].tolist(), J.ravel()[near].tolist()
 
     def load(self, t_lo, t_hi, d_lo, d_hi, margin):
-        """Discs whose inflated radius may reach the rectangle grown by ``margin``, and the slope cells over it."""
+        """Discs whose inflated radius may reach the rectangle grown by ``margin``, and the slope cells over it.
+
+        The discs are those with centre t in [t_lo - e, t_hi + e), d in
+        [d_lo - e, d_hi + e] (e = ``margin`` + the largest disc radius
+        expected), sorted by t.
+        """
         ext = margin + self.reach  # a disc centre farther than this from the rectangle cannot touch it
-        c = self._c
-        if c is None or t_lo - ext < c[0] or t_hi + ext > c[1] or d_lo - ext < c[2] or d_hi + ext > c[3]:
-            slack = self.band_slack
-            self._chunk(t_lo - ext - 4.0 * margin, t_hi + ext, max(d_lo - ext - slack, -self.half),
-                        min(d_hi + ext + slack, self.half))
-            c = self._c
-        _, _, _, _, sets, g, gx0, gy0 = c
+        t0, t1, d0, d1 = t_lo - ext, t_hi + ext, d_lo - ext, d_hi + ext
+        parts = [self._tile(I, J) for I, J in zip(*self._tiles_over(t0, t1, d0, d1))]
         out = []
-        for ts, ds, Rs, dl, ids in sets:
-            i0, i1 = np.searchsorted(ts, [t_lo - ext, t_hi + ext])
-            sel = np.nonzero((ds[i0:i1] >= d_lo - ext) & (ds[i0:i1] <= d_hi + ext))[0] + i0
-            out.append((ts[sel], ds[sel], Rs[sel], dl[sel], ids[sel]))
+        for which in (0, 1):
+            cols = [np.concatenate([q[which][c] for q in parts]) for c in range(5)] if parts else [np.zeros(0)] * 4 + [np.zeros(0, np.int64)]
+            ts, ds = cols[0], cols[1]
+            sel = np.nonzero((ts >= t0) & (ts < t1) & (ds >= d0) & (ds <= d1))[0]
+            sel = sel[np.argsort(ts[sel], kind="stable")]
+            out.append([c[sel] for c in cols])
         (kt, kd, kR, _, kid), (ct, cd, cR, cdelay, cid) = out
         cx0, cx1, cy0, cy1 = self._cells(t_lo - margin, t_hi + margin, d_lo - margin, d_hi + margin)
-        gv = g[cx0 - gx0:cx1 - gx0 + 1, cy0 - gy0:cy1 - gy0 + 1]
+        gv = self.map.slope_grid(cx0, cx1, cy0, cy1)
         return Scene(kt, kd, kR, ct, cd, cR, cdelay, gv, cx0, cy0, kid, cid)
 
 

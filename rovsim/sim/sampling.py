@@ -408,6 +408,20 @@ class TerrainMap:
             return {"kind": np.zeros(0, np.int8), "x": np.zeros(0), "y": np.zeros(0), "diameter": np.zeros(0), "id": np.zeros(0, np.int64)}
         return {k: np.concatenate(v) for k, v in parts.items()}
 
+    def tile_obstacles(self, I: int, J: int) -> dict:
+        """The rocks and ditches of obstacle tile (I, J): the dict of :meth:`obstacles_in_tiles` for that tile."""
+        parts = []
+        for layer in (BUMP, DITCH):
+            L = self.terrain.bump_L if layer == BUMP else self.terrain.ditch_L
+            if L > 0:
+                x, y, d, ids = self._tile(layer, int(I), int(J))
+                parts.append((np.full(x.size, layer, dtype=np.int8), x, y, d, ids))
+        if not parts:
+            return {"kind": np.zeros(0, np.int8), "x": np.zeros(0), "y": np.zeros(0), "diameter": np.zeros(0), "id": np.zeros(0, np.int64)}
+        if len(parts) == 1:
+            return dict(zip(("kind", "x", "y", "diameter", "id"), parts[0]))
+        return {k: np.concatenate([q[c] for q in parts]) for c, k in enumerate(("kind", "x", "y", "diameter", "id"))}
+
     def tiles_near_segment(self, a, b, margin: float) -> np.ndarray:
         """Obstacle tiles (k, 2) that may hold a point within ``margin`` [m] of segment a-b."""
         T = self.tile_size

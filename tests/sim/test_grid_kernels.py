@@ -1,4 +1,4 @@
-"""Compiled planner kernels against plain-numpy reference implementations on small random inputs.
+"""Compiled planner kernels and the planner's map reading against plain-numpy reference implementations.
 
 The references are brute force (every disc against every segment, every
 point against every stop) and share no code with the kernels, so a kernel
@@ -66,3 +66,39 @@ def test_fat_buckets_list_each_disc_in_every_bucket_its_square_overlaps():
 def test_fat_buckets_of_no_discs_clear_every_segment():
     geo, start, items = gs.bucket_fat_discs(np.zeros(0), np.zeros(0), np.zeros(0), 0.3)
     assert gs.segment_clear_fat(0.0, 0.0, 5.0, 1.0, np.zeros(0), np.zeros(0), np.zeros(0), start, items, geo)
+
+
+@pytest.mark.parametrize("heading", [0.0, 0.3, 2.2, -1.9])
+def test_map_source_window_holds_exactly_the_discs_of_its_rectangle(mission, table43, heading):
+    # brute force: every obstacle of a generous tile box, to the leg frame by hand, classified by the
+    # design's limits; the window must hold exactly those with centre in its rectangle grown by
+    # e = margin + reach (t half-open, d closed), sorted by t, and the slope cells of its box
+    from rovsim.sim import planner as pl
+    from rovsim.sim.legparams import check_traversability, leg_params
+    from rovsim.sim.sampling import BUMP, TerrainMap
+
+    p = leg_params(table43, mission, check_traversability(None, table43))
+    tmap = TerrainMap.for_design(mission, 7, table43)
+    D = 60.0
+    A, B = np.array([3.0, -2.0]), np.array([3.0 + D * np.cos(heading), -2.0 + D * np.sin(heading)])
+    frame = pl.LegFrame(A, B)
+    src = pl.MapSource(p, tmap, frame, corridor=25.0, margin=1.0)
+    t_lo, t_hi, d_lo, d_hi = 10.0, 30.0, -4.0, 3.0
+    sc = src.load(t_lo, t_hi, d_lo, d_hi, 1.0)
+    e = 1.0 + src.reach
+    tiles = np.array([(i, j) for i in range(-12, 13) for j in range(-12, 13)])
+    obs = tmap.obstacles_in_tiles(tiles)
+    ex, ey = (B - A) / D
+    t = (obs["x"] - A[0]) * ex + (obs["y"] - A[1]) * ey
+    d = -(obs["x"] - A[0]) * ey + (obs["y"] - A[1]) * ex
+    R = 0.5 * (obs["diameter"] + p.width)
+    ends = (np.hypot(t, d) < R) | (np.hypot(t - D, d) < R)
+    inside = (t >= t_lo - e) & (t < t_hi + e) & (d >= d_lo - e) & (d <= d_hi + e) & ~ends
+    ko = obs["diameter"] > np.where(obs["kind"] == BUMP, p.bump_limit, p.ditch_limit)
+    for ids, tt, sel in ((sc.kid, sc.kt, inside & ko), (sc.cid, sc.ct, inside & ~ko)):
+        assert np.all(np.diff(tt) >= 0)
+        assert sorted(ids.tolist()) == sorted(obs["id"][sel].tolist())
+        assert ids.size > 10  # the rectangle does hold discs of both kinds
+    nx, ny = sc.gvec.shape[:2]
+    want = tmap.slope_vectors(np.repeat(np.arange(nx) + sc.cx0, ny), np.tile(np.arange(ny) + sc.cy0, nx))
+    assert np.array_equal(sc.gvec.reshape(-1, 2), want)
