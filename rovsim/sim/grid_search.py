@@ -662,6 +662,21 @@ def string_pull(pt, pd, gam, gvec, geo, dt, dd, R, bstart, bitems, bgeo, lim, in
     return keep[:m]
 
 
+@njit(cache=True)
+def near_any(t, d, R, pt, pd, r):
+    """Flags of the discs (centre t, d, radius R [m]) whose edge comes within ``r`` [m] of some point (pt, pd).
+
+    Disc k is flagged when hypot(t_k - pt_q, d_k - pd_q) - R_k <= r for some q.
+    """
+    out = np.zeros(t.size, np.bool_)
+    for k in range(t.size):
+        for q in range(pt.size):
+            if math.hypot(t[k] - pt[q], d[k] - pd[q]) - R[k] <= r:
+                out[k] = True
+                break
+    return out
+
+
 def bucket_discs(x, y, side):
     """Bucket grid of disc centres: (geometry [x0, y0, side, nbx, nby], CSR start, item order)."""
     x = np.asarray(x, float)

@@ -435,25 +435,18 @@ class Sensed:
     def add(self, t, d):
         self.pts.append((float(t), float(d)))
 
-    def _near(self, t, d, R):
-        P = self.pts_window
-        out = np.zeros(t.size, bool)
-        for k in range(0, P.shape[0], 256):
-            Q = P[k:k + 256]
-            out |= (np.hypot(t[:, None] - Q[None, :, 0], d[:, None] - Q[None, :, 1]) - R[:, None] <= self.r).any(axis=1)
-        return out
-
     def filter(self, scene: Scene, planner: "LegPlanner", t_lo: float, t_hi: float) -> Scene:
         P = np.asarray(self.pts)
         reach = self.r + planner.margin + planner.source.reach
         P = P[(P[:, 0] >= t_lo - reach) & (P[:, 0] <= t_hi + reach)]
-        self.pts_window = P
+        pt, pd = np.ascontiguousarray(P[:, 0]), np.ascontiguousarray(P[:, 1])
         for ids, t, d, R in ((scene.kid, scene.kt, scene.kd, scene.kR), (scene.cid, scene.ct, scene.cd, scene.cR)):
             if ids.size:
-                new = self._near(t, d, R)
+                new = gs.near_any(t, d, R, pt, pd, self.r)
                 self.known.update(ids[new].tolist())
-        kk = np.fromiter((i in self.known for i in scene.kid.tolist()), bool, scene.kid.size)
-        kc = np.fromiter((i in self.known for i in scene.cid.tolist()), bool, scene.cid.size)
+        seen = self.known.__contains__
+        kk = np.fromiter(map(seen, scene.kid.tolist()), bool, scene.kid.size)
+        kc = np.fromiter(map(seen, scene.cid.tolist()), bool, scene.cid.size)
         # slope cells: known when the square comes within r of a stop (distance from a point to a square)
         nx, ny = scene.gvec.shape[:2]
         a = planner.a

@@ -68,6 +68,23 @@ def test_fat_buckets_of_no_discs_clear_every_segment():
     assert gs.segment_clear_fat(0.0, 0.0, 5.0, 1.0, np.zeros(0), np.zeros(0), np.zeros(0), start, items, geo)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_near_any_flags_the_discs_seen_from_some_stop_as_numpy(seed):
+    # reference: the full (discs x stops) table of hypot(centre - stop) - R <= r; the stops are drawn near
+    # the discs' edges so that flags and non-flags both occur, and some distances land on r exactly
+    rng = np.random.default_rng(seed)
+    n, m, r = int(rng.integers(0, 300)), int(rng.integers(1, 12)), 3.0
+    t, d = rng.uniform(0.0, 20.0, n), rng.uniform(-5.0, 5.0, n)
+    R = rng.exponential(0.3, n)
+    pt, pd = rng.uniform(0.0, 20.0, m), rng.uniform(-5.0, 5.0, m)
+    if n:
+        t[0], d[0], R[0], pt[0], pd[0] = 4.0, 0.0, 1.0, 0.0, 0.0  # distance 4 - R 1 = r: seen (<=)
+    want = (np.hypot(t[:, None] - pt[None, :], d[:, None] - pd[None, :]) - R[:, None] <= r).any(axis=1)
+    got = gs.near_any(t, d, R, pt, pd, r)
+    assert np.array_equal(got, want)
+    assert n == 0 or (got[0] and 0 < got.sum() < n)
+
+
 @pytest.mark.parametrize("heading", [0.0, 0.3, 2.2, -1.9])
 def test_map_source_window_holds_exactly_the_discs_of_its_rectangle(mission, table43, heading):
     # brute force: every obstacle of a generous tile box, to the leg frame by hand, classified by the
