@@ -36,6 +36,7 @@ __all__ = [
     "stamp_clearance",
     "stamp_cost",
     "slope_masks",
+    "node_cells",
     "dijkstra",
     "astar",
     "segment_disc_ok",
@@ -91,19 +92,50 @@ def stamp_cost(gam, t0, d0, h, dt, dd, R, density):
                     gam[i, j] += density[k]
 
 
+@njit(cache=True)
 def slope_masks(g, ux, uy, theta_up, theta_dn, theta_cs):
     """Bit k of the mask of a cell with slope vector g is set when heading k is allowed there.
 
     Heading u (unit vector, world frame) on a cell with slope vector g [rad]
     has pitch g·u and roll |g × u| (the small-angle components of the slope
     along and across the heading): allowed when -θ_dn <= g·u <= θ_up and
-    |g × u| <= θ_cs (Eqs. B.1-B.3 limits).  Vectorised over cells; returns uint32.
+    |g × u| <= θ_cs (Eqs. B.1-B.3 limits).  ``g`` (nx, ny, 2); returns (nx, ny) uint32.
     """
-    g = np.asarray(g, float).reshape(-1, 2)
-    pitch = g[:, :1] * ux[None, :] + g[:, 1:] * uy[None, :]
-    roll = np.abs(g[:, :1] * uy[None, :] - g[:, 1:] * ux[None, :])
-    ok = (pitch <= theta_up) & (pitch >= -theta_dn) & (roll <= theta_cs)
-    return (ok.astype(np.uint32) << np.arange(ux.size, dtype=np.uint32)[None, :]).sum(axis=1).astype(np.uint32)
+    nx, ny = g.shape[0], g.shape[1]
+    out = np.zeros((nx, ny), np.uint32)
+    for a in range(nx):
+        for b in range(ny):
+            gx = g[a, b, 0]
+            gy = g[a, b, 1]
+            m = 0
+            for k in range(ux.size):
+                pitch = gx * ux[k] + gy * uy[k]
+                roll = abs(gx * uy[k] - gy * ux[k])
+                if pitch <= theta_up and pitch >= -theta_dn and roll <= theta_cs:
+                    m |= 1 << k
+            out[a, b] = m
+    return out
+
+
+@njit(cache=True)
+def node_cells(t0, d0, h, ni, nj, geo):
+    """Slope cell of each node of a window, local indices (2, ni, nj) int32.
+
+    Node (i, j) lies at t = t0 + h i, d = d0 + h j (leg frame); ``geo`` holds
+    the frame (A_x, A_y, e_x, e_y at 3..6), the cell side a (7) and the first
+    cell cx0, cy0 (8, 9).  World x = A_x + t e_x - d e_y, y = A_y + t e_y + d e_x.
+    """
+    ax, ay, ex, ey, a = geo[3], geo[4], geo[5], geo[6], geo[7]
+    cx0 = int(geo[8])
+    cy0 = int(geo[9])
+    out = np.empty((2, ni, nj), np.int32)
+    for i in range(ni):
+        t = t0 + h * i
+        for j in range(nj):
+            d = d0 + h * j
+            out[0, i, j] = int(math.floor((ax + t * ex - d * ey) / a)) - cx0
+            out[1, i, j] = int(math.floor((ay + t * ey + d * ex) / a)) - cy0
+    return out
 
 
 @njit(cache=True)

@@ -339,15 +339,10 @@ class Window:
         self.gam = np.zeros((self.ni, self.nj))
         if scene.ct.size:
             gs.stamp_cost(self.gam, self.t0, self.d0, h, scene.ct, scene.cd, scene.cR, scene.cdelay / (0.5 * math.pi * scene.cR))
-        self.masks = gs.slope_masks(scene.gvec.reshape(-1, 2), planner.ux, planner.uy, p.theta_up, p.theta_dn,
-                                    p.theta_cs).reshape(scene.gvec.shape[:2])
+        self.masks = gs.slope_masks(scene.gvec, planner.ux, planner.uy, p.theta_up, p.theta_dn, p.theta_cs)
         f = planner.frame
         self.geo = np.array([self.t0, self.d0, h, f.A[0], f.A[1], f.ex, f.ey, planner.a, scene.cx0, scene.cy0], float)
-        ti = self.t0 + h * np.arange(self.ni)[:, None]
-        dj = self.d0 + h * np.arange(self.nj)[None, :]
-        x, y = f.to_world(ti, dj)
-        self.cell = np.stack([np.floor(x / planner.a).astype(np.int32) - scene.cx0,
-                              np.floor(y / planner.a).astype(np.int32) - scene.cy0])
+        self.cell = gs.node_cells(self.t0, self.d0, h, self.ni, self.nj, self.geo)
 
     def search(self, planner, seeds, seed_cost):
         s = self.scene

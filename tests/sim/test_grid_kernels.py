@@ -69,6 +69,42 @@ def test_fat_buckets_of_no_discs_clear_every_segment():
 
 
 @pytest.mark.parametrize("seed", range(4))
+def test_slope_masks_set_the_bits_of_the_allowed_headings_as_numpy(seed):
+    # reference: the (cells x headings) table of pitch g·u and roll |g x u| against the limits, bits summed
+    rng = np.random.default_rng(seed)
+    g = rng.normal(0.0, 0.45, (int(rng.integers(1, 9)), int(rng.integers(1, 9)), 2))
+    ang = np.arctan2(gs.DIRS[:, 1], gs.DIRS[:, 0]) + rng.uniform(0, 2 * np.pi)
+    ux, uy = np.cos(ang), np.sin(ang)
+    up, dn, cs = 0.4, 0.3, 0.5
+    gg = g.reshape(-1, 2)
+    pitch = gg[:, :1] * ux + gg[:, 1:] * uy
+    roll = np.abs(gg[:, :1] * uy - gg[:, 1:] * ux)
+    ok = (pitch <= up) & (pitch >= -dn) & (roll <= cs)
+    want = (ok.astype(np.uint64) * (np.uint64(1) << np.arange(32, dtype=np.uint64))).sum(axis=1).reshape(g.shape[:2])
+    got = gs.slope_masks(g, ux, uy, up, dn, cs)
+    assert got.dtype == np.uint32 and np.array_equal(got.astype(np.uint64), want)
+    assert 0 < ok.mean() < 1  # some headings allowed, some forbidden
+    # a flat cell allows every heading
+    assert gs.slope_masks(np.zeros((1, 1, 2)), ux, uy, up, dn, cs)[0, 0] == 0xFFFFFFFF
+
+
+@pytest.mark.parametrize("heading", [0.0, 0.7, 3.0, -2.4])
+def test_node_cells_are_the_cells_of_the_nodes_world_points(heading):
+    # reference: node (i, j) at t = t0 + h i, d = d0 + h j, to the world with numpy, floor(x / a) - cx0
+    t0, d0, h, ni, nj, a = 12.3, -3.1, 0.083, 40, 31, 1.27
+    ax, ay, ex, ey = 5.0, -7.0, np.cos(heading), np.sin(heading)
+    t = t0 + h * np.arange(ni)[:, None]
+    d = d0 + h * np.arange(nj)[None, :]
+    x, y = ax + t * ex - d * ey, ay + t * ey + d * ex
+    cx0, cy0 = int(np.floor(x.min() / a)) - 1, int(np.floor(y.min() / a)) - 1
+    geo = np.array([t0, d0, h, ax, ay, ex, ey, a, cx0, cy0], float)
+    got = gs.node_cells(t0, d0, h, ni, nj, geo)
+    want = np.stack([np.floor(x / a).astype(np.int32) - cx0, np.floor(y / a).astype(np.int32) - cy0])
+    assert got.dtype == np.int32 and np.array_equal(got, want)
+    assert got.min() >= 1 and got[0].max() >= 2  # the window spans several cells
+
+
+@pytest.mark.parametrize("seed", range(4))
 def test_near_any_flags_the_discs_seen_from_some_stop_as_numpy(seed):
     # reference: the full (discs x stops) table of hypot(centre - stop) - R <= r; the stops are drawn near
     # the discs' edges so that flags and non-flags both occur, and some distances land on r exactly
