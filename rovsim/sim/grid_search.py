@@ -698,14 +698,38 @@ def string_pull(pt, pd, gam, gvec, geo, dt, dd, R, bstart, bitems, bgeo, lim, in
 def near_any(t, d, R, pt, pd, r):
     """Flags of the discs (centre t, d, radius R [m]) whose edge comes within ``r`` [m] of some point (pt, pd).
 
-    Disc k is flagged when hypot(t_k - pt_q, d_k - pd_q) - R_k <= r for some q.
+    Disc k is flagged when hypot(t_k - pt_q, d_k - pd_q) - R_k <= r for some
+    q.  ``pt`` must be sorted (``pd`` in the same order): only the points
+    with |t_k - pt_q| <= R_k + r (+ 1 µm for rounding) are compared, as
+    hypot(x, y) >= |x|.
     """
     out = np.zeros(t.size, np.bool_)
     for k in range(t.size):
-        for q in range(pt.size):
+        reach = R[k] + r + 1e-6
+        q = np.searchsorted(pt, t[k] - reach)
+        while q < pt.size and pt[q] <= t[k] + reach:
             if math.hypot(t[k] - pt[q], d[k] - pd[q]) - R[k] <= r:
                 out[k] = True
                 break
+            q += 1
+    return out
+
+
+@njit(cache=True)
+def cells_near(nx, ny, cx0, cy0, a, px, py, r):
+    """Flags (nx, ny) of the square cells [ix a, (ix + 1) a) x [iy a, (iy + 1) a), ix = cx0.., iy = cy0..,
+    that come within ``r`` [m] of some point (px, py) (distance from a point to a square)."""
+    out = np.zeros((nx, ny), np.bool_)
+    r2 = r * r
+    for q in range(px.size):
+        for u in range(nx):
+            ix = cx0 + u
+            dx = max(max(ix * a - px[q], px[q] - (ix + 1) * a), 0.0)
+            for v in range(ny):
+                iy = cy0 + v
+                dy = max(max(iy * a - py[q], py[q] - (iy + 1) * a), 0.0)
+                if dx * dx + dy * dy <= r2:
+                    out[u, v] = True
     return out
 
 

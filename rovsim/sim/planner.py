@@ -434,24 +434,22 @@ class Sensed:
         P = np.asarray(self.pts)
         reach = self.r + planner.margin + planner.source.reach
         P = P[(P[:, 0] >= t_lo - reach) & (P[:, 0] <= t_hi + reach)]
-        pt, pd = np.ascontiguousarray(P[:, 0]), np.ascontiguousarray(P[:, 1])
-        for ids, t, d, R in ((scene.kid, scene.kt, scene.kd, scene.kR), (scene.cid, scene.ct, scene.cd, scene.cR)):
-            if ids.size:
-                new = gs.near_any(t, d, R, pt, pd, self.r)
-                self.known.update(ids[new].tolist())
+        o = np.argsort(P[:, 0], kind="stable")
+        pt, pd = P[o, 0], P[o, 1]
         seen = self.known.__contains__
         kk = np.fromiter(map(seen, scene.kid.tolist()), bool, scene.kid.size)
         kc = np.fromiter(map(seen, scene.cid.tolist()), bool, scene.cid.size)
+        # discs not known yet: seen now if within r of a stop (the known ones stay known)
+        for ids, t, d, R, k in ((scene.kid, scene.kt, scene.kd, scene.kR, kk), (scene.cid, scene.ct, scene.cd, scene.cR, kc)):
+            u = np.nonzero(~k)[0]
+            if u.size:
+                new = u[gs.near_any(t[u], d[u], R[u], pt, pd, self.r)]
+                self.known.update(ids[new].tolist())
+                k[new] = True
         # slope cells: known when the square comes within r of a stop (distance from a point to a square)
         nx, ny = scene.gvec.shape[:2]
-        a = planner.a
-        ix, iy = np.meshgrid(np.arange(nx) + scene.cx0, np.arange(ny) + scene.cy0, indexing="ij")
         wx, wy = planner.frame.to_world(P[:, 0], P[:, 1])
-        known = np.zeros(ix.shape, bool)
-        for px, py in zip(np.atleast_1d(wx), np.atleast_1d(wy)):
-            dx = np.maximum(np.maximum(ix * a - px, px - (ix + 1) * a), 0.0)
-            dy = np.maximum(np.maximum(iy * a - py, py - (iy + 1) * a), 0.0)
-            known |= dx * dx + dy * dy <= self.r * self.r
+        known = gs.cells_near(nx, ny, scene.cx0, scene.cy0, planner.a, np.atleast_1d(wx), np.atleast_1d(wy), self.r)
         g = np.where(known[..., None], scene.gvec, 0.0)
         return Scene(scene.kt[kk], scene.kd[kk], scene.kR[kk], scene.ct[kc], scene.cd[kc], scene.cR[kc], scene.cdelay[kc], g,
                      scene.cx0, scene.cy0, scene.kid[kk], scene.cid[kc])

@@ -116,9 +116,29 @@ def test_near_any_flags_the_discs_seen_from_some_stop_as_numpy(seed):
     if n:
         t[0], d[0], R[0], pt[0], pd[0] = 4.0, 0.0, 1.0, 0.0, 0.0  # distance 4 - R 1 = r: seen (<=)
     want = (np.hypot(t[:, None] - pt[None, :], d[:, None] - pd[None, :]) - R[:, None] <= r).any(axis=1)
-    got = gs.near_any(t, d, R, pt, pd, r)
+    o = np.argsort(pt)
+    got = gs.near_any(t, d, R, pt[o], pd[o], r)
     assert np.array_equal(got, want)
     assert n == 0 or (got[0] and 0 < got.sum() < n)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_cells_near_flags_the_cells_within_r_of_some_point_as_numpy(seed):
+    # reference: for each point, the distance from the point to each square cell (0 inside), <= r
+    rng = np.random.default_rng(seed)
+    nx, ny, cx0, cy0, a, r = int(rng.integers(1, 15)), int(rng.integers(1, 15)), -3, 5, 1.27, 3.0
+    px = rng.uniform(cx0 * a - 4.0, (cx0 + nx) * a + 4.0, int(rng.integers(1, 6)))
+    py = rng.uniform(cy0 * a - 4.0, (cy0 + ny) * a + 4.0, px.size)
+    ix, iy = np.meshgrid(np.arange(nx) + cx0, np.arange(ny) + cy0, indexing="ij")
+    want = np.zeros((nx, ny), bool)
+    for x, y in zip(px, py):
+        dx = np.clip(np.maximum(ix * a - x, x - (ix + 1) * a), 0.0, None)
+        dy = np.clip(np.maximum(iy * a - y, y - (iy + 1) * a), 0.0, None)
+        want |= dx ** 2 + dy ** 2 <= r ** 2
+    assert np.array_equal(gs.cells_near(nx, ny, cx0, cy0, a, px, py, r), want)
+    # a point at a cell's centre sees that cell: a point 3 m right of a cell's edge at mid-height sees it (<=)
+    c = gs.cells_near(1, 1, 0, 0, 1.0, np.array([4.0]), np.array([0.5]), 3.0)
+    assert c[0, 0] and not gs.cells_near(1, 1, 0, 0, 1.0, np.array([4.001]), np.array([0.5]), 3.0)[0, 0]
 
 
 @pytest.mark.parametrize("heading", [0.0, 0.3, 2.2, -1.9])
