@@ -69,6 +69,23 @@ def test_fat_buckets_of_no_discs_clear_every_segment():
 
 
 @pytest.mark.parametrize("seed", range(4))
+def test_bucket_discs_order_is_a_stable_argsort_of_the_bucket_numbers(seed):
+    # reference: numpy's stable argsort of the bucket numbers and the first position of each bucket
+    # (searchsorted); centres on a coarse lattice put many discs in one bucket (ties keep input order)
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 400))
+    x = np.round(rng.uniform(-3.0, 7.0, n), 1)
+    y = np.round(rng.uniform(-2.0, 2.0, n), 1)
+    geo, start, order = gs.bucket_discs(x, y, 0.5)
+    x0, y0, side, nbx, nby = geo
+    b = ((x - x0) // side).astype(np.int64) * int(nby) + ((y - y0) // side).astype(np.int64)
+    want = np.argsort(b, kind="stable")
+    assert np.array_equal(order, want)
+    assert np.array_equal(start, np.searchsorted(b[want], np.arange(int(nbx * nby) + 1)))
+    assert (np.diff(start) > 1).any()  # buckets holding several discs
+
+
+@pytest.mark.parametrize("seed", range(4))
 def test_slope_masks_set_the_bits_of_the_allowed_headings_as_numpy(seed):
     # reference: the (cells x headings) table of pitch g·u and roll |g x u| against the limits, bits summed
     rng = np.random.default_rng(seed)
