@@ -14,7 +14,11 @@ capped at ``cap`` >= 2 h.  An edge p-q of length l is used only if
 c(p) + c(q) > l: the two balls of radius c(p) and c(q) round its ends then
 cover the whole segment, so no point of it lies inside a keep-out disc.  This
 is conservative near a disc by at most l/2 (half a grid edge), the "stated
-resolution" of the planner.  Slopes: an edge in grid direction k is used only
+resolution" of the planner.  The search itself does not lose those edges: an
+edge whose end balls do not cover it is tried with the ball of one node
+beside it (:func:`ball_cover`), and otherwise checked exactly against the
+discs (:func:`segment_clear_fat`); both accept only segments that clear every
+disc, so the search's graph is the set of exactly clear moves.  Slopes: an edge in grid direction k is used only
 if every slope cell its bounding box touches allows heading k (the bit k of
 the cell's mask), again conservative; the string-pulled path is re-checked
 exactly, segment by segment, against every slope cell it crosses.
@@ -53,6 +57,74 @@ DIRS = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1
                  (3, 2), (2, 3), (-2, 3), (-3, 2), (-3, -2), (-2, -3), (2, -3), (3, -2)], dtype=np.int64)
 #: Their lengths in grid units.
 DIR_LEN = np.hypot(DIRS[:, 0], DIRS[:, 1])
+
+
+#: Largest number of intermediate nodes tried per move by the ball-cover test of the search.
+N_COVER = 4
+#: Margin [m] by which the balls must overlap in the ball-cover test (far above the rounding of the clearances).
+COVER_MARGIN = 1e-9
+
+
+def cover_table(h):
+    """Intermediate nodes of each grid move for the search's ball-cover test, grid side ``h`` [m].
+
+    For move k (p -> p + DIRS[k]) the nodes (a, b) of the move's bounding box
+    (or, for the four axis moves, the two rows beside it) other than its ends,
+    nearest the segment first, at most N_COVER.  Returns (table (32, N_COVER, 4):
+    a, b [grid units], s = position of the node's projection along the move [m],
+    e² = squared distance of the node from the move's line [m²]; count (32,)).
+    """
+    tab = np.zeros((DIRS.shape[0], N_COVER, 4))
+    cnt = np.zeros(DIRS.shape[0], np.int64)
+    for k, (di, dj) in enumerate(DIRS):
+        ln = math.hypot(di, dj)
+        ux, uy = di / ln, dj / ln
+        ra = range(min(0, di), max(0, di) + 1)
+        rb = range(min(0, dj), max(0, dj) + 1)
+        if di == 0:
+            ra = range(-1, 2)
+        if dj == 0:
+            rb = range(-1, 2)
+        cand = []
+        for a in ra:
+            for b in rb:
+                if (a, b) in ((0, 0), (di, dj)):
+                    continue
+                s_ = a * ux + b * uy
+                e = a * uy - b * ux
+                if 0.0 <= s_ <= ln:
+                    cand.append((abs(e), a, b, s_, e * e))
+        cand.sort()
+        for q, (_, a, b, s_, e2) in enumerate(cand[:N_COVER]):
+            tab[k, q] = (a, b, s_ * h, e2 * h * h)
+        cnt[k] = min(len(cand), N_COVER)
+    return tab, cnt
+
+
+@njit(cache=True)
+def ball_cover(clr, i, j, k, cp, c2, ln, cover, ncover):
+    """True when the free balls round p = (i, j), q = p + move k and one node between them cover the move.
+
+    The ball of radius clr round a node holds no point of a keep-out disc.
+    Node r (projection s along the move, squared offset e² from its line,
+    from :func:`cover_table`) covers [s - w, s + w] of the move, w² = c_r² - e²;
+    with [0, c_p] and [l - c_q, l] the whole move is covered, with
+    COVER_MARGIN to spare, when w >= max(s - c_p, l - c_q - s) + margin.
+    """
+    ni, nj = clr.shape
+    for q in range(ncover[k]):
+        a = i + int(cover[k, q, 0])
+        b = j + int(cover[k, q, 1])
+        if a < 0 or a >= ni or b < 0 or b >= nj:
+            continue
+        cr = clr[a, b]
+        if cr <= 0.0:
+            continue
+        s = cover[k, q, 2]
+        m = max(s - cp, ln - c2 - s) + COVER_MARGIN
+        if cr * cr >= m * m + cover[k, q, 3]:
+            return True
+    return False
 
 
 @njit(cache=True)
@@ -374,7 +446,7 @@ def _pop(hk, hv, n):
 
 @njit(cache=True)
 def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo, discs, bstart, bitems,
-             bgeo, lim):
+             bgeo, lim, cover, ncover):
     """Multi-source Dijkstra on a window grid; returns (cost, parent direction).
 
     Parameters
@@ -393,6 +465,10 @@ def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, 
     discs, bstart, bitems, bgeo : ndarray
         Keep-out discs (3, n): t, d, R [m] and their bucket grid of
         :func:`bucket_fat_discs` (each disc listed in every bucket it overlaps).
+    cover, ncover : ndarray
+        :func:`cover_table`: a move whose end balls do not cover it is first
+        tried with one intermediate node's ball (:func:`ball_cover`), and only
+        then checked exactly against the discs.
     seeds : ndarray of int64
         Flat node indices (i nj + j) of the sources; ``seed_cost`` their costs [s].
     wxy : ndarray (32, 2)
@@ -453,7 +529,8 @@ def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, 
             ln = dir_len[k]
             if c2 <= 0.0:
                 continue
-            if cp + c2 <= ln:  # the end balls do not cover the move: check it exactly
+            if cp + c2 <= ln and not ball_cover(clr, i, j, k, cp, c2, ln, cover, ncover):
+                # the balls do not cover the move: check it exactly
                 if not segment_clear_fat(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, dt, dd, R, bstart, bitems,
                                          bgeo):
                     continue

@@ -351,7 +351,7 @@ class Window:
         bgeo, start, items = self._fat
         cost, par = gs.dijkstra(self.clr, self.gam, self.masks, s.gvec, self.cell, seeds, seed_cost,
                                 gs.DIRS[:planner.ndir], planner.dir_len, planner.wxy, 1.0 / planner.p.v, planner.climb_k, self.geo,
-                                np.stack([s.kt, s.kd, s.kR]), start, items, bgeo, planner.lim)
+                                np.stack([s.kt, s.kd, s.kR]), start, items, bgeo, planner.lim, *planner.cover)
         planner.stats.nodes += int(np.isfinite(cost).sum())
         return cost, par
 
@@ -471,6 +471,7 @@ class LegPlanner:
         ang = np.arctan2(gs.DIRS[:, 1], gs.DIRS[:, 0]) + frame.heading
         self.ux, self.uy = np.cos(ang), np.sin(ang)
         self.dir_len = gs.DIR_LEN * self.h
+        self.cover = gs.cover_table(self.h)
         self.wxy = np.stack([self.dir_len * self.ux, self.dir_len * self.uy], axis=1)
         self.lim = np.array([p.theta_up, p.theta_dn, p.theta_cs])
         self.ndir = 32

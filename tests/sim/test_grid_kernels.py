@@ -68,6 +68,53 @@ def test_fat_buckets_of_no_discs_clear_every_segment():
     assert gs.segment_clear_fat(0.0, 0.0, 5.0, 1.0, np.zeros(0), np.zeros(0), np.zeros(0), start, items, geo)
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_ball_cover_accepts_only_moves_that_clear_every_disc(seed):
+    # clearances by brute force (min over discs of distance - R, capped at 2.5 h) on a 30 x 20 grid;
+    # every move the ball-cover test accepts must keep its distance >= R from every disc (brute force),
+    # and the test must accept a good share of the moves whose end balls alone do not cover them
+    rng = np.random.default_rng(seed)
+    h, ni, nj = 0.1, 30, 20
+    n = 25
+    t, d = rng.uniform(-0.5, 3.5, n), rng.uniform(-0.5, 2.5, n)
+    R = rng.uniform(0.05, 0.4, n)
+    ti, dj = np.meshgrid(h * np.arange(ni), h * np.arange(nj), indexing="ij")
+    clr = np.minimum((np.hypot(ti[..., None] - t, dj[..., None] - d) - R).min(axis=-1), 2.5 * h)
+    cover, ncover = gs.cover_table(h)
+    c = np.stack([t, d], axis=1)
+    tried = accepted = 0
+    for i in range(ni):
+        for j in range(nj):
+            if clr[i, j] <= 0:
+                continue
+            for k, (di, dj_) in enumerate(gs.DIRS):
+                i2, j2 = i + di, j + dj_
+                if not (0 <= i2 < ni and 0 <= j2 < nj) or clr[i2, j2] <= 0:
+                    continue
+                ln = gs.DIR_LEN[k] * h
+                if clr[i, j] + clr[i2, j2] > ln:
+                    continue
+                tried += 1
+                if gs.ball_cover(clr, i, j, k, clr[i, j], clr[i2, j2], ln, cover, ncover):
+                    accepted += 1
+                    assert _brute_clear(np.array([i * h, j * h]), np.array([i2 * h, j2 * h]), c, R), (i, j, k)
+    assert tried > 200 and 0.2 < accepted / tried < 1.0
+
+
+def test_cover_table_lists_nodes_between_the_ends_of_each_move():
+    # (1, 0): the four nodes beside it, offset 1 from its line; (3, 2): nodes of its box nearest the line,
+    # (1, 1) and (2, 1) at 1/sqrt(13) grid units (e² = 1/13), projections 5/sqrt(13) and 8/sqrt(13)
+    tab, cnt = gs.cover_table(2.0)
+    assert cnt[0] == 4 and sorted(map(tuple, tab[0, :, :2].tolist())) == [(0, -1), (0, 1), (1, -1), (1, 1)]
+    assert np.allclose(tab[0, :, 3], 4.0)  # e = 1 grid unit = 2 m
+    k = 24
+    assert tuple(gs.DIRS[k]) == (3, 2)
+    got = {tuple(r[:2]): r[2:] for r in tab[k, :2].tolist()}
+    assert set(got) == {(1.0, 1.0), (2.0, 1.0)}
+    assert np.allclose(got[(1.0, 1.0)], [2.0 * 5 / np.sqrt(13), 4.0 / 13])
+    assert np.allclose(got[(2.0, 1.0)], [2.0 * 8 / np.sqrt(13), 4.0 / 13])
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_bucket_discs_order_is_a_stable_argsort_of_the_bucket_numbers(seed):
     # reference: numpy's stable argsort of the bucket numbers and the first position of each bucket
