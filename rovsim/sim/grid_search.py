@@ -405,6 +405,35 @@ def segment_clear_fat(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, bgeo):
     return True
 
 
+#: Margin [rad] by which the strict heading masks tighten the slope limits.  The exact check's
+#: heading comes from the move's world end points, the masks' from the grid direction: they differ
+#: by rounding only (world coordinates within 1e5 m of the origin carry < 5e-11 m of it, so < 1e-6 rad
+#: of heading for moves of 0.1 mm or more), and pitch g·u and roll |g × u| by |g| times that.
+SLOPE_MARGIN = 1e-5
+
+
+@njit(cache=True)
+def box_allows(masks, pxc, pyc, qxc, qyc, k):
+    """True when every slope cell of the box between cells (pxc, pyc) and (qxc, qyc) allows heading k with margin.
+
+    A segment lies in the box of its end points, so it crosses only cells of
+    this box.  Boxes wider than 2 x 2 cells or reaching outside the grid give
+    False (the caller then walks the cells exactly).
+    """
+    x0 = min(pxc, qxc)
+    x1 = max(pxc, qxc)
+    y0 = min(pyc, qyc)
+    y1 = max(pyc, qyc)
+    if x1 - x0 > 1 or y1 - y0 > 1 or x0 < 0 or y0 < 0 or x1 >= masks.shape[1] or y1 >= masks.shape[2]:
+        return False
+    bit = np.uint32(1) << np.uint32(k)
+    for x in range(x0, x1 + 1):
+        for y in range(y0, y1 + 1):
+            if (masks[1, x, y] & bit) == 0:
+                return False
+    return True
+
+
 @njit(cache=True)
 def _push(hk, hv, n, key, val):
     i = n
@@ -454,8 +483,13 @@ def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, 
     clr, gam : ndarray (ni, nj)
         Clearance [m] and crossing-delay density [s/m] of each node.
     masks, gvec : ndarray
-        Allowed-heading bit masks (nx, ny) and slope vectors (nx, ny, 2) [rad]
-        of the slope cells covering the window (local cell indices).
+        Allowed-heading bit masks (2, nx, ny) and slope vectors (nx, ny, 2) [rad]
+        of the slope cells covering the window (local cell indices): masks[0]
+        with the limits, masks[1] with the limits tightened by SLOPE_MARGIN.
+        A move between two cells is allowed at once when every cell of the
+        box of cells between its ends allows its heading in masks[1] (far
+        above any rounding of the heading); otherwise the cells it crosses
+        are walked exactly (:func:`segment_slope`).
     cell : ndarray (2, ni, nj) int32
         Local slope cell indices of each node.
     geo, lim : ndarray
@@ -537,9 +571,10 @@ def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, 
             qxc = cell[0, i2, j2]
             qyc = cell[1, i2, j2]
             if qxc == pxc and qyc == pyc:
-                if (masks[pxc, pyc] & (np.uint32(1) << np.uint32(k))) == 0:
+                if (masks[0, pxc, pyc] & (np.uint32(1) << np.uint32(k))) == 0:
                     continue
-            else:  # crosses a slope cell boundary: every cell crossed must allow the heading
+            elif not box_allows(masks, pxc, pyc, qxc, qyc, k):
+                # crosses a slope cell boundary: every cell crossed must allow the heading
                 ok, _ = segment_slope(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, gvec, geo, lim[0], lim[1], lim[2],
                                       0.0, True)
                 if not ok:
@@ -678,7 +713,7 @@ def astar(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv
             qxc = cell[0, i2, j2]
             qyc = cell[1, i2, j2]
             if qxc == pxc and qyc == pyc:
-                if (masks[pxc, pyc] & (np.uint32(1) << np.uint32(k))) == 0:
+                if (masks[0, pxc, pyc] & (np.uint32(1) << np.uint32(k))) == 0:
                     continue
             else:  # crosses a slope cell boundary: every cell crossed must allow the heading
                 ok, _ = segment_slope(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, gvec, geo, lim[0], lim[1], lim[2],

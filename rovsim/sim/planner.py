@@ -339,7 +339,9 @@ class Window:
         self.gam = np.zeros((self.ni, self.nj))
         if scene.ct.size:
             gs.stamp_cost(self.gam, self.t0, self.d0, h, scene.ct, scene.cd, scene.cR, scene.cdelay / (0.5 * math.pi * scene.cR))
-        self.masks = gs.slope_masks(scene.gvec, planner.ux, planner.uy, p.theta_up, p.theta_dn, p.theta_cs)
+        m = gs.SLOPE_MARGIN
+        self.masks = np.stack([gs.slope_masks(scene.gvec, planner.ux, planner.uy, p.theta_up, p.theta_dn, p.theta_cs),
+                               gs.slope_masks(scene.gvec, planner.ux, planner.uy, p.theta_up - m, p.theta_dn - m, p.theta_cs - m)])
         f = planner.frame
         self.geo = np.array([self.t0, self.d0, h, f.A[0], f.A[1], f.ex, f.ey, planner.a, scene.cx0, scene.cy0], float)
         self.cell = gs.node_cells(self.t0, self.d0, h, self.ni, self.nj, self.geo)

@@ -115,6 +115,42 @@ def test_cover_table_lists_nodes_between_the_ends_of_each_move():
     assert np.allclose(got[(2.0, 1.0)], [2.0 * 8 / np.sqrt(13), 4.0 / 13])
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_box_allows_only_moves_whose_cells_all_allow_their_heading(seed):
+    # truth: the move sampled every 1/200 of its length, each sample's cell judged by numpy with the
+    # move's own heading; a move the box test accepts must pass at every sample, and the test must
+    # accept a good share of the moves that cross a cell boundary
+    rng = np.random.default_rng(seed)
+    nx, ny, a = 6, 5, 1.0
+    g = rng.normal(0.0, 0.35, (nx, ny, 2))
+    phi = rng.uniform(0, 2 * np.pi)
+    ang = np.arctan2(gs.DIRS[:, 1], gs.DIRS[:, 0]) + phi
+    ux, uy = np.cos(ang), np.sin(ang)
+    up, dn, cs = 0.35, 0.3, 0.4
+    m = gs.SLOPE_MARGIN
+    masks = np.stack([gs.slope_masks(g, ux, uy, up, dn, cs), gs.slope_masks(g, ux, uy, up - m, dn - m, cs - m)])
+    tried = accepted = 0
+    f = np.linspace(0.0, 1.0, 201)
+    for _ in range(3000):
+        k = int(rng.integers(32))
+        p0 = rng.uniform([0.0, 0.0], [nx * a, ny * a])
+        p1 = p0 + rng.uniform(0.05, 0.45) * np.array([ux[k], uy[k]])
+        pc, qc = np.floor(p0 / a).astype(int), np.floor(p1 / a).astype(int)
+        if (pc == qc).all() or not (0 <= qc[0] < nx and 0 <= qc[1] < ny):
+            continue
+        tried += 1
+        if gs.box_allows(masks, pc[0], pc[1], qc[0], qc[1], k):
+            accepted += 1
+            pts = p0 + f[:, None] * (p1 - p0)
+            c = np.floor(pts / a).astype(int)
+            u = (p1 - p0) / np.hypot(*(p1 - p0))
+            gg = g[c[:, 0], c[:, 1]]
+            pitch = gg @ u
+            roll = np.abs(gg[:, 0] * u[1] - gg[:, 1] * u[0])
+            assert np.all((pitch <= up) & (pitch >= -dn) & (roll <= cs)), (p0, p1, k)
+    assert tried > 500 and 0.1 < accepted / tried < 0.9
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_bucket_discs_order_is_a_stable_argsort_of_the_bucket_numbers(seed):
     # reference: numpy's stable argsort of the bucket numbers and the first position of each bucket
