@@ -563,6 +563,13 @@ def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, 
             ln = dir_len[k]
             if c2 <= 0.0:
                 continue
+            w = ln * (inv_v + 0.5 * (gam[i, j] + gam[i2, j2]))
+            dz = gvec[pxc, pyc, 0] * wxy[k, 0] + gvec[pxc, pyc, 1] * wxy[k, 1]
+            if dz > 0.0:
+                w += climb_k * dz
+            nc = c + w
+            if not nc < cost[i2, j2]:  # no improvement: whether the move is allowed does not matter
+                continue
             if cp + c2 <= ln and not ball_cover(clr, i, j, k, cp, c2, ln, cover, ncover):
                 # the balls do not cover the move: check it exactly
                 if not segment_clear_fat(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, dt, dd, R, bstart, bitems,
@@ -579,22 +586,16 @@ def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, 
                                       0.0, True)
                 if not ok:
                     continue
-            w = ln * (inv_v + 0.5 * (gam[i, j] + gam[i2, j2]))
-            dz = gvec[pxc, pyc, 0] * wxy[k, 0] + gvec[pxc, pyc, 1] * wxy[k, 1]
-            if dz > 0.0:
-                w += climb_k * dz
-            nc = c + w
-            if nc < cost[i2, j2]:
-                cost[i2, j2] = nc
-                par[i2, j2] = k
-                if n >= cap:
-                    cap *= 2
-                    hk2 = np.empty(cap)
-                    hv2 = np.empty(cap, np.int64)
-                    hk2[:n] = hk[:n]
-                    hv2[:n] = hv[:n]
-                    hk, hv = hk2, hv2
-                n = _push(hk, hv, n, nc, np.int64(i2 * nj + j2))
+            cost[i2, j2] = nc
+            par[i2, j2] = k
+            if n >= cap:
+                cap *= 2
+                hk2 = np.empty(cap)
+                hv2 = np.empty(cap, np.int64)
+                hk2[:n] = hk[:n]
+                hv2[:n] = hv[:n]
+                hk, hv = hk2, hv2
+            n = _push(hk, hv, n, nc, np.int64(i2 * nj + j2))
     return cost, par
 
 
