@@ -152,6 +152,34 @@ def test_box_allows_only_moves_whose_cells_all_allow_their_heading(seed):
 
 
 @pytest.mark.parametrize("seed", range(4))
+def test_stamps_equal_brute_force_over_every_node(seed):
+    # reference: every node against every disc in numpy, with the kernels' own formulas (x = t0 + i h - t,
+    # c = sqrt(x² + y²) - R, capped; density summed disc by disc in order), so equality is exact
+    rng = np.random.default_rng(seed)
+    h, ni, nj = 0.08, 60, 45
+    t0, d0 = 3.0 * h, -20.0 * h
+    n = 40
+    t, d = rng.uniform(t0 - 0.5, t0 + ni * h + 0.5, n), rng.uniform(d0 - 0.5, d0 + nj * h + 0.5, n)
+    R = rng.exponential(0.2, n) + 0.02
+    t[:3], d[:3], R[:3] = t0 + 10 * h, d0 + 10 * h, 4 * h  # discs centred on nodes: nodes exactly at R
+    dens = rng.uniform(0.1, 2.0, n)
+    x = (t0 + np.arange(ni) * h)[:, None, None] - t
+    y = (d0 + np.arange(nj) * h)[None, :, None] - d
+    cap = 2.5 * h
+    want_c = np.minimum(np.min(np.sqrt(x * x + y * y) - R, axis=-1), cap)
+    want_g = np.zeros((ni, nj))
+    for k in range(n):
+        want_g += np.where(x[..., k] ** 2 + y[..., k] ** 2 < R[k] ** 2, dens[k], 0.0)
+    clr = np.full((ni, nj), cap)
+    gs.stamp_clearance(clr, t0, d0, h, t, d, R, cap)
+    gam = np.zeros((ni, nj))
+    gs.stamp_cost(gam, t0, d0, h, t, d, R, dens)
+    assert np.array_equal(clr, want_c)
+    assert np.array_equal(gam, want_g)
+    assert (clr <= 0).any() and (clr == cap).any() and (gam > 0).any()
+
+
+@pytest.mark.parametrize("seed", range(4))
 def test_bucket_discs_order_is_a_stable_argsort_of_the_bucket_numbers(seed):
     # reference: numpy's stable argsort of the bucket numbers and the first position of each bucket
     # (searchsorted); centres on a coarse lattice put many discs in one bucket (ties keep input order)
