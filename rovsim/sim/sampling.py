@@ -365,15 +365,17 @@ class TerrainMap:
             ti = np.minimum(xy[:, 0].astype(np.int64), nb - 1)
             tj = np.minimum(xy[:, 1].astype(np.int64), nb - 1)
             which = ti * nb + tj
-            order = np.argsort(which, kind="stable")
+            # a stable sort by tile (radix sort for small keys): each tile's obstacles keep their draw order
+            order = np.argsort(which.astype(np.int16) if nb * nb < 1 << 15 else which, kind="stable")
             cuts = np.searchsorted(which[order], np.arange(nb * nb + 1))
+            x = (BI * nb + xy[order, 0]) * T
+            y = (BJ * nb + xy[order, 1]) * T
+            diam = diam[order]
             parts = {}
             for a in range(nb):
                 for b in range(nb):
-                    q = order[cuts[a * nb + b]:cuts[a * nb + b + 1]]
-                    I, J = BI * nb + a, BJ * nb + b
-                    parts[(a, b)] = ((BI * nb + xy[q, 0]) * T, (BJ * nb + xy[q, 1]) * T, diam[q],
-                                     _obstacle_ids(layer, I, J, q.size))
+                    c0, c1 = cuts[a * nb + b], cuts[a * nb + b + 1]
+                    parts[(a, b)] = (x[c0:c1], y[c0:c1], diam[c0:c1], _obstacle_ids(layer, BI * nb + a, BJ * nb + b, c1 - c0))
         self.tiles_generated += nb * nb
         for (a, b), data in parts.items():
             self._cache[(layer, BI * nb + a, BJ * nb + b)] = data
@@ -418,8 +420,6 @@ class TerrainMap:
                 parts.append((np.full(x.size, layer, dtype=np.int8), x, y, d, ids))
         if not parts:
             return {"kind": np.zeros(0, np.int8), "x": np.zeros(0), "y": np.zeros(0), "diameter": np.zeros(0), "id": np.zeros(0, np.int64)}
-        if len(parts) == 1:
-            return dict(zip(("kind", "x", "y", "diameter", "id"), parts[0]))
         return {k: np.concatenate([q[c] for q in parts]) for c, k in enumerate(("kind", "x", "y", "diameter", "id"))}
 
     def tiles_near_segment(self, a, b, margin: float) -> np.ndarray:
