@@ -601,7 +601,7 @@ def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, 
 
 @njit(cache=True)
 def astar(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo, discs, bstart, bitems,
-          bgeo, lim, goal, exit_cost):
+          bgeo, lim, cover, ncover, goal, exit_cost):
     """A* on a window grid towards a set of target nodes, each with an exit cost; returns (cost, parent, best, settled).
 
     The moves, their checks and their costs are those of :func:`dijkstra`.
@@ -620,8 +620,8 @@ def astar(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv
 
     Parameters
     ----------
-    clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo, discs, bstart, bitems, bgeo, lim
-        As :func:`dijkstra`.
+    clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo, discs, bstart, bitems, bgeo, lim, cover, ncover
+        As :func:`dijkstra` (``bstart``, ``bitems``, ``bgeo``: the :func:`bucket_fat_discs` grid).
     goal : ndarray (2,)
         Leg-frame point (t, d) [m] the heuristic aims at (B).
     exit_cost : ndarray (ni nj,)
@@ -644,9 +644,6 @@ def astar(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv
     ni, nj = clr.shape
     t0, d0, h = geo[0], geo[1], geo[2]
     dt, dd, R = discs[0], discs[1], discs[2]
-    bt0, bd0, bs = bgeo[0], bgeo[1], bgeo[2]
-    nbt = int(bgeo[3])
-    nbd = int(bgeo[4])
     gt, gd = goal[0], goal[1]
     cost = np.full((ni, nj), np.inf)
     par = np.full((ni, nj), -2, np.int8)
@@ -707,38 +704,41 @@ def astar(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv
             ln = dir_len[k]
             if c2 <= 0.0:
                 continue
-            if cp + c2 <= ln:  # the end balls do not cover the move: check it exactly
-                if not segment_disc_ok(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, dt, dd, R, bstart, bitems,
-                                       bt0, bd0, bs, nbt, nbd):
+            w = ln * (inv_v + 0.5 * (gam[i, j] + gam[i2, j2]))
+            dz = gvec[pxc, pyc, 0] * wxy[k, 0] + gvec[pxc, pyc, 1] * wxy[k, 1]
+            if dz > 0.0:
+                w += climb_k * dz
+            nc = c + w
+            if not nc < cost[i2, j2]:  # no improvement: whether the move is allowed does not matter
+                continue
+            if cp + c2 <= ln and not ball_cover(clr, i, j, k, cp, c2, ln, cover, ncover):
+                # the balls do not cover the move: check it exactly
+                if not segment_clear_fat(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, dt, dd, R, bstart, bitems,
+                                         bgeo):
                     continue
             qxc = cell[0, i2, j2]
             qyc = cell[1, i2, j2]
             if qxc == pxc and qyc == pyc:
                 if (masks[0, pxc, pyc] & (np.uint32(1) << np.uint32(k))) == 0:
                     continue
-            else:  # crosses a slope cell boundary: every cell crossed must allow the heading
+            elif not box_allows(masks, pxc, pyc, qxc, qyc, k):
+                # crosses a slope cell boundary: every cell crossed must allow the heading
                 ok, _ = segment_slope(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, gvec, geo, lim[0], lim[1], lim[2],
                                       0.0, True)
                 if not ok:
                     continue
-            w = ln * (inv_v + 0.5 * (gam[i, j] + gam[i2, j2]))
-            dz = gvec[pxc, pyc, 0] * wxy[k, 0] + gvec[pxc, pyc, 1] * wxy[k, 1]
-            if dz > 0.0:
-                w += climb_k * dz
-            nc = c + w
-            if nc < cost[i2, j2]:
-                cost[i2, j2] = nc
-                par[i2, j2] = k
-                if n >= cap:
-                    cap *= 2
-                    hk2 = np.empty(cap)
-                    hv2 = np.empty(cap, np.int64)
-                    hk2[:n] = hk[:n]
-                    hv2[:n] = hv[:n]
-                    hk, hv = hk2, hv2
-                x = t0 + i2 * h - gt
-                y = d0 + j2 * h - gd
-                n = _push(hk, hv, n, nc + inv_v * math.sqrt(x * x + y * y), np.int64(i2 * nj + j2))
+            cost[i2, j2] = nc
+            par[i2, j2] = k
+            if n >= cap:
+                cap *= 2
+                hk2 = np.empty(cap)
+                hv2 = np.empty(cap, np.int64)
+                hk2[:n] = hk[:n]
+                hv2[:n] = hv[:n]
+                hk, hv = hk2, hv2
+            x = t0 + i2 * h - gt
+            y = d0 + j2 * h - gd
+            n = _push(hk, hv, n, nc + inv_v * math.sqrt(x * x + y * y), np.int64(i2 * nj + j2))
     return cost, par, best, settled
 
 

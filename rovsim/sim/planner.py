@@ -364,15 +364,15 @@ class Window:
         node and ``cost`` is the full Dijkstra's; otherwise it is final only
         at settled nodes (backtrack from ``best`` only).
         """
-        if self._buckets is None:
-            self._buckets = self.buckets()
-        bgeo, start, items = self._buckets
         s = self.scene
+        if self._fat is None:
+            self._fat = gs.bucket_fat_discs(s.kt, s.kd, s.kR, FAT_BUCKET * planner.h)
+        bgeo, start, items = self._fat
         goal = np.array([planner.frame.D, 0.0])
         cost, par, best, settled = gs.astar(self.clr, self.gam, self.masks, s.gvec, self.cell, seeds, seed_cost,
                                             gs.DIRS[:planner.ndir], planner.dir_len, planner.wxy, 1.0 / planner.p.v,
                                             planner.climb_k, self.geo, np.stack([s.kt, s.kd, s.kR]), start, items, bgeo,
-                                            planner.lim, goal, exit_cost)
+                                            planner.lim, *planner.cover, goal, exit_cost)
         planner.stats.nodes += settled
         return cost, par, (None if best < 0 else (best // self.nj, best % self.nj))
 
