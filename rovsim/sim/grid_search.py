@@ -241,6 +241,12 @@ def _dist2_to_segment(qx, qy, sx, sy, den):
 @njit(cache=True)
 def segment_disc_ok(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, bt0, bd0, bs, nbt, nbd):
     b0, b1, c0, c1 = _bucket_box(p0t, p0d, p1t, p1d, bt0, bd0, bs, nbt, nbd)
+    return _buckets_clear(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, nbd, b0, b1, c0, c1)
+
+
+@njit(cache=True)
+def _buckets_clear(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, nbd, b0, b1, c0, c1):
+    """True when segment p0-p1 comes no closer than R to any disc listed in buckets [b0, b1] x [c0, c1]."""
     sx = p1t - p0t
     sy = p1d - p0d
     den = sx * sx + sy * sy
@@ -392,17 +398,7 @@ def segment_clear_fat(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, bgeo):
     """True when segment p0-p1 comes no closer than R to any disc (t, d, R) of a :func:`bucket_fat_discs` grid."""
     nbd = int(bgeo[4])
     i0, i1, j0, j1 = _fat_box(min(p0t, p1t), max(p0t, p1t), min(p0d, p1d), max(p0d, p1d), bgeo)
-    sx = p1t - p0t
-    sy = p1d - p0d
-    den = sx * sx + sy * sy
-    for b in range(i0, i1 + 1):
-        for c in range(j0, j1 + 1):
-            bb = b * nbd + c
-            for q in range(bstart[bb], bstart[bb + 1]):
-                k = bitems[q]
-                if _dist2_to_segment(dt[k] - p0t, dd[k] - p0d, sx, sy, den) < R[k] * R[k]:
-                    return False
-    return True
+    return _buckets_clear(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, nbd, i0, i1, j0, j1)
 
 
 #: Margin [rad] by which the strict heading masks tighten the slope limits.  The exact check's
@@ -432,6 +428,16 @@ def box_allows(masks, pxc, pyc, qxc, qyc, k):
             if (masks[1, x, y] & bit) == 0:
                 return False
     return True
+
+
+@njit(cache=True)
+def _grow(hk, hv, n):
+    """The heap's arrays with twice the room (the first ``n`` entries kept)."""
+    hk2 = np.empty(2 * hk.size)
+    hv2 = np.empty(2 * hk.size, np.int64)
+    hk2[:n] = hk[:n]
+    hv2[:n] = hv[:n]
+    return hk2, hv2
 
 
 @njit(cache=True)
@@ -519,83 +525,8 @@ def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, 
     par : ndarray (ni, nj) int8
         Direction index of the move that reached the node (-1: a source; -2: not reached).
     """
-    ni, nj = clr.shape
-    t0, d0, h = geo[0], geo[1], geo[2]
-    dt, dd, R = discs[0], discs[1], discs[2]
-    cost = np.full((ni, nj), np.inf)
-    par = np.full((ni, nj), -2, np.int8)
-    done = np.zeros((ni, nj), np.bool_)
-    cap = 1024
-    hk = np.empty(cap)
-    hv = np.empty(cap, np.int64)
-    n = 0
-    for s in range(seeds.size):
-        i = seeds[s] // nj
-        j = seeds[s] % nj
-        if seed_cost[s] < cost[i, j]:
-            cost[i, j] = seed_cost[s]
-            par[i, j] = -1
-            if n >= cap:
-                cap *= 2
-                hk2 = np.empty(cap)
-                hv2 = np.empty(cap, np.int64)
-                hk2[:n] = hk[:n]
-                hv2[:n] = hv[:n]
-                hk, hv = hk2, hv2
-            n = _push(hk, hv, n, seed_cost[s], seeds[s])
-    nd = dirs.shape[0]
-    while n > 0:
-        c, u, n = _pop(hk, hv, n)
-        i = u // nj
-        j = u % nj
-        if done[i, j]:
-            continue
-        done[i, j] = True
-        cp = clr[i, j]
-        pxc = cell[0, i, j]
-        pyc = cell[1, i, j]
-        for k in range(nd):
-            i2 = i + dirs[k, 0]
-            j2 = j + dirs[k, 1]
-            if i2 < 0 or i2 >= ni or j2 < 0 or j2 >= nj or done[i2, j2]:
-                continue
-            c2 = clr[i2, j2]
-            ln = dir_len[k]
-            if c2 <= 0.0:
-                continue
-            w = ln * (inv_v + 0.5 * (gam[i, j] + gam[i2, j2]))
-            dz = gvec[pxc, pyc, 0] * wxy[k, 0] + gvec[pxc, pyc, 1] * wxy[k, 1]
-            if dz > 0.0:
-                w += climb_k * dz
-            nc = c + w
-            if not nc < cost[i2, j2]:  # no improvement: whether the move is allowed does not matter
-                continue
-            if cp + c2 <= ln and not ball_cover(clr, i, j, k, cp, c2, ln, cover, ncover):
-                # the balls do not cover the move: check it exactly
-                if not segment_clear_fat(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, dt, dd, R, bstart, bitems,
-                                         bgeo):
-                    continue
-            qxc = cell[0, i2, j2]
-            qyc = cell[1, i2, j2]
-            if qxc == pxc and qyc == pyc:
-                if (masks[0, pxc, pyc] & (np.uint32(1) << np.uint32(k))) == 0:
-                    continue
-            elif not box_allows(masks, pxc, pyc, qxc, qyc, k):
-                # crosses a slope cell boundary: every cell crossed must allow the heading
-                ok, _ = segment_slope(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, gvec, geo, lim[0], lim[1], lim[2],
-                                      0.0, True)
-                if not ok:
-                    continue
-            cost[i2, j2] = nc
-            par[i2, j2] = k
-            if n >= cap:
-                cap *= 2
-                hk2 = np.empty(cap)
-                hv2 = np.empty(cap, np.int64)
-                hk2[:n] = hk[:n]
-                hv2[:n] = hv[:n]
-                hk, hv = hk2, hv2
-            n = _push(hk, hv, n, nc, np.int64(i2 * nj + j2))
+    cost, par, _, _ = _search(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo,
+                              discs, bstart, bitems, bgeo, lim, cover, ncover, np.zeros(2), np.empty(0), 0.0)
     return cost, par
 
 
@@ -641,16 +572,26 @@ def astar(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv
     settled : int
         Number of nodes settled.
     """
+    return _search(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo, discs, bstart,
+                   bitems, bgeo, lim, cover, ncover, goal, exit_cost, inv_v)
+
+
+@njit(cache=True)
+def _search(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo, discs, bstart, bitems,
+            bgeo, lim, cover, ncover, goal, exit_cost, h_per_m):
+    """The search of :func:`dijkstra` and :func:`astar`: heap key g(n) + h_per_m |n - goal| (0: Dijkstra);
+    targets have a finite ``exit_cost`` (size 0: none, the heap is run to exhaustion).  Returns
+    (cost, par, best, settled) as :func:`astar` does."""
     ni, nj = clr.shape
     t0, d0, h = geo[0], geo[1], geo[2]
     dt, dd, R = discs[0], discs[1], discs[2]
     gt, gd = goal[0], goal[1]
+    targets = exit_cost.size > 0
     cost = np.full((ni, nj), np.inf)
     par = np.full((ni, nj), -2, np.int8)
     done = np.zeros((ni, nj), np.bool_)
-    cap = 1024
-    hk = np.empty(cap)
-    hv = np.empty(cap, np.int64)
+    hk = np.empty(1024)
+    hv = np.empty(1024, np.int64)
     n = 0
     for s in range(seeds.size):
         i = seeds[s] // nj
@@ -658,16 +599,14 @@ def astar(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv
         if seed_cost[s] < cost[i, j]:
             cost[i, j] = seed_cost[s]
             par[i, j] = -1
-            if n >= cap:
-                cap *= 2
-                hk2 = np.empty(cap)
-                hv2 = np.empty(cap, np.int64)
-                hk2[:n] = hk[:n]
-                hv2[:n] = hv[:n]
-                hk, hv = hk2, hv2
-            x = t0 + i * h - gt
-            y = d0 + j * h - gd
-            n = _push(hk, hv, n, seed_cost[s] + inv_v * math.sqrt(x * x + y * y), seeds[s])
+            if n >= hk.size:
+                hk, hv = _grow(hk, hv, n)
+            key = seed_cost[s]
+            if h_per_m > 0.0:
+                x = t0 + i * h - gt
+                y = d0 + j * h - gd
+                key += h_per_m * math.sqrt(x * x + y * y)
+            n = _push(hk, hv, n, key, seeds[s])
     nd = dirs.shape[0]
     best = -1
     settled = 0
@@ -683,14 +622,9 @@ def astar(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv
         done[i, j] = True
         settled += 1
         c = cost[i, j]
-        if exit_cost[u] < np.inf:
-            if n >= cap:
-                cap *= 2
-                hk2 = np.empty(cap)
-                hv2 = np.empty(cap, np.int64)
-                hk2[:n] = hk[:n]
-                hv2[:n] = hv[:n]
-                hk, hv = hk2, hv2
+        if targets and exit_cost[u] < np.inf:
+            if n >= hk.size:
+                hk, hv = _grow(hk, hv, n)
             n = _push(hk, hv, n, c + exit_cost[u], -1 - u)
         cp = clr[i, j]
         pxc = cell[0, i, j]
@@ -729,16 +663,14 @@ def astar(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv
                     continue
             cost[i2, j2] = nc
             par[i2, j2] = k
-            if n >= cap:
-                cap *= 2
-                hk2 = np.empty(cap)
-                hv2 = np.empty(cap, np.int64)
-                hk2[:n] = hk[:n]
-                hv2[:n] = hv[:n]
-                hk, hv = hk2, hv2
-            x = t0 + i2 * h - gt
-            y = d0 + j2 * h - gd
-            n = _push(hk, hv, n, nc + inv_v * math.sqrt(x * x + y * y), np.int64(i2 * nj + j2))
+            if n >= hk.size:
+                hk, hv = _grow(hk, hv, n)
+            key = nc
+            if h_per_m > 0.0:
+                x = t0 + i2 * h - gt
+                y = d0 + j2 * h - gd
+                key += h_per_m * math.sqrt(x * x + y * y)
+            n = _push(hk, hv, n, key, np.int64(i2 * nj + j2))
     return cost, par, best, settled
 
 
