@@ -531,7 +531,7 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
                 break
         ok = _append(robot, near, results, own=own, not_before=not_before, slow_f=slow_f, speed=speed)
         not_before = None if near else not_before
-        if params.mode == "map":  # thesis mode drew its immobilisation clock up front (thesis_immobilisation_rate)
+        if params.mode == "map":  # thesis mode drew its immobilisation clock up front (_immobilisation_rate)
             f = first_immobilisation(robot.gen, counts_b, counts_d, hazard)
             if math.isfinite(f):
                 robot.immob = min(robot.immob, d_start + f * total_driven)
