@@ -54,3 +54,43 @@ def failing_traverse(child, params):
 def bad_record(child, params):
     """Returns a non-scalar result (a list), which the store must refuse."""
     return {"time": [1.0, 2.0]}
+
+
+# ----------------------------------------------------------------------------
+# A replicate split into parts (rovsim.runtime.parallel.Split)
+# ----------------------------------------------------------------------------
+def split_n(params):
+    """Parts per replicate."""
+    return params["parts"]
+
+
+def split_order(params):
+    """Queue the parts last first (so parts finish out of order)."""
+    return list(range(params["parts"]))[::-1]
+
+
+def split_part(child, params, k):
+    """Part k: synthetic_traverse on the replicate's sub-stream k (a pure function of child and k).
+
+    Part params['bad_part'] of replicate params['bad'] raises while the file params['fail_flag'] exists.
+    """
+    import numpy as np
+
+    sub = np.random.SeedSequence(child.entropy, spawn_key=tuple(child.spawn_key) + (k,), pool_size=child.pool_size)
+    rec = synthetic_traverse(sub, params)
+    if k == params.get("bad_part", -1) and _index(child) == params.get("bad", -1) and os.path.exists(params["fail_flag"]):
+        raise ValueError(f"synthetic failure in part {k}")
+    return (k, rec["time"])
+
+
+def split_combine(child, params, parts):
+    """The record: the parts' times in order (an order mix-up changes it), their sum, and which part came first."""
+    assert [k for k, _ in parts] == list(range(params["parts"])), "parts must come in the order k = 0, 1, ..."
+    rec = {f"time.{k}": t for k, t in parts}
+    rec["total"] = sum(t for _, t in parts)
+    return rec
+
+
+def split_whole(child, params):
+    """The unsplit replicate: combine of every part, run here in order."""
+    return split_combine(child, params, [split_part(child, params, k) for k in range(params["parts"])])

@@ -25,8 +25,9 @@ from rovsim.model.eslv import CLASSES
 from rovsim.io.mission import RovsimError
 from rovsim.planning.plan import RobotPlan, Stop, TeamPlan, make_plan, sites_from_tasks
 from rovsim.planning.predict import plan_estimate
-from rovsim.sim.executor import (ExecutorError, MissionParams, mission_replicate, record_columns, replicate_map,
-                                 route_legs, run_mission)
+from rovsim.sim.executor import (ExecutorError, MissionParams, mission_part_order, mission_parts, mission_replicate,
+                                 mission_split, record_columns, replicate_map, route_legs, run_mission)
+from rovsim.runtime.parallel import run_replicates
 from rovsim.sim.traverse import analytic_reference
 
 from _plan_helpers import MARS, tiny
@@ -127,6 +128,23 @@ def _twin_plan(mission, robots=2):
     assert all(s.samples == robots for s in path0)
     rps = tuple(RobotPlan(j, tuple(Stop(s, 1) for s in path0), start) for j in range(robots))
     return TeamPlan(rps, tuple(path0), start, planner="explicit", variant="twins")
+
+
+def test_map_mode_split_into_robots_gives_the_same_records(table43):
+    # One task per robot: each part rebuilds the replicate's map from its stream, so the records must equal
+    # the whole replicates' bit for bit (independent truth: mission_replicate run directly, unsplit).
+    m = tiny(n_paths=2, sites=3, spacing=3.0, first=3.0)  # Viking Lander 1 ground, 3 robots, 6-12 m routes
+    plan = make_plan(m, 3, 0.7, "natural")
+    p = MissionParams(plan, table43, m, mode="map")
+    assert mission_parts(p) == 3 and mission_parts(MissionParams(plan, table43, m)) == 1  # thesis mode runs whole
+    length = [sum(leg.length for leg in route_legs(rp)) for rp in plan.robots]
+    order = mission_part_order(p)
+    assert sorted(order) == [0, 1, 2] and all(length[a] >= length[b] for a, b in zip(order, order[1:]))
+    ref = [mission_replicate(c, p) for c in seeds(3, 5)]
+    assert sum(r["count.bc"] + r["count.bm"] for r in ref) > 0  # they do meet rocks
+    got = run_replicates(mission_replicate, p, 5, 3, executor="process", workers=2, chunk_size=1, split=mission_split(),
+                         progress=False)
+    assert got == [{k: (int(v) if isinstance(v, bool) else v) for k, v in r.items()} for r in ref]
 
 
 def test_map_mode_robots_on_the_same_path_meet_the_same_terrain(table43):

@@ -34,6 +34,7 @@ from rovsim.runtime.parallel import (
     ExecutorOptions,
     ParallelError,
     ReplicateError,
+    Split,
     auto_chunk_size,
     executor_session,
     replicate_seed,
@@ -255,6 +256,56 @@ def test_failing_replicate_in_a_pool_names_the_replicate():
 def test_non_scalar_result_is_refused():
     with pytest.raises(ReplicateError, match=r"result 'time' is a list .* allowed: int, float or bool"):
         run_replicates(helpers.bad_record, PARAMS, 1, 2, executor="serial", progress=False)
+
+
+# ----------------------------------------------------------------------------
+# A replicate split into parts
+# ----------------------------------------------------------------------------
+SPLIT = Split(helpers.split_n, helpers.split_part, helpers.split_combine, helpers.split_order)
+
+
+def test_split_replicates_equal_the_whole_work_function():
+    # independent truth: the unsplit work function on numpy's own spawn() children
+    params = dict(PARAMS, parts=4)
+    ref = reference(helpers.split_whole, params, 21, 9)
+    assert run_replicates(helpers.split_whole, params, 21, 9, executor="serial", split=SPLIT, progress=False) == ref
+    assert run_replicates(helpers.split_whole, params, 21, 9, executor="serial", split=SPLIT, chunk_size=3, progress=False) == ref
+    # in a pool the parts finish out of order (queued last first, two workers): combine still gets them in order
+    assert run_replicates(helpers.split_whole, params, 21, 9, executor="process", workers=2, split=SPLIT, chunk_size=1,
+                          progress=False) == ref
+    # one part per replicate: the split is not used at all
+    one = dict(PARAMS, parts=1)
+    assert run_replicates(helpers.split_whole, one, 21, 5, executor="serial", split=SPLIT, progress=False) == \
+        reference(helpers.split_whole, one, 21, 5)
+
+
+def test_split_run_stores_whole_replicates_and_resumes(tmp_path):
+    flag = tmp_path / "fail"
+    flag.write_text("")
+    params = dict(PARAMS, parts=3, bad=4, bad_part=1, fail_flag=str(flag))
+    with pytest.raises(ReplicateError, match="replicate 4 failed: ValueError: part 1: synthetic failure"):
+        run_replicates(helpers.split_whole, params, 8, 7, executor="serial", split=SPLIT, chunk_size=1,
+                       store=tmp_path / "r", progress=False)
+    stored = read_results(tmp_path / "r")
+    good = dict(PARAMS, parts=3)
+    assert stored.replicates == tuple(range(4))  # replicates 0-3 whole; nothing of 4 is stored
+    assert list(stored.records) == reference(helpers.split_whole, good, 8, 4)
+    # the failure cleared and the run resumed: 0-3 are read, 4-6 computed, the same numbers as a fresh run
+    flag.unlink()
+    got = run_replicates(helpers.split_whole, params, 8, 7, executor="serial", split=SPLIT,
+                         store=tmp_path / "r", resume=True, progress=False)
+    assert got == reference(helpers.split_whole, good, 8, 7)
+
+
+@pytest.mark.parametrize("split, message", [
+    ("parts", "split must be a rovsim.runtime.parallel.Split or None, not str"),
+    (Split(helpers.split_n, helpers.split_part, helpers.split_combine, lambda p: [0, 0, 1]),
+     r"split.order\(params\) = \[0, 0, 1\] must list every part 0..2 once"),
+    (Split(lambda p: 0, helpers.split_part, helpers.split_combine), r"split.n_parts\(params\) = 0 is not allowed"),
+])
+def test_bad_split_is_refused(split, message):
+    with pytest.raises(ParallelError, match=message):
+        run_replicates(helpers.split_whole, dict(PARAMS, parts=3), 1, 2, executor="serial", split=split, progress=False)
 
 
 # ----------------------------------------------------------------------------

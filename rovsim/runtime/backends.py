@@ -26,8 +26,8 @@ from rovsim.io.mission import RovsimError
 from rovsim.runtime.seeds import child
 from rovsim.runtime.store import normalise_record
 
-__all__ = ["EXECUTORS", "DASK_INSTALL", "ParallelError", "ChunkResult", "run_chunk", "default_workers", "make_backend",
-           "check_work_fn", "DaskBackend", "start_method"]
+__all__ = ["EXECUTORS", "DASK_INSTALL", "ParallelError", "ChunkResult", "Split", "run_chunk", "run_part_chunk",
+           "replicate_stream", "default_workers", "make_backend", "check_work_fn", "DaskBackend", "start_method"]
 
 EXECUTORS = ("serial", "process", "dask")
 DASK_INSTALL = 'pip install "rovsim[dask]"'
@@ -67,18 +67,68 @@ class ChunkResult:
     error: tuple | None = None
 
 
+@dataclass(frozen=True)
+class Split:
+    """A replicate made of independent parts that may run as separate tasks.
+
+    For a replicate whose work is a few long, independent pieces (the robots
+    of a map-mode mission), one task per piece balances the workers far
+    better than one task per replicate.  The parts of replicate i all get
+    replicate i's stream, so ``combine(child, params, [part(child, params, k)
+    for k in range(n_parts(params))])`` must equal ``work_fn(child, params)``
+    (bit for bit): splitting changes where the work runs, never the record.
+
+    Attributes
+    ----------
+    n_parts : callable
+        ``n_parts(params) -> int``: parts per replicate (1: the replicate runs whole, unsplit).
+    part : callable
+        ``part(child, params, k) -> object``: part k's (picklable) result; a top-level function.
+    combine : callable
+        ``combine(child, params, parts) -> dict``: the replicate's record from its parts, in the order k = 0, 1, ...
+        (run by the coordinator when the last part is in).
+    order : callable or None
+        ``order(params) -> sequence``: the order in which a replicate's parts are queued (every k once);
+        longest first keeps the workers busy to the end.  None: k = 0, 1, ...
+    """
+
+    n_parts: object
+    part: object
+    combine: object
+    order: object = None
+
+
+def replicate_stream(root: tuple, i: int) -> np.random.SeedSequence:
+    """Replicate ``i``'s stream: child i of the root SeedSequence ``root`` = (entropy, spawn_key, pool_size)."""
+    entropy, key, pool = root
+    return child(np.random.SeedSequence(entropy, spawn_key=tuple(key), pool_size=pool), int(i))
+
+
 def run_chunk(work_fn, params, root: tuple, indices) -> ChunkResult:
     """Run replicates ``indices`` of a sweep (the task every executor runs)."""
-    entropy, key, pool = root
     items = []
     error = None
     t0 = time.perf_counter()
     for i in indices:
-        stream = child(np.random.SeedSequence(entropy, spawn_key=tuple(key), pool_size=pool), int(i))
+        stream = replicate_stream(root, i)
         try:
             items.append((int(i), normalise_record(work_fn(stream, params), int(i))))
         except Exception as exc:  # reported to the coordinator with the replicate index
             error = (int(i), type(exc).__name__, str(exc), traceback.format_exc())
+            break
+    return ChunkResult(tuple(items), time.perf_counter() - t0, error)
+
+
+def run_part_chunk(part_fn, params, root: tuple, units) -> ChunkResult:
+    """Run parts ``units`` ((replicate, part) pairs) of a split sweep; items are ((i, k), part result)."""
+    items = []
+    error = None
+    t0 = time.perf_counter()
+    for i, k in units:
+        try:
+            items.append(((int(i), int(k)), part_fn(replicate_stream(root, i), params, int(k))))
+        except Exception as exc:
+            error = (int(i), type(exc).__name__, f"part {int(k)}: {exc}", traceback.format_exc())
             break
     return ChunkResult(tuple(items), time.perf_counter() - t0, error)
 

@@ -20,6 +20,13 @@ run loses at most the chunks in flight, which last about a tenth of a second
 (pool) or half a second (Dask) each, or one replicate each when replicates
 are slower than that.
 
+A replicate made of a few long, independent pieces (the robots of a
+map-mode mission, minutes each) can be *split* (:class:`Split`): each piece
+runs as its own task from the replicate's stream, and the coordinator
+combines the pieces into the replicate's record, the same record bit for
+bit.  Five map-mode replicates on two workers then take 2.5 rounds of work
+instead of 3, and the long robots start first.
+
 Executors
 ---------
 ``"serial"``
@@ -44,6 +51,7 @@ import dataclasses
 import math
 import os
 import sys
+import traceback
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
@@ -58,14 +66,17 @@ from rovsim.runtime.backends import (
     ChunkResult,
     DaskBackend,
     ParallelError,
+    Split,
     check_work_fn,
     default_workers,
     make_backend,
     start_method,
+    replicate_stream,
     run_chunk,
+    run_part_chunk,
 )
 from rovsim.runtime.seeds import SeedError, as_seed_sequence, replicate_seed
-from rovsim.runtime.store import ResultsStore, describe_inputs
+from rovsim.runtime.store import ResultsStore, describe_inputs, normalise_record
 
 __all__ = [
     "EXECUTORS",
@@ -81,6 +92,7 @@ __all__ = [
     "default_workers",
     "run_chunk",
     "ChunkResult",
+    "Split",
 ]
 
 #: Wanted duration of one chunk [s]: at least 20x the per-task cost measured by benchmarks/scaling.py
@@ -248,7 +260,7 @@ def auto_chunk_size(seconds_per_replicate: float, n_replicates: int, workers: in
 # The driver
 # ----------------------------------------------------------------------------
 def run_replicates(work_fn, params, seed, n_replicates, *, executor="process", workers=None, scheduler=None, store=None,
-                   resume=False, chunk_size=None, progress=True) -> list:
+                   resume=False, chunk_size=None, progress=True, split=None) -> list:
     """Run ``n_replicates`` independent replicates of ``work_fn`` and return their results in index order.
 
     Parameters
@@ -278,6 +290,12 @@ def run_replicates(work_fn, params, seed, n_replicates, *, executor="process", w
         Replicates per task (default: automatic, :func:`auto_chunk_size`).
     progress : bool
         Show a progress bar with rate and ETA when stderr is a terminal.
+    split : Split, optional
+        Run each replicate as ``split.n_parts(params)`` separate part tasks
+        (chunks then count parts), combined into its record by the
+        coordinator when the last part is in; the record is the same as
+        ``work_fn``'s, bit for bit.  A replicate is stored once all its parts
+        are in: an interrupted run loses the parts of unfinished replicates.
 
     Returns
     -------
@@ -303,6 +321,7 @@ def run_replicates(work_fn, params, seed, n_replicates, *, executor="process", w
     n = int(n_replicates)
     root = _root(seed)
     check_work_fn(work_fn, params, opts.executor)
+    order = _split_order(split, params, opts.executor)
     if opts.resume and store is None:
         raise ParallelError("resume=True needs a results directory (store=...) to resume from")
 
@@ -320,9 +339,10 @@ def run_replicates(work_fn, params, seed, n_replicates, *, executor="process", w
     try:
         pending = [i for i in range(n) if results[i] is None]
         label = getattr(work_fn, "__name__", "replicates")
-        with progress_bar(n, desc=label, initial=n - len(pending), quiet=not opts.progress) as bar:
+        per = 1 if order is None else len(order)  # a split run counts parts
+        with progress_bar(n * per, desc=label, initial=(n - len(pending)) * per, quiet=not opts.progress) as bar:
             if pending:
-                _drive(opts, work_fn, params, root, pending, results, st, bar)
+                _drive(opts, (work_fn, split, order), params, root, pending, results, st, bar)
     except KeyboardInterrupt:
         if st is not None:
             print(f"interrupted: {len(st.records)} replicate(s) are saved in {st.directory}; "
@@ -334,35 +354,85 @@ def run_replicates(work_fn, params, seed, n_replicates, *, executor="process", w
     return results
 
 
-def _drive(opts, work_fn, params, root, pending, results, st, bar) -> None:
-    backend = make_backend(opts, len(pending))
+def _split_order(split, params, executor: str):
+    """The validated queue order of a replicate's parts (None: the replicate runs whole)."""
+    if split is None:
+        return None
+    if not isinstance(split, Split):
+        raise ParallelError(f"split must be a rovsim.runtime.parallel.Split or None, not {type(split).__name__}")
+    n = split.n_parts(params)
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ParallelError(f"split.n_parts(params) = {n!r} is not allowed: it must be an integer >= 1")
+    if n == 1:
+        return None
+    order = list(range(int(n))) if split.order is None else [int(k) for k in split.order(params)]
+    if sorted(order) != list(range(int(n))):
+        raise ParallelError(f"split.order(params) = {order!r} must list every part 0..{int(n) - 1} once")
+    check_work_fn(split.part, params, executor)
+    return order
+
+
+def _drive(opts, work, params, root, pending, results, st, bar) -> None:
+    n_units = len(pending) * (1 if work[2] is None else len(work[2]))
+    backend = make_backend(opts, n_units)
     ok = False
     try:
-        _schedule(backend, opts, work_fn, params, root, pending, results, st, bar)
+        _schedule(backend, opts, work, params, root, pending, results, st, bar)
         ok = True
     finally:
         backend.close(cancel=not ok)
 
 
-def _schedule(backend, opts, work_fn, params, root, pending, results, st, bar) -> None:
-    queue = deque(pending)
+class _Parts:
+    """The coordinator's side of a split sweep: parts in, whole replicate records out."""
+
+    def __init__(self, split: Split, params, root, n_parts: int):
+        self.split, self.params, self.root, self.n = split, params, root, n_parts
+        self.got: dict = {}
+
+    def add(self, items) -> list:
+        """Take ((i, k), result) items; return (i, record) of every replicate now complete."""
+        done = []
+        for (i, k), val in items:
+            have = self.got.setdefault(i, {})
+            have[k] = val
+            if len(have) == self.n:
+                del self.got[i]
+                try:
+                    rec = self.split.combine(replicate_stream(self.root, i), self.params, [have[q] for q in range(self.n)])
+                    done.append((i, normalise_record(rec, i)))
+                except Exception as exc:
+                    raise ReplicateError(i, type(exc).__name__, f"combining its parts: {exc}", traceback.format_exc()) from exc
+        return done
+
+
+def _schedule(backend, opts, work, params, root, pending, results, st, bar) -> None:
+    work_fn, split, order = work
+    if order is None:
+        queue = deque(pending)
+        task, fn, parts = run_chunk, work_fn, None
+    else:
+        queue = deque((i, k) for i in pending for k in order)
+        task, fn, parts = run_part_chunk, split.part, _Parts(split, params, root, len(order))
+    n_units = len(queue)
     target = TARGET_CHUNK_SECONDS[backend.kind]
     limit = backend.workers * backend.in_flight
     size = opts.chunk_size or 1
     timed_reps, timed_seconds = 0, 0.0
     in_flight: dict = {}
-    deaths: dict = {}  # replicate -> times a pool broke while it was in flight
+    deaths: dict = {}  # replicate (or (replicate, part)) -> times a pool broke while it was in flight
 
     def submit_more():
         while queue and len(in_flight) < limit:
             k = min(size, len(queue))
             idx = tuple(queue.popleft() for _ in range(k))
-            in_flight[backend.submit(run_chunk, work_fn, params, root, idx)] = idx
+            in_flight[backend.submit(task, fn, params, root, idx)] = idx
 
     def accept(res: ChunkResult):
-        if st is not None:
-            st.append(res.items)
-        for i, rec in res.items:
+        items = res.items if parts is None else parts.add(res.items)
+        if st is not None and items:
+            st.append(items)
+        for i, rec in items:
             results[i] = rec
         bar.update(len(res.items))
         if res.error is not None:
@@ -400,7 +470,7 @@ def _schedule(backend, opts, work_fn, params, root, pending, results, st, bar) -
             timed_reps += len(res.items) + (res.error is not None)
             timed_seconds += res.elapsed
             if opts.chunk_size is None and timed_reps:
-                size = auto_chunk_size(timed_seconds / timed_reps, len(pending), backend.workers, target)
+                size = auto_chunk_size(timed_seconds / timed_reps, n_units, backend.workers, target)
         submit_more()
 
 

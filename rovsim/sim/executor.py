@@ -71,6 +71,7 @@ from rovsim.model.eslv import CLASSES
 from rovsim.model.robot import RobotDesign
 from rovsim.planning.plan import Leg, TeamPlan
 from rovsim.runtime import seeds
+from rovsim.runtime.backends import Split
 from rovsim.sim.map_agent import traverse_leg
 from rovsim.sim.planner import PlannerOptions
 from rovsim.sim.sampling import TerrainMap
@@ -90,6 +91,11 @@ __all__ = [
     "replicate_map",
     "run_mission",
     "mission_replicate",
+    "mission_split",
+    "mission_parts",
+    "mission_part",
+    "mission_combine",
+    "mission_part_order",
     "record_columns",
 ]
 
@@ -495,14 +501,20 @@ def run_mission(params: MissionParams, child, *, record_tracks: bool = False) ->
         raise ExecutorError(f"params must be a rovsim.sim.executor.MissionParams, not {type(params).__name__}")
     child = _as_seed_sequence(child)
     tmap = replicate_map(params, child) if params.mode == "map" else None
+    return _assemble(params, [_robot(params, j, child, tmap, record_tracks) for j in range(len(params.plan.robots))])
+
+
+def _robot(params: MissionParams, j: int, child, tmap, record_tracks: bool) -> RobotRun:
+    """Robot j's run: its legs one by one (map mode, thesis legs) or its whole route as one traverse."""
+    legs = route_legs(params.plan.robots[j], params.window)
+    if params.mode == "map" or params.route == "legs":
+        return _leg_by_leg(params, j, legs, child, tmap, record_tracks)
+    return _whole_route(params, j, legs, child)
+
+
+def _assemble(params: MissionParams, robots) -> MissionRun:
+    """The replicate from its robots' runs (robot j at index j): completion = the last finish."""
     leg_by_leg = params.mode == "map" or params.route == "legs"
-    robots = []
-    for j, rp in enumerate(params.plan.robots):
-        legs = route_legs(rp, params.window)
-        if leg_by_leg:
-            robots.append(_leg_by_leg(params, j, legs, child, tmap, record_tracks))
-        else:
-            robots.append(_whole_route(params, j, legs, child))
     fin = np.array([r.finish_time for r in robots], float)
     failed = [r.status for r in robots if r.status != "ok"]
     busy = [r for r in robots if r.n_legs > 0]
@@ -519,3 +531,44 @@ def mission_replicate(child, params: MissionParams) -> dict:
     the keys are :func:`record_columns` ``(params.team)``.
     """
     return run_mission(params, child).to_record()
+
+
+# ----------------------------------------------------------------------------
+# A map-mode replicate split into one task per robot
+# ----------------------------------------------------------------------------
+def mission_parts(params: MissionParams) -> int:
+    """Parts of a replicate for :func:`mission_split`: one per robot in map mode, else 1 (the replicate runs whole).
+
+    Map-mode robots drive independently on a map that is a pure function of
+    the replicate's stream (each part rebuilds it, holding the same ground),
+    and a robot's legs take minutes at the Viking Lander 1 density, so a
+    replicate is worth splitting.  Thesis-mode replicates take milliseconds.
+    """
+    return len(params.plan.robots) if params.mode == "map" else 1
+
+
+def mission_part(child, params: MissionParams, j: int) -> RobotRun:
+    """Robot j of a replicate, alone (its own copy of the replicate's map in map mode)."""
+    child = _as_seed_sequence(child)
+    tmap = replicate_map(params, child) if params.mode == "map" else None
+    return _robot(params, j, child, tmap, False)
+
+
+def mission_combine(child, params: MissionParams, robots) -> dict:
+    """The :func:`mission_replicate` record of a replicate from its robots' runs (robot j at index j)."""
+    return _assemble(params, list(robots)).to_record()
+
+
+def mission_part_order(params: MissionParams) -> list:
+    """Robots longest planned route first (ties by index): the long ones start first, the short ones fill in."""
+    length = [sum(leg.length for leg in route_legs(rp, params.window)) for rp in params.plan.robots]
+    return sorted(range(len(length)), key=lambda j: (-length[j], j))
+
+
+def mission_split():
+    """The :class:`rovsim.runtime.parallel.Split` of :func:`mission_replicate`: one task per robot in map mode.
+
+    ``mission_combine(child, p, [mission_part(child, p, j) for j ...]) ==
+    mission_replicate(child, p)`` for every ``child`` and ``p``.
+    """
+    return Split(mission_parts, mission_part, mission_combine, mission_part_order)

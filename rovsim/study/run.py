@@ -446,7 +446,7 @@ def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, 
         :func:`rovsim.sim.executor.mission_replicate` records.
     """
     from rovsim.runtime.parallel import ExecutorOptions, run_replicates
-    from rovsim.sim.executor import MissionParams, mission_replicate
+    from rovsim.sim.executor import MissionParams, mission_replicate, mission_split
 
     opts = executor if executor is not None else ExecutorOptions()
     kw = opts.run_kwargs()
@@ -454,10 +454,12 @@ def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, 
     if store is None:
         kw["resume"] = False
     params = MissionParams(plan, design, mission, mode=mode, traversability=traversability, route=route)
-    work = mission_replicate
+    work, split = mission_replicate, mission_split()  # map mode: one task per robot (the same records)
     if mission.reliability.active:  # failures on: the executor with failures (rovsim.sim.failures); NaN = incomplete
-        from rovsim.sim.failures import failure_replicate as work
-    records = run_replicates(work, params, seed, replicates, store=None if store is None else str(store), **kw)
+        from rovsim.sim.failures import failure_replicate as work  # robots re-planned together: whole replicates
+
+        split = None
+    records = run_replicates(work, params, seed, replicates, store=None if store is None else str(store), split=split, **kw)
     return np.array([r["completion_time_s"] for r in records], float), records
 
 
