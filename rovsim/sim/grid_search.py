@@ -440,28 +440,35 @@ def _grow(hk, hv, n):
     return hk2, hv2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _push(hk, hv, n, key, val):
+    """Push (key, val) on the binary min-heap of ``n`` entries (keys ``hk``, values ``hv``); returns n + 1.
+
+    The entry is sifted up through a hole (parents move down, the entry is
+    written once): the same comparisons, and so the same heap, as swapping it
+    up, with half the writes.
+    """
     i = n
-    hk[i] = key
-    hv[i] = val
     while i > 0:
         up = (i - 1) >> 1
-        if hk[up] <= hk[i]:
+        if hk[up] <= key:
             break
-        hk[up], hk[i] = hk[i], hk[up]
-        hv[up], hv[i] = hv[i], hv[up]
+        hk[i] = hk[up]
+        hv[i] = hv[up]
         i = up
+    hk[i] = key
+    hv[i] = val
     return n + 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pop(hk, hv, n):
+    """Pop the least key of the heap: (key, val, n - 1).  The last entry is sifted down through a hole, as in :func:`_push`."""
     key = hk[0]
     val = hv[0]
     n -= 1
-    hk[0] = hk[n]
-    hv[0] = hv[n]
+    lk = hk[n]
+    lv = hv[n]
     i = 0
     while True:
         l = 2 * i + 1
@@ -471,11 +478,13 @@ def _pop(hk, hv, n):
         m = l
         if r < n and hk[r] < hk[l]:
             m = r
-        if hk[i] <= hk[m]:
+        if lk <= hk[m]:
             break
-        hk[m], hk[i] = hk[i], hk[m]
-        hv[m], hv[i] = hv[i], hv[m]
+        hk[i] = hk[m]
+        hv[i] = hv[m]
         i = m
+    hk[i] = lk
+    hv[i] = lv
     return key, val, n
 
 

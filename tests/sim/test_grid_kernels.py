@@ -303,3 +303,57 @@ def test_map_source_window_holds_exactly_the_discs_of_its_rectangle(mission, tab
     nx, ny = sc.gvec.shape[:2]
     want = tmap.slope_vectors(np.repeat(np.arange(nx) + sc.cx0, ny), np.tile(np.arange(ny) + sc.cy0, nx))
     assert np.array_equal(sc.gvec.reshape(-1, 2), want)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_dijkstra_costs_equal_scipy_csgraph_on_random_weighted_grids(seed):
+    # Independent truth for the search and its heap: scipy's Dijkstra on the explicit graph of the 32 grid
+    # moves between free nodes, each of weight l (1/v + (Γ_p + Γ_q)/2) (flat ground: no climbing, every
+    # heading allowed; no discs, and free nodes' balls of 0.25 m cover every move of at most 0.1 sqrt(13) m).
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra as sp_dijkstra
+
+    rng = np.random.default_rng(seed)
+    ni, nj, h, inv_v = 17, 13, 0.1, 2.0
+    clr = np.where(rng.random((ni, nj)) < 0.25, -1.0, 0.25)
+    gam = rng.random((ni, nj)) * 3.0
+    n_src = 3
+    src = rng.choice(np.flatnonzero(clr.ravel() > 0), n_src, replace=False).astype(np.int64)
+    src_cost = rng.random(n_src)
+    dirs = gs.DIRS
+    dir_len = gs.DIR_LEN * h
+    wxy = np.stack([dir_len * dirs[:, 0] / gs.DIR_LEN, dir_len * dirs[:, 1] / gs.DIR_LEN], axis=1)
+    masks = np.full((2, 1, 1), 0xFFFFFFFF, np.uint32)
+    gvec = np.zeros((1, 1, 2))
+    cell = np.zeros((2, ni, nj), np.int32)
+    geo = np.array([0.0, 0.0, h, 0.0, 0.0, 1.0, 0.0, 100.0, 0.0, 0.0])
+    none = np.zeros(0)
+    bgeo, bstart, bitems = gs.bucket_fat_discs(none, none, none, 0.4)
+    cost, par = gs.dijkstra(clr, gam, masks, gvec, cell, src, src_cost, dirs, dir_len, wxy, inv_v, 0.0, geo,
+                            np.zeros((3, 0)), bstart, bitems, bgeo, np.array([1.0, 1.0, 1.0]), *gs.cover_table(h))
+    rows, cols, w = [], [], []
+    for i in range(ni):
+        for j in range(nj):
+            for k, (di, dj) in enumerate(dirs):
+                a, b = i + di, j + dj
+                if 0 <= a < ni and 0 <= b < nj and clr[i, j] > 0 and clr[a, b] > 0:
+                    rows.append(i * nj + j)
+                    cols.append(a * nj + b)
+                    w.append(dir_len[k] * (inv_v + 0.5 * (gam[i, j] + gam[a, b])))
+    # a super source joined to each seed by an edge of its seed cost
+    N = ni * nj
+    rows += [N] * n_src
+    cols += src.tolist()
+    w += src_cost.tolist()
+    graph = coo_matrix((w, (rows, cols)), shape=(N + 1, N + 1)).tocsr()
+    ref = sp_dijkstra(graph, indices=N)[:N].reshape(ni, nj)
+    assert np.array_equal(np.isinf(cost), np.isinf(ref))
+    fin = np.isfinite(ref)
+    np.testing.assert_allclose(cost[fin], ref[fin], rtol=1e-12, atol=0)  # float sums of ~20 edges in either order
+    # every reached non-source node's parent move is a tight edge of the graph
+    ii, jj = np.nonzero(par >= 0)
+    for i, j in zip(ii, jj):
+        k = par[i, j]
+        a, b = i - dirs[k, 0], j - dirs[k, 1]
+        step = dir_len[k] * (inv_v + 0.5 * (gam[a, b] + gam[i, j]))
+        assert cost[i, j] == pytest.approx(cost[a, b] + step, rel=1e-12)
