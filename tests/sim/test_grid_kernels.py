@@ -179,6 +179,49 @@ def test_stamps_equal_brute_force_over_every_node(seed):
     assert (clr <= 0).any() and (clr == cap).any() and (gam > 0).any()
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_stamps_equal_brute_force_for_disc_edges_through_nodes(seed):
+    # discs whose edge passes (up to rounding) exactly through a node: R is the kernels' own distance
+    # from the centre to a random node, and 3-4-5 discs (R = 5h about a node, nodes at (3h, 4h) on the
+    # edge); the span ends of stamp_cost are decided right at the x² + y² < R² boundary.  Reference:
+    # every node tested against every disc (numpy, the kernels' formulas, discs added in order); a
+    # disc's cost covers the nodes of its box [ceil((t - R - t0)/h), floor((t + R - t0)/h)] (same in d),
+    # which can drop a node a rounding error inside the edge, so the reference applies that box too
+    rng = np.random.default_rng(100 + seed)
+    h, ni, nj = float(rng.uniform(0.05, 0.15)), 70, 53
+    t0, d0 = float(rng.uniform(-3, 3)), float(rng.uniform(-3, 3))
+    n = 300
+    t = rng.uniform(t0 - 0.5, t0 + ni * h + 0.5, n)
+    d = rng.uniform(d0 - 0.5, d0 + nj * h + 0.5, n)
+    ii, jj = rng.integers(0, ni, n), rng.integers(0, nj, n)
+    R = np.hypot(t0 + ii * h - t, d0 + jj * h - d)  # edge through node (ii, jj)
+    m = n // 4  # centred on nodes, R = 5 h: the edge runs through the nodes at (±3, ±4) and (±4, ±3)
+    ci, cj = rng.integers(0, ni, m), rng.integers(0, nj, m)
+    t[:m], d[:m] = t0 + ci * h, d0 + cj * h
+    R[:m] = 5 * h
+    R[m:2 * m] = np.nextafter(R[m:2 * m], np.inf)  # a hair either side of the node
+    R[2 * m:3 * m] = np.nextafter(R[2 * m:3 * m], 0.0)
+    dens = rng.uniform(0.1, 2.0, n)
+    x = (t0 + np.arange(ni) * h)[:, None, None] - t
+    y = (d0 + np.arange(nj) * h)[None, :, None] - d
+    cap = 2.5 * h
+    want_c = np.minimum(np.min(np.sqrt(x * x + y * y) - R, axis=-1), cap)
+    i, j = np.arange(ni)[:, None], np.arange(nj)[None, :]
+    want_g = np.zeros((ni, nj))
+    for k in range(n):
+        box = ((i >= np.ceil((t[k] - R[k] - t0) / h)) & (i <= np.floor((t[k] + R[k] - t0) / h))
+               & (j >= np.ceil((d[k] - R[k] - d0) / h)) & (j <= np.floor((d[k] + R[k] - d0) / h)))
+        want_g += np.where(box & (x[..., k] ** 2 + y[..., k] ** 2 < R[k] ** 2), dens[k], 0.0)
+    clr = np.full((ni, nj), cap)
+    gs.stamp_clearance(clr, t0, d0, h, t, d, R, cap)
+    gam = np.zeros((ni, nj))
+    gs.stamp_cost(gam, t0, d0, h, t, d, R, dens)
+    assert np.array_equal(clr, want_c)
+    assert np.array_equal(gam, want_g)
+    on_edge = (x * x + y * y == R * R).sum()
+    assert on_edge > 0  # some nodes sit exactly on an edge (the strict test keeps them out)
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_bucket_discs_order_is_a_stable_argsort_of_the_bucket_numbers(seed):
     # reference: numpy's stable argsort of the bucket numbers and the first position of each bucket
