@@ -34,6 +34,8 @@ import math
 import numpy as np
 from numba import njit
 
+from rovsim.sim.counting import counting_sort
+
 __all__ = [
     "DIRS",
     "DIR_LEN",
@@ -797,27 +799,8 @@ def bucket_discs(x, y, side):
     nbx = int((x.max() - x0) // side) + 2
     nby = int((y.max() - y0) // side) + 2
     b = ((x - x0) // side).astype(np.int64) * nby + ((y - y0) // side).astype(np.int64)
-    start, order = _counting_sort(b, nbx * nby)
+    start, order = counting_sort(b, nbx * nby)
     return np.array([x0, y0, side, nbx, nby], float), start, order
-
-
-@njit(cache=True)
-def _counting_sort(b, nb):
-    """Stable sort of bucket numbers ``b`` in [0, nb): (start (nb + 1): first position of each bucket, order).
-
-    ``order`` is the permutation of a stable argsort of ``b``; start[v] = #(b < v).
-    """
-    start = np.zeros(nb + 1, np.int64)
-    for k in range(b.size):
-        start[b[k] + 1] += 1
-    for v in range(nb):
-        start[v + 1] += start[v]
-    fill = start[:-1].copy()
-    order = np.empty(b.size, np.int64)
-    for k in range(b.size):
-        order[fill[b[k]]] = k
-        fill[b[k]] += 1
-    return start, order
 
 
 @njit(cache=True)

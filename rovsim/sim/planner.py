@@ -257,28 +257,33 @@ class MapSource:
         return (int(math.floor(cx.min() / self.a)) - 1, int(math.floor(cx.max() / self.a)) + 1,
                 int(math.floor(cy.min() / self.a)) - 1, int(math.floor(cy.max() / self.a)) + 1)
 
-    def _tile(self, I: int, J: int):
-        """Keep-out and crossable discs of obstacle tile (I, J), leg frame: (t, d, R, delay, id) each."""
-        key = (I, J)
-        hit = self._tiles.get(key)
-        if hit is not None:
-            self._tiles.move_to_end(key)
-            return hit
+    def _read_tiles(self, tiles):
+        """Read obstacle ``tiles`` (pairs (I, J)) from the map into the cache, leg frame.
+
+        A tile is held as (f (4, n): t, d, R [m], Eq. (3.2) delay [s]; keep-out flags; ids) of its
+        rocks and ditches in map order, without those whose disc covers A or B.
+        """
         f = self.frame
-        obs = self.map.tile_obstacles(I, J)
+        obs, counts = self.map.obstacles_by_tile(tiles)
         t, d = f.to_leg(obs["x"], obs["y"])
-        R = 0.5 * (obs["diameter"] + self.p.width)
-        at_ends = (t * t + d * d < R * R) | ((t - f.D) ** 2 + d * d < R * R)
-        limit = np.where(obs["kind"] == BUMP, self.p.bump_limit, self.p.ditch_limit)
-        keep_out = (obs["diameter"] > limit) & ~at_ends
-        tstar = np.where(obs["kind"] == BUMP, self.p.t_star_bump, self.p.t_star_ditch)
-        delay = tstar * obs["diameter"] / limit  # Eq. (3.2)
-        out = tuple((t[sel], d[sel], R[sel], delay[sel], obs["id"][sel])
-                    for sel in (keep_out, ~(obs["diameter"] > limit) & ~at_ends))
-        self._tiles[key] = out
-        while len(self._tiles) > self._cache_max:
-            self._tiles.popitem(last=False)
-        return out
+        diam = obs["diameter"]
+        R = 0.5 * (diam + self.p.width)
+        R2 = R * R
+        at_ends = (t * t + d * d < R2) | ((t - f.D) ** 2 + d * d < R2)
+        bump = obs["kind"] == BUMP
+        limit = np.where(bump, self.p.bump_limit, self.p.ditch_limit)
+        keep_out = diam > limit
+        tstar = np.where(bump, self.p.t_star_bump, self.p.t_star_ditch)
+        delay = tstar * diam / limit  # Eq. (3.2)
+        cols = np.stack([t, d, R, delay])
+        ids = obs["id"]
+        stay = ~at_ends
+        if not stay.all():
+            counts = np.bincount(np.repeat(np.arange(len(tiles)), counts)[stay], minlength=len(tiles))
+            cols, keep_out, ids = cols[:, stay], keep_out[stay], ids[stay]
+        cuts = np.cumsum(counts)[:-1].tolist()
+        for key, c, k, i in zip(tiles, np.split(cols, cuts, axis=1), np.split(keep_out, cuts), np.split(ids, cuts)):
+            self._tiles[key] = (c, k, i)
 
     def _tiles_over(self, t_lo, t_hi, d_lo, d_hi):
         """Obstacle tiles (I, J) whose square may reach the leg-frame rectangle (1 µm of slack for rounding)."""
@@ -303,18 +308,45 @@ class MapSource:
         """
         ext = margin + self.reach  # a disc centre farther than this from the rectangle cannot touch it
         t0, t1, d0, d1 = t_lo - ext, t_hi + ext, d_lo - ext, d_hi + ext
-        parts = [self._tile(I, J) for I, J in zip(*self._tiles_over(t0, t1, d0, d1))]
+        keys = list(zip(*self._tiles_over(t0, t1, d0, d1)))
+        cache = self._tiles
+        missing = [key for key in keys if key not in cache]
+        if missing:
+            self._read_tiles(missing)
+        parts = []
+        for key in keys:
+            cache.move_to_end(key)
+            parts.append(cache[key])
+        if parts:
+            cols = np.concatenate([q[0] for q in parts], axis=1)
+            keep = np.concatenate([q[1] for q in parts])
+            ids = np.concatenate([q[2] for q in parts])
+        else:
+            cols, keep, ids = np.zeros((4, 0)), np.zeros(0, bool), np.zeros(0, np.int64)
+        while len(cache) > self._cache_max:
+            cache.popitem(last=False)
+        ts, ds = cols[0], cols[1]
+        inside = (ts >= t0) & (ts < t1) & (ds >= d0) & (ds <= d1)
         out = []
-        for which in (0, 1):
-            cols = [np.concatenate([q[which][c] for q in parts]) for c in range(5)] if parts else [np.zeros(0)] * 4 + [np.zeros(0, np.int64)]
-            ts, ds = cols[0], cols[1]
-            sel = np.nonzero((ts >= t0) & (ts < t1) & (ds >= d0) & (ds <= d1))[0]
-            sel = sel[np.argsort(ts[sel], kind="stable")]
-            out.append([c[sel] for c in cols])
+        for which in (keep, ~keep):
+            sel = np.nonzero(inside & which)[0]
+            sel = sel[_stable_argsort(ts[sel])]
+            c = cols[:, sel]
+            out.append((c[0], c[1], c[2], c[3], ids[sel]))
         (kt, kd, kR, _, kid), (ct, cd, cR, cdelay, cid) = out
         cx0, cx1, cy0, cy1 = self._cells(t_lo - margin, t_hi + margin, d_lo - margin, d_hi + margin)
         gv = self.map.slope_grid(cx0, cx1, cy0, cy1)
         return Scene(kt, kd, kR, ct, cd, cR, cdelay, gv, cx0, cy0, kid, cid)
+
+
+def _stable_argsort(a):
+    """``np.argsort(a, kind="stable")`` of a float array: an unstable sort when ``a`` has no ties (the
+    permutation that sorts distinct keys is unique, and the unstable sort is about 3 x faster)."""
+    order = np.argsort(a)
+    s = a[order]
+    if s.size > 1 and np.any(s[1:] == s[:-1]):
+        order = np.argsort(a, kind="stable")
+    return order
 
 
 #: Side of the buckets of the search's exact disc checks, in grid sides.

@@ -348,7 +348,9 @@ class TerrainMap:
 
         One random stream per block, not per tile: making a stream costs more
         than drawing a block's few thousand obstacles.  A tile's content is
-        still a pure function of (seed, layer, block).
+        still a pure function of (seed, layer, block).  An obstacle tile is
+        held as (xyd (3, n): x [m], y [m], diameter [m]; ids), its obstacles
+        in draw order.
         """
         nb = self.block
         gen = np.random.default_rng(child(self.seed_seq, layer, _zig(BI), _zig(BJ)))
@@ -358,29 +360,30 @@ class TerrainMap:
             data = self.terrain.slope_sigma * gen.standard_normal((nb * m, nb * m, 2))
             parts = {(a, b): data[a * m:(a + 1) * m, b * m:(b + 1) * m] for a in range(nb) for b in range(nb)}
         else:
+            # the compiled kernel is imported here, not at module level, so that thesis mode does not load numba
+            from rovsim.sim.counting import sort_into_tiles
+
             L, s = (self.terrain.bump_L, self.terrain.bump_s) if layer == BUMP else (self.terrain.ditch_L, self.terrain.ditch_s)
             n = int(gen.poisson(L * (nb * T) ** 2))
             xy = gen.random((n, 2)) * nb  # block coordinates in tile units
             diam = gen.standard_exponential(n) / s  # Eq. (2.2): exponential diameters
-            ti = np.minimum(xy[:, 0].astype(np.int64), nb - 1)
-            tj = np.minimum(xy[:, 1].astype(np.int64), nb - 1)
-            which = ti * nb + tj
-            # a stable sort by tile (radix sort for small keys): each tile's obstacles keep their draw order
-            order = np.argsort(which.astype(np.int16) if nb * nb < 1 << 15 else which, kind="stable")
-            cuts = np.searchsorted(which[order], np.arange(nb * nb + 1))
-            x = (BI * nb + xy[order, 0]) * T
-            y = (BJ * nb + xy[order, 1]) * T
-            diam = diam[order]
+            # a stable counting sort by tile: each tile's obstacles keep their draw order
+            base = _obstacle_id_base(layer, BI * nb + np.arange(nb), BJ * nb + np.arange(nb))
+            xyd, cuts, ids = sort_into_tiles(xy, diam, nb, BI * nb, BJ * nb, T, base)
+            if n and int(np.diff(cuts).max()) >= 1 << 20:
+                raise ValueError("terrain map too dense for obstacle ids (more than 2^20 obstacles in a tile)")
+            cuts = cuts.tolist()
             parts = {}
             for a in range(nb):
                 for b in range(nb):
                     c0, c1 = cuts[a * nb + b], cuts[a * nb + b + 1]
-                    parts[(a, b)] = (x[c0:c1], y[c0:c1], diam[c0:c1], _obstacle_ids(layer, BI * nb + a, BJ * nb + b, c1 - c0))
+                    parts[(a, b)] = (xyd[:, c0:c1], ids[c0:c1])
         self.tiles_generated += nb * nb
+        cache = self._cache
         for (a, b), data in parts.items():
-            self._cache[(layer, BI * nb + a, BJ * nb + b)] = data
-        while len(self._cache) > self._cache_max:
-            self._cache.popitem(last=False)
+            cache[(layer, BI * nb + a, BJ * nb + b)] = data
+        while len(cache) > self._cache_max:
+            cache.popitem(last=False)
         return parts
 
     def _cells_per_tile(self) -> int:
@@ -388,39 +391,48 @@ class TerrainMap:
             raise RuntimeError("TerrainMap slope cell is not bound yet (bind_slope_cell(design) or slope_cell=...)")
         return max(1, int(round(self.tile_size / self._slope_cell)))
 
+    def _layers(self):
+        """The obstacle layers present (density > 0)."""
+        return [layer for layer, L in ((BUMP, self.terrain.bump_L), (DITCH, self.terrain.ditch_L)) if L > 0]
+
     def obstacles_in_tiles(self, tiles) -> dict:
         """Concatenate the rocks and ditches of obstacle ``tiles`` ((k, 2) int array).
 
         Returns a dict of arrays: ``kind`` (:data:`BUMP`/:data:`DITCH`), ``x``,
-        ``y`` (centre [m]), ``diameter`` [m] and ``id`` (unique in the map).
+        ``y`` (centre [m]), ``diameter`` [m] and ``id`` (unique in the map):
+        all the rocks, tile by tile, then all the ditches.
         """
-        parts = {"kind": [], "x": [], "y": [], "diameter": [], "id": []}
-        for layer in (BUMP, DITCH):
-            L = self.terrain.bump_L if layer == BUMP else self.terrain.ditch_L
-            if L <= 0:
-                continue
-            for I, J in tiles:
-                x, y, d, ids = self._tile(layer, int(I), int(J))
-                parts["kind"].append(np.full(x.size, layer, dtype=np.int8))
-                parts["x"].append(x)
-                parts["y"].append(y)
-                parts["diameter"].append(d)
-                parts["id"].append(ids)
-        if not parts["x"]:
-            return {"kind": np.zeros(0, np.int8), "x": np.zeros(0), "y": np.zeros(0), "diameter": np.zeros(0), "id": np.zeros(0, np.int64)}
-        return {k: np.concatenate(v) for k, v in parts.items()}
+        tiles = [(int(I), int(J)) for I, J in tiles]
+        xyd, ids, kind = [], [], []
+        for layer in self._layers():
+            got = [self._tile(layer, I, J) for I, J in tiles]
+            xyd += [g[0] for g in got]
+            ids += [g[1] for g in got]
+            kind.append(np.full(sum(g[1].size for g in got), layer, dtype=np.int8))
+        return _obstacle_dict(xyd, ids, kind)
+
+    def obstacles_by_tile(self, tiles):
+        """The rocks and ditches of obstacle ``tiles`` (pairs (I, J)), tile by tile.
+
+        Returns the dict of :meth:`obstacles_in_tiles`, ordered by tile (in
+        each tile the rocks, then the ditches, as :meth:`tile_obstacles`), and
+        the number of obstacles of each tile (int64 array).
+        """
+        layers = self._layers()
+        xyd, ids, kind = [], [], []
+        counts = np.zeros(len(tiles), np.int64)
+        for q, (I, J) in enumerate(tiles):
+            for layer in layers:
+                g = self._tile(layer, int(I), int(J))
+                xyd.append(g[0])
+                ids.append(g[1])
+                kind.append(np.full(g[1].size, layer, dtype=np.int8))
+                counts[q] += g[1].size
+        return _obstacle_dict(xyd, ids, kind), counts
 
     def tile_obstacles(self, I: int, J: int) -> dict:
         """The rocks and ditches of obstacle tile (I, J): the dict of :meth:`obstacles_in_tiles` for that tile."""
-        parts = []
-        for layer in (BUMP, DITCH):
-            L = self.terrain.bump_L if layer == BUMP else self.terrain.ditch_L
-            if L > 0:
-                x, y, d, ids = self._tile(layer, int(I), int(J))
-                parts.append((np.full(x.size, layer, dtype=np.int8), x, y, d, ids))
-        if not parts:
-            return {"kind": np.zeros(0, np.int8), "x": np.zeros(0), "y": np.zeros(0), "diameter": np.zeros(0), "id": np.zeros(0, np.int64)}
-        return {k: np.concatenate([q[c] for q in parts]) for c, k in enumerate(("kind", "x", "y", "diameter", "id"))}
+        return self.obstacles_by_tile([(I, J)])[0]
 
     def tiles_near_segment(self, a, b, margin: float) -> np.ndarray:
         """Obstacle tiles (k, 2) that may hold a point within ``margin`` [m] of segment a-b."""
@@ -481,10 +493,19 @@ class TerrainMap:
         return out
 
 
-def _obstacle_ids(layer, I, J, n):
-    """Unique 63-bit obstacle ids: (zig I: 21 bits, zig J: 21 bits, layer: 1 bit, index: 20 bits)."""
-    zi, zj = _zig(I), _zig(J)
-    if zi >= 1 << 21 or zj >= 1 << 21 or n >= 1 << 20:
-        raise ValueError("terrain map too large for obstacle ids (more than 2^20 tiles per axis or 2^20 obstacles per tile)")
-    base = ((((zi << 21) | zj) << 1) | layer) << 20
-    return base + np.arange(n, dtype=np.int64)
+def _obstacle_dict(xyd, ids, kind) -> dict:
+    """The obstacle dict of :meth:`TerrainMap.obstacles_in_tiles` from per-tile (3, n) arrays, ids and kinds."""
+    if not xyd:
+        return {"kind": np.zeros(0, np.int8), "x": np.zeros(0), "y": np.zeros(0), "diameter": np.zeros(0), "id": np.zeros(0, np.int64)}
+    a = np.concatenate(xyd, axis=1)
+    return {"kind": np.concatenate(kind), "x": a[0], "y": a[1], "diameter": a[2], "id": np.concatenate(ids)}
+
+
+def _obstacle_id_base(layer, I, J):
+    """First obstacle id of each tile (I_a, J_b), flattened a-major: ids are 63-bit
+    (zig I: 21 bits, zig J: 21 bits, layer: 1 bit, index in the tile: 20 bits)."""
+    zi = np.where(I >= 0, 2 * I, -2 * I - 1).astype(np.int64)
+    zj = np.where(J >= 0, 2 * J, -2 * J - 1).astype(np.int64)
+    if zi.max() >= 1 << 21 or zj.max() >= 1 << 21:
+        raise ValueError("terrain map too large for obstacle ids (more than 2^20 tiles per axis)")
+    return (((((zi[:, None] << 21) | zj[None, :]) << 1) | layer) << 20).ravel()

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from rovsim.sim import grid_search as gs
+from rovsim.sim.counting import counting_sort
 
 
 def _brute_clear(p0, p1, c, R):
@@ -237,6 +238,19 @@ def test_bucket_discs_order_is_a_stable_argsort_of_the_bucket_numbers(seed):
     assert np.array_equal(order, want)
     assert np.array_equal(start, np.searchsorted(b[want], np.arange(int(nbx * nby) + 1)))
     assert (np.diff(start) > 1).any()  # buckets holding several discs
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_counting_sort_is_numpys_stable_argsort(seed):
+    # reference: np.argsort(kind="stable") and the first position of each key (searchsorted); few
+    # distinct keys, so most keys repeat (ties keep input order), some keys absent
+    rng = np.random.default_rng(seed)
+    nb = int(rng.integers(1, 30))
+    b = rng.integers(0, nb, int(rng.integers(0, 3000)))
+    start, order = counting_sort(b, nb)
+    want = np.argsort(b, kind="stable")
+    assert np.array_equal(order, want)
+    assert np.array_equal(start, np.searchsorted(b[want], np.arange(nb + 1)))
 
 
 @pytest.mark.parametrize("seed", range(4))

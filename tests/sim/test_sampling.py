@@ -149,6 +149,38 @@ def test_map_tiles_do_not_depend_on_query_order(mission, table43):
     assert not np.array_equal(m3.slope_vectors(ix, iy), g1)
 
 
+@pytest.mark.parametrize("block, BI, BJ", [(4, 0, 0), (4, -3, 2), (3, 5, -1), (1, -2, -7)])
+def test_map_block_tiles_partition_its_draws_in_draw_order(mission, table43, block, BI, BJ):
+    # the documented stream of a block: child (layer, zig BI, zig BJ) of the map seed draws the count,
+    # the (n, 2) centres in tile units and the exponential diameters (Eq. 2.2).  Redrawn here, the tiles of
+    # the block must hold exactly those obstacles: each in the tile floor(centre), in draw order, with ids
+    # numbered from 0 in each tile
+    from rovsim.runtime.seeds import child, root_seed_sequence
+
+    tm = TerrainMap.for_design(mission, 11, table43, block=block)
+    T, t = tm.tile_size, mission.terrain
+    zig = lambda i: 2 * i if i >= 0 else -2 * i - 1
+    for layer, L, s in ((BUMP, t.bump_L, t.bump_s), (DITCH, t.ditch_L, t.ditch_s)):
+        gen = np.random.default_rng(child(root_seed_sequence(11), layer, zig(BI), zig(BJ)))
+        n = int(gen.poisson(L * (block * T) ** 2))
+        xy = gen.random((n, 2)) * block
+        diam = gen.standard_exponential(n) / s
+        seen = 0
+        for a in range(block):
+            for b in range(block):
+                I, J = BI * block + a, BJ * block + b
+                o = tm.tile_obstacles(I, J)
+                mine = np.nonzero((np.floor(xy[:, 0]) == a) & (np.floor(xy[:, 1]) == b))[0]  # draw order
+                sel = o["kind"] == layer
+                assert np.array_equal(o["x"][sel], (BI * block + xy[mine, 0]) * T)
+                assert np.array_equal(o["y"][sel], (BJ * block + xy[mine, 1]) * T)
+                assert np.array_equal(o["diameter"][sel], diam[mine])
+                assert np.array_equal(o["id"][sel] & ((1 << 20) - 1), np.arange(mine.size))
+                assert np.all((o["x"][sel] >= I * T) & (o["x"][sel] < (I + 1) * T))
+                seen += mine.size
+        assert seen == n > 100
+
+
 def test_map_poisson_field_density_and_sizes(mission, table43):
     tmap = TerrainMap.for_design(mission, 123, table43)
     tiles = np.array([[i, j] for i in range(10) for j in range(10)])
