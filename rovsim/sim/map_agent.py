@@ -113,6 +113,8 @@ class TrackAudit:
         Keep-out discs the swept footprint touches (excluding those covering A or B).
     chords : CellChords
         The track cut into slope-cell chords.
+    slope : ndarray (n, 2)
+        Slope vector g [rad] of each chord's cell.
     pitch, roll : ndarray
         Each chord's pitch g·u and roll |g × u| [rad].
     slope_violations : int
@@ -122,6 +124,7 @@ class TrackAudit:
     crossed: dict
     keepout_touched: int
     chords: object
+    slope: np.ndarray
     pitch: np.ndarray
     roll: np.ndarray
     slope_violations: int
@@ -156,9 +159,8 @@ def _obstacles_along(tmap: TerrainMap, points, margin):
     return tmap.obstacles_in_tiles(tiles)
 
 
-def _chord_slopes(tmap: TerrainMap, ch):
-    """Pitch g·u and roll |g × u| [rad] of each chord of ``ch`` (u its heading, g its cell's slope vector)."""
-    g = tmap.slope_vectors(ch.ix, ch.iy)
+def _chord_slopes(g, ch):
+    """Pitch g·u and roll |g × u| [rad] of each chord of ``ch`` (u its heading, ``g`` (n, 2) its cell's slope vector)."""
     ux, uy = ch.dx / ch.length, ch.dy / ch.length
     return g[:, 0] * ux + g[:, 1] * uy, np.abs(g[:, 0] * uy - g[:, 1] * ux)
 
@@ -174,29 +176,30 @@ def audit_track(p: LegParams, tmap: TerrainMap, points, A, B) -> TrackAudit:
     w = p.width
     obs = _obstacles_along(tmap, pts, 0.5 * w + max(tmap.reach(BUMP), tmap.reach(DITCH)))
     R = 0.5 * (obs["diameter"] + w)
-    limit = np.where(obs["kind"] == BUMP, p.bump_limit, p.ditch_limit)
-    keep_out = obs["diameter"] > limit
     A = np.asarray(A, float)
     B = np.asarray(B, float)
-    at_ends = (np.hypot(obs["x"] - A[0], obs["y"] - A[1]) < R) | (np.hypot(obs["x"] - B[0], obs["y"] - B[1]) < R)
     crossed = {BUMP: np.zeros(0), DITCH: np.zeros(0)}
     touched = 0
     if pts.shape[0] >= 2 and obs["x"].size:
         geo, start, items = gs.bucket_discs(obs["x"], obs["y"], max(0.5, float(R.max())))
-        hit = gs.discs_touched(pts[:, 0].copy(), pts[:, 1].copy(), obs["x"], obs["y"], R, start, items, geo)
-        touched = int(np.sum(hit & keep_out & ~at_ends))
-        for kind in (BUMP, DITCH):
-            sel = hit & ~keep_out & ~at_ends & (obs["kind"] == kind)
-            crossed[kind] = obs["diameter"][sel]
+        hit = np.nonzero(gs.discs_touched(pts[:, 0].copy(), pts[:, 1].copy(), obs["x"], obs["y"], R, start, items, geo))[0]
+        # classify only the discs touched (in map order)
+        x, y, diam, kind, Rh = obs["x"][hit], obs["y"][hit], obs["diameter"][hit], obs["kind"][hit], R[hit]
+        keep_out = diam > np.where(kind == BUMP, p.bump_limit, p.ditch_limit)
+        at_ends = (np.hypot(x - A[0], y - A[1]) < Rh) | (np.hypot(x - B[0], y - B[1]) < Rh)
+        touched = int(np.sum(keep_out & ~at_ends))
+        for k in (BUMP, DITCH):
+            crossed[k] = diam[~keep_out & ~at_ends & (kind == k)]
     ch = cell_chords(pts, tmap.slope_cell)
+    g = tmap.slope_vectors(ch.ix, ch.iy)
     if ch.n:
-        pitch, roll = _chord_slopes(tmap, ch)
+        pitch, roll = _chord_slopes(g, ch)
         tol = 1e-9  # [rad] rounding of the exact checks
         bad = (pitch > p.theta_up + tol) | (pitch < -p.theta_dn - tol) | (roll > p.theta_cs + tol)
     else:
         pitch = roll = np.zeros(0)
         bad = np.zeros(0, bool)
-    return TrackAudit(crossed, touched, ch, pitch, roll, int(bad.sum()))
+    return TrackAudit(crossed, touched, ch, g, pitch, roll, int(bad.sum()))
 
 
 def _straight_line_meets(p: LegParams, tmap: TerrainMap, A, B):
@@ -215,7 +218,7 @@ def _straight_line_meets(p: LegParams, tmap: TerrainMap, A, B):
         weight[c] = float(es.delay_avoid_obstacle(y.sum(), p.v))  # Eq. (3.4)
     ch = cell_chords(np.array([A, B], float), tmap.slope_cell)
     if ch.n:
-        pitch, roll = _chord_slopes(tmap, ch)
+        pitch, roll = _chord_slopes(tmap.slope_vectors(ch.ix, ch.iy), ch)
         bad = (pitch > p.theta_up) | (pitch < -p.theta_dn) | (roll > p.theta_cs)
         up = pitch >= 0
         counts["usm"] = int(np.sum(bad & up))
@@ -235,7 +238,7 @@ def _account(p: LegParams, tmap: TerrainMap, pts, A, B, D):
         delays[c] = float(es.delay_traversable_obstacle(aud.crossed[kind].sum(), lim, ts))  # Eq. (3.2)
     ch = aud.chords
     if ch.n:
-        g = tmap.slope_vectors(ch.ix, ch.iy)
+        g = aud.slope
         rise = g[:, 0] * ch.dx + g[:, 1] * ch.dy
         delays["usc"] = float(p.k_slope * np.maximum(rise, 0.0).sum() / (p.v * p.theta_up))  # Eq. (3.5), by height climbed
         new = np.ones(ch.n, bool)

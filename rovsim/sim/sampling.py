@@ -481,14 +481,17 @@ class TerrainMap:
             return out
         I = np.floor_divide(ix, m)
         J = np.floor_divide(iy, m)
-        key = np.stack([I, J], axis=1)
-        uniq, inv = np.unique(key, axis=0, return_inverse=True)
-        inv = inv.ravel()
         li = ix - I * m
         lj = iy - J * m
-        for k, (TI, TJ) in enumerate(uniq):
-            sel = inv == k
-            g = self._tile(_SLOPE_LAYER, int(TI), int(TJ))
+        i0, j0 = int(I.min()), int(J.min())
+        span = int(J.max()) - j0 + 1
+        key = (I - i0) * span + (J - j0)  # tile number; group the cells by tile
+        order = np.argsort(key, kind="stable")
+        ks = key[order]
+        cuts = np.flatnonzero(np.diff(ks)) + 1
+        for sel in np.split(order, cuts):
+            k = int(key[sel[0]])
+            g = self._tile(_SLOPE_LAYER, k // span + i0, k % span + j0)
             out[sel] = g[li[sel], lj[sel]]
         return out
 
