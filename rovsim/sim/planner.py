@@ -331,8 +331,7 @@ class MapSource:
         for which in (keep, ~keep):
             sel = np.nonzero(inside & which)[0]
             sel = sel[_stable_argsort(ts[sel])]
-            c = cols[:, sel]
-            out.append((c[0], c[1], c[2], c[3], ids[sel]))
+            out.append((cols[0][sel], cols[1][sel], cols[2][sel], cols[3][sel], ids[sel]))  # contiguous, for the kernels
         (kt, kd, kR, _, kid), (ct, cd, cR, cdelay, cid) = out
         cx0, cx1, cy0, cy1 = self._cells(t_lo - margin, t_hi + margin, d_lo - margin, d_hi + margin)
         gv = self.map.slope_grid(cx0, cx1, cy0, cy1)
