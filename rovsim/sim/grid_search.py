@@ -139,18 +139,24 @@ def stamp_clearance(clr, t0, d0, h, dt, dd, R, cap):
         i1 = min(ni - 1, int(math.ceil((dt[k] + reach - t0) / h)))
         j0 = max(0, int(math.floor((dd[k] - reach - d0) / h)))
         j1 = min(nj - 1, int(math.ceil((dd[k] + reach - d0) / h)))
+        Rk = R[k]
+        dk = dd[k]
         for i in range(i0, i1 + 1):
             x = t0 + i * h - dt[k]
+            x2 = x * x
+            row = clr[i]
             for j in range(j0, j1 + 1):
-                y = d0 + j * h - dd[k]
-                c = math.sqrt(x * x + y * y) - R[k]
-                if c < clr[i, j]:
-                    clr[i, j] = c
+                y = d0 + j * h - dk
+                c = math.sqrt(x2 + y * y) - Rk
+                row[j] = c if c < row[j] else row[j]  # branch-free (the loop vectorises)
 
 
 @njit(cache=True)
 def stamp_cost(gam, t0, d0, h, dt, dd, R, density):
-    """Add ``density`` [s/m] to ``gam`` (ni, nj) at the nodes inside each crossable disc (t, d, R)."""
+    """Add ``density`` [s/m] to ``gam`` (ni, nj) at the nodes inside each crossable disc (t, d, R).
+
+    Every node of a disc's box gets ``density`` or +0.0 added, which leaves any value but -0.0 unchanged.
+    """
     ni, nj = gam.shape
     for k in range(dt.size):
         i0 = max(0, int(math.ceil((dt[k] - R[k] - t0) / h)))
@@ -158,12 +164,16 @@ def stamp_cost(gam, t0, d0, h, dt, dd, R, density):
         j0 = max(0, int(math.ceil((dd[k] - R[k] - d0) / h)))
         j1 = min(nj - 1, int(math.floor((dd[k] + R[k] - d0) / h)))
         r2 = R[k] * R[k]
+        dk = dd[k]
+        g = density[k]
         for i in range(i0, i1 + 1):
             x = t0 + i * h - dt[k]
+            x2 = x * x
+            row = gam[i]
             for j in range(j0, j1 + 1):
-                y = d0 + j * h - dd[k]
-                if x * x + y * y < r2:
-                    gam[i, j] += density[k]
+                y = d0 + j * h - dk
+                # branch-free (the loop vectorises): adding +0.0 leaves a node's sum unchanged
+                row[j] += g if x2 + y * y < r2 else 0.0
 
 
 @njit(cache=True)
