@@ -419,15 +419,15 @@ class TerrainMap:
         the number of obstacles of each tile (int64 array).
         """
         layers = self._layers()
-        xyd, ids, kind = [], [], []
-        counts = np.zeros(len(tiles), np.int64)
-        for q, (I, J) in enumerate(tiles):
+        xyd, ids = [], []
+        for I, J in tiles:
             for layer in layers:
                 g = self._tile(layer, int(I), int(J))
                 xyd.append(g[0])
                 ids.append(g[1])
-                kind.append(np.full(g[1].size, layer, dtype=np.int8))
-                counts[q] += g[1].size
+        sizes = np.array([i.size for i in ids], np.int64)
+        kind = [np.repeat(np.tile(np.array(layers, np.int8), len(tiles)), sizes)] if ids else []
+        counts = sizes.reshape(len(tiles), len(layers)).sum(axis=1) if layers else np.zeros(len(tiles), np.int64)
         return _obstacle_dict(xyd, ids, kind), counts
 
     def tile_obstacles(self, I: int, J: int) -> dict:
