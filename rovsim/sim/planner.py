@@ -236,8 +236,8 @@ class MapSource:
     Each obstacle tile of the map is read once: its rocks and ditches are
     transformed to the leg frame and classified (keep-out or crossable,
     Eq. (3.2) delay) and kept in a small LRU cache (``cache_tiles``); a window
-    gathers the tiles that can hold a disc centre it needs, keeps the centres
-    inside its rectangle and sorts them by t.  The slope cells of a window are
+    gathers the tiles that can hold a disc centre it needs (those not cached
+    are read together), keeps the centres inside its rectangle and sorts them by t.  The slope cells of a window are
     read from the map directly.
     """
 

@@ -360,6 +360,14 @@ def test_map_source_window_holds_exactly_the_discs_of_its_rectangle(mission, tab
     nx, ny = sc.gvec.shape[:2]
     want = tmap.slope_vectors(np.repeat(np.arange(nx) + sc.cx0, ny), np.tile(np.arange(ny) + sc.cy0, nx))
     assert np.array_equal(sc.gvec.reshape(-1, 2), want)
+    # a rectangle read partly from the tile cache (tiny, so tiles are evicted and read again) holds the
+    # same discs, in the same order, as one read by a fresh source
+    small = pl.MapSource(p, tmap, frame, corridor=25.0, margin=1.0, cache_tiles=3)
+    for lo in (5.0, 12.0, 25.0, 12.0):
+        got = small.load(lo, lo + 15.0, -6.0, 2.0, 1.0)
+        ref = pl.MapSource(p, tmap, frame, corridor=25.0, margin=1.0).load(lo, lo + 15.0, -6.0, 2.0, 1.0)
+        for name in ("kt", "kd", "kR", "kid", "ct", "cd", "cR", "cdelay", "cid"):
+            assert np.array_equal(getattr(got, name), getattr(ref, name))
 
 
 @pytest.mark.parametrize("seed", range(4))
