@@ -48,6 +48,7 @@ __all__ = [
     "segment_disc_ok",
     "segment_slope",
     "string_pull",
+    "backtrack",
 ]
 
 #: The 32 grid moves (di, dj): unit square neighbours, knight moves, then the (3, 1) and (3, 2)
@@ -693,6 +694,33 @@ def _search(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, i
                 key += h_per_m * math.sqrt(x * x + y * y)
             n = _push(hk, hv, n, key, np.int64(i2 * nj + j2))
     return cost, par, best, settled
+
+
+@njit(cache=True)
+def backtrack(par, li, lj, dirs):
+    """Grid path (local indices (i, j), int64) from a source to node (li, lj) through the parent moves ``par``.
+
+    ``par[i, j]`` is the move k (``dirs[k]``) that reached node (i, j), negative at a source.
+    """
+    n = 1
+    i, j = li, lj
+    while par[i, j] >= 0:
+        k = par[i, j]
+        i -= dirs[k, 0]
+        j -= dirs[k, 1]
+        n += 1
+    pi = np.empty(n, np.int64)
+    pj = np.empty(n, np.int64)
+    i, j = li, lj
+    q = n - 1
+    pi[q], pj[q] = i, j
+    while par[i, j] >= 0:
+        k = par[i, j]
+        i -= dirs[k, 0]
+        j -= dirs[k, 1]
+        q -= 1
+        pi[q], pj[q] = i, j
+    return pi, pj
 
 
 @njit(cache=True)

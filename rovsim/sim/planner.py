@@ -412,16 +412,7 @@ class Window:
 
     def backtrack(self, par, li, lj):
         """Grid path (local indices) from a source to node (li, lj)."""
-        ii, jj = [li], [lj]
-        while True:
-            k = par[li, lj]
-            if k < 0:
-                break
-            li -= gs.DIRS[k, 0]
-            lj -= gs.DIRS[k, 1]
-            ii.append(li)
-            jj.append(lj)
-        return np.array(ii[::-1], np.int64), np.array(jj[::-1], np.int64)
+        return gs.backtrack(par, int(li), int(lj), gs.DIRS)
 
     def buckets(self):
         s = self.scene

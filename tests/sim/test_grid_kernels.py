@@ -422,3 +422,26 @@ def test_dijkstra_costs_equal_scipy_csgraph_on_random_weighted_grids(seed):
         a, b = i - dirs[k, 0], j - dirs[k, 1]
         step = dir_len[k] * (inv_v + 0.5 * (gam[a, b] + gam[i, j]))
         assert cost[i, j] == pytest.approx(cost[a, b] + step, rel=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_backtrack_returns_the_path_whose_moves_the_parents_record(seed):
+    # a self-avoiding walk of random grid moves written into a parent grid (source -1, others -2 unreached);
+    # following the parents back from the walk's end must give the walk itself
+    rng = np.random.default_rng(seed)
+    ni, nj = 60, 50
+    par = np.full((ni, nj), -2, np.int8)
+    i, j = 30, 25
+    par[i, j] = -1
+    walk = [(i, j)]
+    for _ in range(200):
+        k = int(rng.integers(0, 32))
+        a, b = i + gs.DIRS[k, 0], j + gs.DIRS[k, 1]
+        if 0 <= a < ni and 0 <= b < nj and par[a, b] == -2:
+            par[a, b] = k
+            i, j = a, b
+            walk.append((i, j))
+    pi, pj = gs.backtrack(par, i, j, gs.DIRS)
+    assert len(walk) > 50
+    assert list(zip(pi.tolist(), pj.tolist())) == walk
+    assert gs.backtrack(par, walk[0][0], walk[0][1], gs.DIRS)[0].tolist() == [walk[0][0]]
