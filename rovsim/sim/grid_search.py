@@ -454,32 +454,49 @@ def _grow(hk, hv, n):
 
 
 @njit(cache=True, inline="always")
-def _push(hk, hv, n, key, val):
-    """Push (key, val) on the binary min-heap of ``n`` entries (keys ``hk``, values ``hv``); returns n + 1.
-
-    The entry is sifted up through a hole (parents move down, the entry is
-    written once): the same comparisons, and so the same heap, as swapping it
-    up, with half the writes.
-    """
-    i = n
+def _sift_up(hk, hv, pos, i, key, val):
+    """Place (key, val) at slot ``i`` of the heap or above it (parents with larger keys move down through a hole)."""
     while i > 0:
         up = (i - 1) >> 1
         if hk[up] <= key:
             break
         hk[i] = hk[up]
         hv[i] = hv[up]
+        if hv[i] >= 0:
+            pos[hv[i]] = i
         i = up
     hk[i] = key
     hv[i] = val
+    if val >= 0:
+        pos[val] = i
+
+
+@njit(cache=True, inline="always")
+def _push(hk, hv, n, key, val, pos):
+    """Push node ``val`` with ``key`` on the indexed binary min-heap of ``n`` entries, or lower its key; returns the new n.
+
+    ``pos[val]`` is the node's slot (-1: not in the heap).  A node already in
+    the heap has its key lowered in place (callers push only improvements), so
+    the heap holds each node at most once and no stale entry is ever popped.
+    Negative values (the search's sink entries) are pushed once and not indexed.
+    """
+    if val >= 0 and pos[val] >= 0:
+        _sift_up(hk, hv, pos, pos[val], key, val)
+        return n
+    _sift_up(hk, hv, pos, n, key, val)
     return n + 1
 
 
 @njit(cache=True, inline="always")
-def _pop(hk, hv, n):
-    """Pop the least key of the heap: (key, val, n - 1).  The last entry is sifted down through a hole, as in :func:`_push`."""
+def _pop(hk, hv, n, pos):
+    """Pop the least key: (key, val, n - 1).  The last entry is sifted down from the root through a hole."""
     key = hk[0]
     val = hv[0]
+    if val >= 0:
+        pos[val] = -1
     n -= 1
+    if n == 0:
+        return key, val, n
     lk = hk[n]
     lv = hv[n]
     i = 0
@@ -495,9 +512,13 @@ def _pop(hk, hv, n):
             break
         hk[i] = hk[m]
         hv[i] = hv[m]
+        if hv[i] >= 0:
+            pos[hv[i]] = i
         i = m
     hk[i] = lk
     hv[i] = lv
+    if lv >= 0:
+        pos[lv] = i
     return key, val, n
 
 
@@ -615,6 +636,7 @@ def _search(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, i
     hk = np.empty(1024)
     hv = np.empty(1024, np.int64)
     n = 0
+    pos = np.full(ni * nj, -1, np.int64)  # heap slot of each node (-1: not in the heap)
     for s in range(seeds.size):
         i = seeds[s] // nj
         j = seeds[s] % nj
@@ -628,12 +650,12 @@ def _search(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, i
                 x = t0 + i * h - gt
                 y = d0 + j * h - gd
                 key += h_per_m * math.sqrt(x * x + y * y)
-            n = _push(hk, hv, n, key, seeds[s])
+            n = _push(hk, hv, n, key, seeds[s], pos)
     nd = dirs.shape[0]
     best = -1
     settled = 0
     while n > 0:
-        _, u, n = _pop(hk, hv, n)
+        _, u, n = _pop(hk, hv, n, pos)
         if u < 0:  # the sink, entered from target -1 - u
             best = -1 - u
             break
@@ -647,7 +669,7 @@ def _search(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, i
         if targets and exit_cost[u] < np.inf:
             if n >= hk.size:
                 hk, hv = _grow(hk, hv, n)
-            n = _push(hk, hv, n, c + exit_cost[u], -1 - u)
+            n = _push(hk, hv, n, c + exit_cost[u], -1 - u, pos)
         cp = clr[i, j]
         pxc = cell[0, i, j]
         pyc = cell[1, i, j]
@@ -692,7 +714,7 @@ def _search(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, i
                 x = t0 + i2 * h - gt
                 y = d0 + j2 * h - gd
                 key += h_per_m * math.sqrt(x * x + y * y)
-            n = _push(hk, hv, n, key, np.int64(i2 * nj + j2))
+            n = _push(hk, hv, n, key, np.int64(i2 * nj + j2), pos)
     return cost, par, best, settled
 
 
