@@ -94,3 +94,8 @@ def split_combine(child, params, parts):
 def split_whole(child, params):
     """The unsplit replicate: combine of every part, run here in order."""
     return split_combine(child, params, [split_part(child, params, k) for k in range(params["parts"])])
+
+
+def pid_traverse(child, params):
+    """synthetic_traverse plus the pid of the process that ran it."""
+    return dict(synthetic_traverse(child, params), pid=os.getpid())

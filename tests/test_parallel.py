@@ -181,6 +181,33 @@ def test_executor_session_shares_one_local_cluster():
             pass
 
 
+def test_executor_session_lends_one_process_pool_to_every_sweep():
+    # the same worker processes serve both sweeps of a session, and the numbers are the serial ones
+    opts = ExecutorOptions(executor="process", workers=2, chunk_size=1, progress=False)
+    with executor_session(opts) as session:
+        assert session.pool is not None and session.to_dict() == opts.to_dict()  # the pool is not recorded
+        a = run_replicates(helpers.pid_traverse, PARAMS, 3, 12, **session.run_kwargs())
+        b = run_replicates(helpers.pid_traverse, PARAMS, 4, 12, **session.run_kwargs())
+        # a sweep that fails terminates the pool; the session's next sweep starts a fresh one
+        with pytest.raises(ReplicateError, match="replicate 2 failed"):
+            run_replicates(helpers.failing_traverse, dict(PARAMS, bad=2), 5, 6, **session.run_kwargs())
+        c = run_replicates(helpers.pid_traverse, PARAMS, 6, 4, **session.run_kwargs())
+    pids = lambda res: {r.pop("pid") for r in res}
+    pa, pb, pc = pids(a), pids(b), pids(c)
+    assert pa == pb and 1 <= len(pa) <= 2 and pc.isdisjoint(pa)
+    assert a == reference(synthetic_traverse, PARAMS, 3, 12) and b == reference(synthetic_traverse, PARAMS, 4, 12)
+    assert c == reference(synthetic_traverse, PARAMS, 6, 4)
+
+
+def test_a_shared_pool_needs_the_process_executor():
+    from rovsim.runtime.parallel import SharedProcessPool
+
+    with pytest.raises(ParallelError, match="pool \\(a shared process pool\\) works only with executor 'process'"):
+        ExecutorOptions(executor="serial", pool=SharedProcessPool(1))
+    with pytest.raises(ParallelError, match="pool must be a SharedProcessPool .* not int"):
+        ExecutorOptions(pool=3)
+
+
 def test_dask_not_installed_gives_install_hint(monkeypatch):
     import sys
 

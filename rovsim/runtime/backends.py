@@ -26,7 +26,7 @@ from rovsim.io.mission import RovsimError
 from rovsim.runtime.seeds import child
 from rovsim.runtime.store import normalise_record
 
-__all__ = ["EXECUTORS", "DASK_INSTALL", "ParallelError", "ChunkResult", "Split", "run_chunk", "run_part_chunk",
+__all__ = ["EXECUTORS", "DASK_INSTALL", "ParallelError", "ChunkResult", "Split", "SharedProcessPool", "run_chunk", "run_part_chunk",
            "replicate_stream", "default_workers", "make_backend", "check_work_fn", "DaskBackend", "start_method"]
 
 EXECUTORS = ("serial", "process", "dask")
@@ -238,6 +238,59 @@ class _ProcessBackend:
         pool.shutdown(wait=True, cancel_futures=cancel)
 
 
+class SharedProcessPool:
+    """One process pool lent to every sweep of an executor session (:func:`rovsim.runtime.parallel.executor_session`).
+
+    Starting a pool (forkserver, worker imports) costs about half a second;
+    a run of 19 team sizes would pay it 19 times.  The pool starts at the
+    first sweep that borrows it and is shut down by :meth:`close`.  A sweep
+    that ends in an error or an interruption terminates it (its chunks are
+    not waited for); the next sweep starts a fresh one.  Results do not
+    depend on it, bit for bit (every replicate is a pure function of its stream).
+    """
+
+    def __init__(self, workers: int):
+        self.workers = int(workers)
+        self._backend = None
+
+    def lend(self) -> "_LentPool":
+        if self._backend is None or getattr(self._backend, "pool", None) is None:
+            self._backend = _ProcessBackend(self.workers)
+        return _LentPool(self._backend)
+
+    def close(self) -> None:
+        if self._backend is not None:
+            self._backend.close()
+            self._backend = None
+
+
+class _LentPool:
+    """A sweep's view of a :class:`SharedProcessPool`: closing it normally leaves the pool running."""
+
+    kind = "process"
+    in_flight = IN_FLIGHT_PER_WORKER
+
+    def __init__(self, backend: _ProcessBackend):
+        self._b = backend
+        self.workers = backend.workers
+
+    def submit(self, fn, *args):
+        return self._b.submit(fn, *args)
+
+    def wait_any(self, futures):
+        return self._b.wait_any(futures)
+
+    def result(self, fut):
+        return self._b.result(fut)
+
+    def restart(self):
+        self._b.restart()
+
+    def close(self, cancel=False):
+        if cancel:  # do not wait for chunks nobody will read; the session's next sweep starts a new pool
+            self._b.close(cancel=True)
+
+
 @contextlib.contextmanager
 def _environ_kept():
     """Undo the changes a LocalCluster makes to this process's environment when it starts.
@@ -349,6 +402,8 @@ def make_backend(opts, n_pending: int):
     """The backend for ``opts`` (an :class:`rovsim.runtime.parallel.ExecutorOptions`) and ``n_pending`` replicates."""
     if opts.executor == "serial":
         return _SerialBackend()
+    if opts.executor == "process" and opts.pool is not None:
+        return opts.pool.lend()
     workers = min(opts.workers or default_workers(), max(1, n_pending))
     if opts.executor == "process":
         return _ProcessBackend(workers)

@@ -66,6 +66,7 @@ from rovsim.runtime.backends import (
     ChunkResult,
     DaskBackend,
     ParallelError,
+    SharedProcessPool,
     Split,
     check_work_fn,
     default_workers,
@@ -141,6 +142,9 @@ class ExecutorOptions:
         Continue the run already in the results directory.
     progress : bool
         Draw a progress bar (only ever on a terminal).
+    pool : SharedProcessPool or None
+        A process pool lent by :func:`executor_session` (``executor="process"``
+        only); None: each sweep starts its own.  Not recorded: results do not depend on it.
     """
 
     executor: str = "process"
@@ -149,6 +153,7 @@ class ExecutorOptions:
     chunk_size: int | None = None
     resume: bool = False
     progress: bool = True
+    pool: object = None
 
     def __post_init__(self):
         problems = []
@@ -168,6 +173,10 @@ class ExecutorOptions:
                 problems.append("scheduler cannot be used with executor 'serial' (a scheduler means the dask executor)")
             if self.workers is not None:
                 problems.append(f"workers={self.workers} cannot be combined with a scheduler: the cluster decides how many workers it has")
+        if self.pool is not None and not isinstance(self.pool, SharedProcessPool):
+            problems.append(f"pool must be a SharedProcessPool (from executor_session) or None, not {type(self.pool).__name__}")
+        elif self.pool is not None and (self.executor != "process" or self.scheduler is not None):
+            problems.append("pool (a shared process pool) works only with executor 'process'")
         if problems:
             raise ParallelError("; ".join(problems))
         if self.scheduler is not None:
@@ -176,10 +185,11 @@ class ExecutorOptions:
     def run_kwargs(self) -> dict:
         """Keyword arguments for :func:`run_replicates`."""
         return {"executor": self.executor, "workers": self.workers, "scheduler": self.scheduler,
-                "chunk_size": self.chunk_size, "resume": self.resume, "progress": self.progress}
+                "chunk_size": self.chunk_size, "resume": self.resume, "progress": self.progress, "pool": self.pool}
 
     def to_dict(self) -> dict:
         d = self.run_kwargs()
+        del d["pool"]
         if d["scheduler"] is not None and not isinstance(d["scheduler"], str):
             d["scheduler"] = f"<{type(d['scheduler']).__name__}>"
         return d
@@ -193,9 +203,12 @@ def executor_session(options: ExecutorOptions):
     stop) a LocalCluster of its own, which costs seconds each
     (benchmarks/scaling.py reports it).  Inside this context one LocalCluster
     of ``options.workers`` single-threaded workers serves every call: the
-    yielded options point at it.  Any other options are yielded unchanged (a
-    process pool starts in a fraction of a second; a given scheduler is
-    already running).  Results do not depend on it, bit for bit.
+    yielded options point at it.  With ``executor="process"`` one process
+    pool (:class:`SharedProcessPool`, started by the first call) serves every
+    call: starting a pool costs about half a second, paid once instead of
+    once per call.  Any other options are yielded unchanged (a given
+    scheduler is already running; serial needs nothing).  Results do not
+    depend on it, bit for bit.
 
     Usage::
 
@@ -210,6 +223,13 @@ def executor_session(options: ExecutorOptions):
     """
     if not isinstance(options, ExecutorOptions):
         raise ParallelError(f"executor_session needs ExecutorOptions, not {type(options).__name__}")
+    if options.executor == "process" and options.pool is None:
+        shared = SharedProcessPool(options.workers or default_workers())
+        try:
+            yield dataclasses.replace(options, pool=shared)
+        finally:
+            shared.close()
+        return
     if options.executor != "dask" or options.scheduler is not None:
         yield options
         return
@@ -260,7 +280,7 @@ def auto_chunk_size(seconds_per_replicate: float, n_replicates: int, workers: in
 # The driver
 # ----------------------------------------------------------------------------
 def run_replicates(work_fn, params, seed, n_replicates, *, executor="process", workers=None, scheduler=None, store=None,
-                   resume=False, chunk_size=None, progress=True, split=None) -> list:
+                   resume=False, chunk_size=None, progress=True, split=None, pool=None) -> list:
     """Run ``n_replicates`` independent replicates of ``work_fn`` and return their results in index order.
 
     Parameters
@@ -296,6 +316,8 @@ def run_replicates(work_fn, params, seed, n_replicates, *, executor="process", w
         coordinator when the last part is in; the record is the same as
         ``work_fn``'s, bit for bit.  A replicate is stored once all its parts
         are in: an interrupted run loses the parts of unfinished replicates.
+    pool : SharedProcessPool, optional
+        The process pool of an :func:`executor_session` (``executor="process"``), reused by every sweep of the session.
 
     Returns
     -------
@@ -315,7 +337,7 @@ def run_replicates(work_fn, params, seed, n_replicates, *, executor="process", w
         After cancelling the remaining work; everything finished is stored.
     """
     opts = ExecutorOptions(executor=executor, workers=workers, scheduler=scheduler, chunk_size=chunk_size,
-                           resume=resume, progress=progress)
+                           resume=resume, progress=progress, pool=pool)
     if isinstance(n_replicates, bool) or not isinstance(n_replicates, (int, np.integer)) or n_replicates < 0:
         raise ParallelError(f"n_replicates={n_replicates!r} is not allowed: it must be an integer >= 0")
     n = int(n_replicates)
