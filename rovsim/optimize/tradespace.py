@@ -194,8 +194,30 @@ def _progress(progress, desc):
     return progress
 
 
+class _Background:
+    """``fn(*args, **kw)`` running in one worker process (forkserver where available), started at once."""
+
+    def __init__(self, fn, *args, **kw):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        from rovsim.runtime.backends import start_method
+
+        self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context(start_method()))
+        self._fut = self._pool.submit(fn, *args, **kw)
+
+    def result(self):
+        return self._fut.result()
+
+    def close(self):
+        if not self._fut.done():  # an error or an interruption in the caller: do not wait for it
+            for proc in list((getattr(self._pool, "_processes", None) or {}).values()):
+                proc.terminate()
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
 def run_tradespace(mission, teams=None, *, starts: int = 16, seed=0, progress=True, strategy_b: bool = True,
-                   max_active: int | None = None, warm_starts=None) -> Tradespace:
+                   max_active: int | None = None, warm_starts=None, background_b: bool = False) -> Tradespace:
     """Optimise every team size (strategy (a)) and run strategy (b) of §3.3.
 
     Parameters
@@ -215,6 +237,12 @@ def run_tradespace(mission, teams=None, *, starts: int = 16, seed=0, progress=Tr
         Concurrent SLSQP threads per group (:mod:`rovsim.optimize.lockstep`).
     warm_starts : dict, optional
         {r: [RobotDesign, ...]} extra starts per team size (e.g. a nominal optimum).
+    background_b : bool
+        Run strategy (b) in a second process while this one runs the sweep
+        (both are single-threaded; on two cores the tradespace then takes the
+        sweep's time, not the sum).  Only with an int ``seed``: each strategy
+        then draws its starts from the seed alone, so the results are the same
+        as run one after the other, bit for bit.  A Generator seed runs them in turn.
 
     Returns
     -------
@@ -225,11 +253,19 @@ def run_tradespace(mission, teams=None, *, starts: int = 16, seed=0, progress=Tr
         raise MissionError("run_tradespace", [("teams", "no team sizes given")])
     t0 = time.perf_counter()
     bar = _progress(progress, "tradespace")
+    other = None
+    if strategy_b and background_b and isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        other = _Background(ds.strategy_b, mission, starts=starts, seed=int(seed))
     try:
         designs = ds.optimize_teams(mission, teams, starts=starts, seed=seed, progress=bar, max_active=max_active,
                                     warm_starts=warm_starts or ())
-        sb = ds.strategy_b(mission, starts=starts, seed=seed, progress=bar) if strategy_b else None
+        if other is not None:
+            sb = other.result()
+        else:
+            sb = ds.strategy_b(mission, starts=starts, seed=seed, progress=bar) if strategy_b else None
     finally:
+        if other is not None:
+            other.close()
         if bar is not None and progress is True:
             bar.close()
     return Tradespace(mission=mission, teams=dict(sorted(designs.items())), starts=int(starts),

@@ -378,7 +378,8 @@ class OptimisedTeams:
         (d / "tradespace.json").write_text(dumps(self.doc, indent=1) + "\n", encoding="utf-8")
 
 
-def optimise(mission: Mission, teams, starts: int = 16, seed: int = 0, progress: bool = True) -> OptimisedTeams:
+def optimise(mission: Mission, teams, starts: int = 16, seed: int = 0, progress: bool = True,
+             background_b: bool = False) -> OptimisedTeams:
     """Best design per team size: :func:`rovsim.optimize.tradespace.run_tradespace`.
 
     Parameters
@@ -392,11 +393,13 @@ def optimise(mission: Mission, teams, starts: int = 16, seed: int = 0, progress:
         Seed of the starts (same seed, same tradespace).
     progress : bool
         Progress bar on a terminal.
+    background_b : bool
+        Strategy (b) in a second process, alongside the sweep (same results).
     """
     from rovsim.optimize.tradespace import run_tradespace
 
     teams = sorted({int(t) for t in teams})
-    ts = run_tradespace(mission, teams, starts=starts, seed=seed, progress=progress)
+    ts = run_tradespace(mission, teams, starts=starts, seed=seed, progress=progress, background_b=background_b)
     return OptimisedTeams(dict(ts.teams), ts.to_dict(), ts)
 
 
@@ -831,7 +834,9 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
 
     t0 = time.perf_counter()
     _say(f"[1/3] optimising the tradespace: teams {teams[0]}..{teams[-1]} ({len(teams)} sizes), {options.starts} starts each", show)
-    ts = optimise(mission, teams, starts=options.starts, seed=options.seed, progress=show)
+    # strategy (b) beside the sweep on a second core, unless the run was asked to stay in this process
+    ts = optimise(mission, teams, starts=options.starts, seed=options.seed, progress=show,
+                  background_b=executor.executor != "serial")
     seconds["tradespace"] = time.perf_counter() - t0
     feasible = [r for r in sorted(ts.teams) if ts.teams[r].feasible]
     if not feasible:
