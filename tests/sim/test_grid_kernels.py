@@ -164,20 +164,33 @@ def test_stamps_equal_brute_force_over_every_node(seed):
     R = rng.exponential(0.2, n) + 0.02
     t[:3], d[:3], R[:3] = t0 + 10 * h, d0 + 10 * h, 4 * h  # discs centred on nodes: nodes exactly at R
     dens = rng.uniform(0.1, 2.0, n)
-    x = (t0 + np.arange(ni) * h)[:, None, None] - t
-    y = (d0 + np.arange(nj) * h)[None, :, None] - d
-    cap = 2.5 * h
-    want_c = np.minimum(np.min(np.sqrt(x * x + y * y) - R, axis=-1), cap)
+    x, y = _offsets(t0, d0, h, ni, nj, t, d)
     want_g = np.zeros((ni, nj))
     for k in range(n):
         want_g += np.where(x[..., k] ** 2 + y[..., k] ** 2 < R[k] ** 2, dens[k], 0.0)
-    clr = np.full((ni, nj), cap)
+    clr, gam, cap = _stamp_and_compare(t0, d0, h, (ni, nj), (t, d, R, dens), want_g)
+    assert (clr <= 0).any() and (clr == cap).any() and (gam > 0).any()
+
+
+def _offsets(t0, d0, h, ni, nj, t, d):
+    """Node-minus-centre offsets x, y (ni, nj, n) [m], with the kernels' formula x = t0 + i h - t."""
+    return (t0 + np.arange(ni) * h)[:, None, None] - t, (d0 + np.arange(nj) * h)[None, :, None] - d
+
+
+def _stamp_and_compare(t0, d0, h, shape, discs, want_g):
+    """Run both stamping kernels on discs (t, d, R, density); assert the clearance (brute force here) and the cost
+    equal the references exactly; return (clr, gam, cap)."""
+    t, d, R, dens = discs
+    x, y = _offsets(t0, d0, h, shape[0], shape[1], t, d)
+    cap = 2.5 * h
+    want_c = np.minimum(np.min(np.sqrt(x * x + y * y) - R, axis=-1), cap)
+    clr = np.full(shape, cap)
     gs.stamp_clearance(clr, t0, d0, h, t, d, R, cap)
-    gam = np.zeros((ni, nj))
+    gam = np.zeros(shape)
     gs.stamp_cost(gam, t0, d0, h, t, d, R, dens)
     assert np.array_equal(clr, want_c)
     assert np.array_equal(gam, want_g)
-    assert (clr <= 0).any() and (clr == cap).any() and (gam > 0).any()
+    return clr, gam, cap
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -203,22 +216,14 @@ def test_stamps_equal_brute_force_for_disc_edges_through_nodes(seed):
     R[m:2 * m] = np.nextafter(R[m:2 * m], np.inf)  # a hair either side of the node
     R[2 * m:3 * m] = np.nextafter(R[2 * m:3 * m], 0.0)
     dens = rng.uniform(0.1, 2.0, n)
-    x = (t0 + np.arange(ni) * h)[:, None, None] - t
-    y = (d0 + np.arange(nj) * h)[None, :, None] - d
-    cap = 2.5 * h
-    want_c = np.minimum(np.min(np.sqrt(x * x + y * y) - R, axis=-1), cap)
+    x, y = _offsets(t0, d0, h, ni, nj, t, d)
     i, j = np.arange(ni)[:, None], np.arange(nj)[None, :]
     want_g = np.zeros((ni, nj))
     for k in range(n):
         box = ((i >= np.ceil((t[k] - R[k] - t0) / h)) & (i <= np.floor((t[k] + R[k] - t0) / h))
                & (j >= np.ceil((d[k] - R[k] - d0) / h)) & (j <= np.floor((d[k] + R[k] - d0) / h)))
         want_g += np.where(box & (x[..., k] ** 2 + y[..., k] ** 2 < R[k] ** 2), dens[k], 0.0)
-    clr = np.full((ni, nj), cap)
-    gs.stamp_clearance(clr, t0, d0, h, t, d, R, cap)
-    gam = np.zeros((ni, nj))
-    gs.stamp_cost(gam, t0, d0, h, t, d, R, dens)
-    assert np.array_equal(clr, want_c)
-    assert np.array_equal(gam, want_g)
+    _stamp_and_compare(t0, d0, h, (ni, nj), (t, d, R, dens), want_g)
     on_edge = (x * x + y * y == R * R).sum()
     assert on_edge > 0  # some nodes sit exactly on an edge (the strict test keeps them out)
 
