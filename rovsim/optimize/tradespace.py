@@ -198,12 +198,11 @@ class _Background:
     """``fn(*args, **kw)`` running in one worker process (forkserver where available), started at once."""
 
     def __init__(self, fn, *args, **kw):
-        import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        from rovsim.runtime.backends import start_method
+        from rovsim.runtime.backends import mp_context
 
-        self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context(start_method()))
+        self._pool = ProcessPoolExecutor(max_workers=1, mp_context=mp_context())
         self._fut = self._pool.submit(fn, *args, **kw)
 
     def result(self):

@@ -27,7 +27,7 @@ from rovsim.runtime.seeds import child
 from rovsim.runtime.store import normalise_record
 
 __all__ = ["EXECUTORS", "DASK_INSTALL", "ParallelError", "ChunkResult", "Split", "SharedProcessPool", "run_chunk", "run_part_chunk",
-           "replicate_stream", "default_workers", "make_backend", "check_work_fn", "DaskBackend", "start_method"]
+           "replicate_stream", "default_workers", "make_backend", "check_work_fn", "DaskBackend", "start_method", "mp_context"]
 
 EXECUTORS = ("serial", "process", "dask")
 DASK_INSTALL = 'pip install "rovsim[dask]"'
@@ -189,6 +189,19 @@ def start_method() -> str:
     return "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
 
 
+def mp_context():
+    """The multiprocessing context of every worker process rovsim starts (:func:`start_method`).
+
+    With forkserver, workers fork from a server that has numpy and rovsim
+    imported already ('__main__' stays, so functions of a guarded script
+    still unpickle); the preload is set before the first process starts the server.
+    """
+    ctx = multiprocessing.get_context(start_method())
+    if start_method() == "forkserver":
+        ctx.set_forkserver_preload(["__main__", "rovsim.runtime.parallel"])
+    return ctx
+
+
 class _ProcessBackend:
     kind = "process"
     in_flight = IN_FLIGHT_PER_WORKER
@@ -196,11 +209,7 @@ class _ProcessBackend:
     def __init__(self, workers: int):
         self.workers = workers
         self.method = start_method()
-        self.ctx = multiprocessing.get_context(self.method)
-        if self.method == "forkserver":
-            # Workers fork from a server that has numpy and rovsim imported already
-            # ('__main__' stays, so functions of a guarded script still unpickle).
-            self.ctx.set_forkserver_preload(["__main__", "rovsim.runtime.parallel"])
+        self.ctx = mp_context()
         self._start()
 
     def _start(self):

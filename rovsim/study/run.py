@@ -517,10 +517,9 @@ def map_illustration(params, child, seconds: float) -> tuple:
     grows steeply with the number of rocks a design must drive round: a
     design with a bump limit of a millimetre avoids nearly all of them.
     """
-    import multiprocessing as mp
+    from rovsim.runtime.backends import mp_context
 
-    method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
-    ctx = mp.get_context(method)
+    ctx = mp_context()
     recv, send = ctx.Pipe(duplex=False)
     proc = ctx.Process(target=_map_worker, args=(params, child, send), daemon=True)
     try:
