@@ -72,10 +72,14 @@ def split_order(params):
 def split_part(child, params, k):
     """Part k: synthetic_traverse on the replicate's sub-stream k (a pure function of child and k).
 
-    Part params['bad_part'] of replicate params['bad'] raises while the file params['fail_flag'] exists.
+    Part params['bad_part'] of replicate params['bad'] raises while the file params['fail_flag'] exists;
+    with params['log'], each call appends "replicate part" to that file first.
     """
     import numpy as np
 
+    if params.get("log"):
+        with open(params["log"], "a") as fh:
+            fh.write(f"{_index(child)} {k}\n")
     sub = np.random.SeedSequence(child.entropy, spawn_key=tuple(child.spawn_key) + (k,), pool_size=child.pool_size)
     rec = synthetic_traverse(sub, params)
     if k == params.get("bad_part", -1) and _index(child) == params.get("bad", -1) and os.path.exists(params["fail_flag"]):

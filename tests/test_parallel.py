@@ -309,7 +309,8 @@ def test_split_replicates_equal_the_whole_work_function():
 def test_split_run_stores_whole_replicates_and_resumes(tmp_path):
     flag = tmp_path / "fail"
     flag.write_text("")
-    params = dict(PARAMS, parts=3, bad=4, bad_part=1, fail_flag=str(flag))
+    log = tmp_path / "calls.log"
+    params = dict(PARAMS, parts=3, bad=4, bad_part=1, fail_flag=str(flag), log=str(log))
     with pytest.raises(ReplicateError, match="replicate 4 failed: ValueError: part 1: synthetic failure"):
         run_replicates(helpers.split_whole, params, 8, 7, executor="serial", split=SPLIT, chunk_size=1,
                        store=tmp_path / "r", progress=False)
@@ -319,9 +320,12 @@ def test_split_run_stores_whole_replicates_and_resumes(tmp_path):
     assert list(stored.records) == reference(helpers.split_whole, good, 8, 4)
     # the failure cleared and the run resumed: 0-3 are read, 4-6 computed, the same numbers as a fresh run
     flag.unlink()
+    log.write_text("")
     got = run_replicates(helpers.split_whole, params, 8, 7, executor="serial", split=SPLIT,
                          store=tmp_path / "r", resume=True, progress=False)
     assert got == reference(helpers.split_whole, good, 8, 7)
+    calls = sorted(tuple(map(int, line.split())) for line in log.read_text().split("\n") if line)
+    assert calls == [(i, k) for i in (4, 5, 6) for k in range(3)]  # no part of a stored replicate ran again
 
 
 @pytest.mark.parametrize("split, message", [

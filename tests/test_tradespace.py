@@ -45,16 +45,31 @@ def test_same_seed_identical_tradespace(mission, ts, tmp_path):
     assert (a / "tradespace.csv").read_text() == (b / "tradespace.csv").read_text()
 
 
-def test_strategy_b_in_a_second_process_gives_the_same_tradespace(mission):
+def test_strategy_b_in_a_second_process_gives_the_same_tradespace(mission, monkeypatch):
     # independent truth: the two strategies run one after the other in this process
+    import os
+
+    from rovsim.optimize import tradespace as tsm
+
     seq = run_tradespace(mission, [12], starts=2, seed=5, progress=False)
+    pids = []
+    real = tsm._Background
+
+    def recording(fn, *args, **kw):  # records what was sent, and the pid a _Background task runs in
+        assert fn.__name__ == "strategy_b"
+        pids.append(real(os.getpid).result())
+        return real(fn, *args, **kw)
+
+    monkeypatch.setattr(tsm, "_Background", recording)
     par = run_tradespace(mission, [12], starts=2, seed=5, progress=False, background_b=True)
+    assert len(pids) == 1 and pids[0] != os.getpid()  # strategy (b) did run in another process
     assert par.strategy_b is not None
     assert _without_timing(par.to_dict()) == _without_timing(seq.to_dict())
     # a Generator seed is shared by the two strategies in turn: they then run in turn (same numbers as sequential)
     g1 = run_tradespace(mission, [12], starts=2, seed=np.random.default_rng(9), progress=False)
     g2 = run_tradespace(mission, [12], starts=2, seed=np.random.default_rng(9), progress=False, background_b=True)
     assert _without_timing(g2.to_dict()) == _without_timing(g1.to_dict())
+    assert len(pids) == 1  # no second process for a Generator seed
 
 
 def test_files_round_trip_and_reverify(mission, ts, tmp_path):
