@@ -19,7 +19,7 @@ Measures, in one process (one core), at the Viking Lander 1 density
    leg (default 200 m), and the cost of limited perception (time ratio on the
    same leg and map);
 5. with ``--mission``: one replicate of the whole eight-path mission for a
-   12-robot plan (``rovsim.sim.executor.run_mission``, map mode).
+   12-robot plan (``rovsim.sim.mission.executor.run_mission``, map mode).
 
 The first call compiles the numba kernels (cached on disk afterwards); a
 warm-up leg runs before any timing.  Speeds vary with machine load; ratios
@@ -47,7 +47,7 @@ def _designs():
 
 
 def _leg(design, mission, D, seed, planner):
-    from rovsim.sim.map_agent import map_replicate
+    from rovsim.sim.map.agent import map_replicate
 
     t0 = time.perf_counter()
     r = map_replicate(design, mission, D, seed, heading=0.3, planner=planner)
@@ -68,7 +68,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", default=None)
     a = ap.parse_args(argv)
     from rovsim.io.mission import load_mission
-    from rovsim.sim.planner import DEFAULT_SENSING_RADIUS, PlannerOptions
+    from rovsim.sim.map.path_planner import DEFAULT_SENSING_RADIUS, PlannerOptions
 
     here = Path(__file__).resolve().parents[1]
     mission = load_mission(here / "rovsim" / "_missions" / "mars_viking1.toml")
@@ -116,7 +116,7 @@ def main(argv=None) -> int:
 
     if a.mission:
         from rovsim.planning.plan import make_plan
-        from rovsim.sim.executor import MissionParams, run_mission
+        from rovsim.sim.mission.executor import MissionParams, run_mission
 
         d = designs["ceslv_12"]
         plan = make_plan(mission, 12, 0.93, "natural")

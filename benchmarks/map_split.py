@@ -9,7 +9,7 @@ mission (the CESLV-optimal 12-robot design, Viking Lander 1 ground), every
 robot's route cut after ``--window`` metres (default 300 m, so a run takes
 seconds, not the 10+ minutes of whole routes), on a pool of ``K`` workers
 (default 2), twice per round: once with whole replicates as tasks, once split
-into one task per robot (:func:`rovsim.sim.executor.mission_split`).  The two
+into one task per robot (:func:`rovsim.sim.mission.executor.mission_split`).  The two
 take turns round by round, so a change of machine load hits both alike;
 reported: the best wall time of each over ``R`` rounds (default 3) and the
 ratio whole / split, and a check that both give the same records bit for bit.
@@ -45,7 +45,7 @@ def main(argv=None) -> int:
     from rovsim.model.robot import RobotDesign
     from rovsim.planning.plan import make_plan
     from rovsim.runtime.parallel import run_replicates
-    from rovsim.sim.executor import MissionParams, mission_replicate, mission_split
+    from rovsim.sim.mission.executor import MissionParams, mission_replicate, mission_split
 
     mission = load_mission(Path(__file__).resolve().parents[1] / "rovsim" / "_missions" / "mars_viking1.toml")
     plan = make_plan(mission, 12, 0.93, "natural")

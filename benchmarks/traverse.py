@@ -34,7 +34,7 @@ import numpy as np
 
 
 def exp_ceiling(seconds=1.0):
-    from rovsim.sim.sampling import CHUNK
+    from rovsim.sim.thesis.renewal import CHUNK
 
     g = np.random.default_rng(0)
     n = 0
@@ -111,7 +111,7 @@ def contact_cost():
     import pymunk  # noqa: F401  (imports outside the timed regions)
     from scipy.spatial import cKDTree  # noqa: F401
 
-    from rovsim.sim.contact import DiscIndex, Path2D, discs_touching_path
+    from rovsim.sim.map.disc_index import DiscIndex, Path2D, discs_touching_path
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "sim"))  # pymunk's reference scene
     from _pymunk_scene import PymunkDiscScene

@@ -95,8 +95,8 @@ def main(argv=None) -> int:
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import map_planner as mp
     from rovsim.io.mission import load_mission
-    from rovsim.sim import planner as pl
-    from rovsim.sim.map_agent import map_replicate
+    from rovsim.sim.map import path_planner as pl
+    from rovsim.sim.map.agent import map_replicate
 
     here = Path(__file__).resolve().parents[1]
     mission = load_mission(here / "rovsim" / "_missions" / "mars_viking1.toml")

@@ -21,7 +21,8 @@ Main entry points: :func:`rovsim.load_mission`, :func:`rovsim.evaluate`,
 __version__ = "0.1.0"
 
 from rovsim.model.evaluation import Evaluation, evaluate, evaluate_batch  # noqa: E402
-from rovsim.io.mission import Mission, MissionError, RovsimError, load_mission  # noqa: E402
+from rovsim.io.mission import Mission, MissionError, load_mission  # noqa: E402
+from rovsim.errors import RovsimError
 from rovsim.model.robot import RobotDesign, named_design  # noqa: E402
 
 __all__ = ["Evaluation", "evaluate", "evaluate_batch", "Mission", "MissionError", "RovsimError", "load_mission", "RobotDesign", "named_design", "__version__"]

@@ -24,7 +24,8 @@ from scipy.optimize import brentq
 from rovsim.optimize import design as ds
 from rovsim.model import evaluation as ev
 from rovsim.model import mechanics as mech
-from rovsim.io.mission import MissionError, RovsimError
+from rovsim.io.mission import MissionError
+from rovsim.errors import RovsimError
 from rovsim.model.robot import RobotDesign
 
 

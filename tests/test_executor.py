@@ -1,4 +1,4 @@
-"""The mission executor (rovsim/sim/executor.py).
+"""The mission executor (rovsim/sim/mission/executor.py).
 
 Truths used here:
 
@@ -22,10 +22,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rovsim.model.eslv import CLASSES
-from rovsim.io.mission import RovsimError
+from rovsim.errors import RovsimError
 from rovsim.planning.plan import RobotPlan, Stop, TeamPlan, make_plan, sites_from_tasks
 from rovsim.planning.predict import plan_estimate
-from rovsim.sim.executor import (ExecutorError, MissionParams, mission_part_order, mission_parts, mission_replicate,
+from rovsim.sim.mission.executor import (ExecutorError, MissionParams, mission_part_order, mission_parts, mission_replicate,
                                  mission_split, record_columns, replicate_map, route_legs, run_mission)
 from rovsim.runtime.parallel import run_replicates
 from rovsim.sim.traverse import analytic_reference
@@ -103,7 +103,7 @@ def test_single_robot_thesis_mean_matches_plan_prediction(table43):
 
 def test_whole_route_and_leg_by_leg_have_the_same_distribution(table43):
     # route="whole" drives one traverse of sum(legs); "legs" one per leg.  Thesis-mode ground is Poisson,
-    # so both have the same distribution (docstring of rovsim.sim.executor).  Mean: within 4 SE of the
+    # so both have the same distribution (docstring of rovsim.sim.mission.executor).  Mean: within 4 SE of the
     # difference; variance: log variance ratio within 4 SE, SE ~ sqrt(2/(n1-1) + 2/(n2-1)) (normal
     # approximation: the travel time is a sum of thousands of encounters).
     m = tiny(n_paths=1, sites=5)  # 2 km, 6 legs (5 stops)
@@ -287,7 +287,7 @@ def test_bad_parameters_are_named(table43):
     p = MissionParams(plan, table43, m)
     with pytest.raises(ExecutorError, match="child -3 must be a numpy.random.SeedSequence"):
         run_mission(p, -3)
-    with pytest.raises(ExecutorError, match="params must be a rovsim.sim.executor.MissionParams"):
+    with pytest.raises(ExecutorError, match="params must be a rovsim.sim.mission.executor.MissionParams"):
         run_mission({"plan": plan}, 0)
     assert issubclass(ExecutorError, RovsimError)
 

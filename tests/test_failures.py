@@ -1,4 +1,4 @@
-"""Failures, immobilisation and re-planning (rovsim/sim/reliability.py, rovsim/sim/failures.py, rovsim/planning/replan.py).
+"""Failures, immobilisation and re-planning (rovsim/sim/mission/failure_model.py, rovsim/sim/mission/failures.py, rovsim/planning/replan.py).
 
 Truths used here:
 
@@ -28,9 +28,9 @@ from scipy import integrate
 from rovsim.io.mission import MissionError, load_mission, MISSIONS_DIR
 from rovsim.planning.plan import Site, Stop, make_plan
 from rovsim.planning.replan import Survivor, replan_orphans
-from rovsim.sim.executor import MissionParams, mission_replicate, run_mission
-from rovsim.sim.failures import failure_record_columns, failure_replicate, run_mission_failures
-from rovsim.sim.reliability import mean_crossing_probability
+from rovsim.sim.mission.executor import MissionParams, mission_replicate, run_mission
+from rovsim.sim.mission.failures import failure_record_columns, failure_replicate, run_mission_failures
+from rovsim.sim.mission.failure_model import mean_crossing_probability
 
 from _plan_helpers import MARS, tiny
 
@@ -198,7 +198,7 @@ def test_mean_crossing_probability_closed_form_against_quadrature():
 def test_immobilisation_alone_matches_binomial_thinning(table43):
     """Only immobilisation, flat ground except bumps: P(no immobilisation) = E[(1 - p̄)^N] = exp(-λ_b p̄ D)
     for a Poisson number N of crossings with mean λ_b D (probability generating function)."""
-    from rovsim.sim.reliability import crossing_hazard
+    from rovsim.sim.mission.failure_model import crossing_hazard
     from rovsim.sim.traverse import analytic_reference
 
     m = tiny(n_paths=1, sites=1, spacing=30.0, first=30.0, t=0.0).replace(
@@ -330,11 +330,11 @@ def test_partial_failure_slows_the_rest_of_the_drives(table43):
 
 
 # ----------------------------------------------------------------------------
-# Sampling only the ground a robot can reach (rovsim.sim.failures._reach)
+# Sampling only the ground a robot can reach (rovsim.sim.mission.failures._reach)
 # ----------------------------------------------------------------------------
 def _uncut(monkeypatch):
     """Sample every leg in full, as before the reach cut (the reference for the tests below)."""
-    from rovsim.sim import failures
+    from rovsim.sim.mission import failures
 
     monkeypatch.setattr(failures, "_reach", lambda robot, speed: math.inf)
 
@@ -389,11 +389,11 @@ def test_reach_cut_keeps_the_distribution_of_whole_routes(table43, monkeypatch):
 
 
 def _first_traverse_fails(monkeypatch, name: str, status: str) -> list:
-    """Make the first call of rovsim.sim.failures.<name> (a traverse) end with ``status``; returns the call log
+    """Make the first call of rovsim.sim.mission.failures.<name> (a traverse) end with ``status``; returns the call log
     (clear it to make the next call the first again)."""
     import dataclasses
 
-    import rovsim.sim.failures as fmod
+    import rovsim.sim.mission.failures as fmod
 
     real, calls = getattr(fmod, name), []
 

@@ -14,11 +14,11 @@ import pytest
 PKG = Path(__file__).resolve().parents[1] / "rovsim"
 
 #: Layers from the bottom up; a module may import its own layer and the ones below it.
-LAYERS = ["io", "runtime", "model", "optimize", "planning", "sim", "physics", "report", "study", "cli"]
+LAYERS = ["errors", "io", "runtime", "model", "optimize", "planning", "sim", "physics", "report", "study", "cli"]
 #: Top-level modules: the package itself (version, re-exports), the entry point and documented re-export paths.
-TOP = {"__init__": "model", "__main__": "cli", "run": "study", "tradespace": "optimize"}
+TOP = {"errors": "errors", "__init__": "model", "__main__": "cli", "run": "study", "tradespace": "optimize"}
 #: Only these may import pymunk.
-PYMUNK_OK = ("physics/", "sim/contact.py")
+PYMUNK_OK = ("physics/",)
 
 
 def _modules():
@@ -82,10 +82,10 @@ def test_library_never_imports_the_cli():
     assert not bad, bad
 
 
-def test_only_physics_and_contact_import_pymunk():
+def test_only_physics_imports_pymunk():
     bad = [f"rovsim/{rel}:{line}" for rel, _, path in MODULES if not rel.startswith(PYMUNK_OK)
            for line, mod in _imports(path) if mod.split(".")[0] == "pymunk"]
-    assert not bad, f"pymunk imported outside rovsim/physics and rovsim/sim/contact.py: {bad}"
+    assert not bad, f"pymunk imported outside rovsim/physics: {bad}"
 
 
 def test_rules_catch_a_violation(tmp_path):
@@ -95,3 +95,80 @@ def test_rules_catch_a_violation(tmp_path):
     mods = [m for _, m in _imports(src)]
     assert "pymunk" in mods and "rovsim.cli._common" in mods and "rovsim.study" in mods
     assert LAYERS.index(_target_layer("rovsim.study")) > LAYERS.index("model")
+
+
+# ----------------------------------------------------------------------------
+# No import cycles, inside a layer or across one
+# ----------------------------------------------------------------------------
+def _module_name(rel: str) -> str:
+    parts = rel[:-3].split("/")
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(["rovsim", *parts])
+
+
+NAMES = {_module_name(rel) for rel, _, _ in MODULES}
+
+
+def _edges(path: Path, names: set) -> set:
+    """The package modules ``path`` imports (lazy imports included): ``from a.b import c`` is an
+    edge to the module ``a.b.c`` when that is a module, otherwise to ``a.b``."""
+    out = set()
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names if a.name in names)
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            for a in node.names:
+                sub = f"{node.module}.{a.name}"
+                if sub in names:
+                    out.add(sub)
+                elif node.module in names:
+                    out.add(node.module)
+    return out
+
+
+def _cycles(graph: dict) -> list:
+    """Strongly connected components with more than one module, or a module importing itself (Tarjan)."""
+    index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1 or v in graph.get(v, ()):
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+@pytest.mark.xfail(strict=True, reason="study.run and study.map_compare import each other until the analysis layer owns the statistics")
+def test_no_import_cycles():
+    graph = {_module_name(rel): _edges(path, NAMES) for rel, _, path in MODULES}
+    cycles = _cycles(graph)
+    assert not cycles, f"import cycles inside the package: {cycles}"
+
+
+def test_cycle_check_catches_a_cycle():
+    # Two modules that import each other (one of them lazily) form a cycle; a chain does not.
+    assert _cycles({"a": {"b"}, "b": {"a"}, "c": {"a"}}) == [["a", "b"]]
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": set()}) == []
+    assert _cycles({"a": {"a"}}) == [["a"]]

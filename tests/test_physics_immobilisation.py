@@ -160,7 +160,7 @@ def test_varied_friction_gives_a_monotone_probability_zero_below_every_limit(tab
 
 def test_crossing_hazard_uses_the_physics_table(table43):
     from rovsim.physics.immobilisation import with_crossing_failure
-    from rovsim.sim.reliability import crossing_hazard
+    from rovsim.sim.mission.failure_model import crossing_hazard
     from rovsim.sim.traversability import Traversability
 
     m = physics(obstacle_friction=0.3).replace(**{"reliability.physics_samples": 2})

@@ -23,7 +23,7 @@ from rovsim.runtime.parallel import ExecutorOptions, replicate_seed
 from rovsim.report.run import fmt_hours
 from rovsim.study.run import (CompletionStats, RunError, RunOptions, best_simulated_team, map_illustration, run_study,
                               simulate_plan, team_seed, team_traversability)
-from rovsim.sim.executor import MissionParams
+from rovsim.sim.mission.executor import MissionParams
 from rovsim.sim.traverse import analytic_reference
 
 from _plan_helpers import MARS
@@ -148,7 +148,7 @@ def test_statistics_match_the_stored_replicates(study):
 
 def test_map_comparison_runs_for_the_ceslv_and_simulated_best_teams(study):
     from rovsim.runtime.seeds import map_team_seed
-    from rovsim.sim.executor import run_mission
+    from rovsim.sim.mission.executor import run_mission
     from rovsim.study.run import DEFAULT_MAP_REPLICATES
 
     res, out, doc = study
@@ -601,7 +601,7 @@ def test_unfinished_replicates_are_reported_as_such(study, tmp_path):
 def test_cli_says_so_and_exits_3_when_nothing_finished(capsys, tmp_path, monkeypatch):
     # every replicate "blocked": the executor's record of an unfinished mission (inf time, status code 2)
     import rovsim.study.run as run_mod
-    from rovsim.sim.executor import STATUS_CODES
+    from rovsim.sim.mission.executor import STATUS_CODES
 
     def blocked(mission, design, plan, *, replicates, **kw):
         recs = [{"completion_time_s": math.inf, "status_code": STATUS_CODES["blocked"]} for _ in range(replicates)]

@@ -358,7 +358,7 @@ def test_interrupted_run_resumes_to_the_uninterrupted_result(tmp_path, sig):
 
 
 def test_dotted_column_names_are_read_by_numpy_and_pandas(tmp_path):
-    # The mission replicate's columns are named like ``delay_s.usc`` (rovsim.sim.executor.record_columns).
+    # The mission replicate's columns are named like ``delay_s.usc`` (rovsim.sim.mission.executor.record_columns).
     inputs, missions = _inputs()
     recs = [(0, {"delay_s.usc": 1.25, "count.usc": 3}), (1, {"delay_s.usc": 0.1, "count.usc": 2**60 + 1})]
     with ResultsStore.open(tmp_path, inputs, missions=missions) as store:

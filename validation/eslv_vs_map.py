@@ -9,7 +9,7 @@ For each design (Table 4.3 and the CESLV optima for 8, 12 and 16 robots, from
 L ∈ {0.25, 0.5, 1, 2, 3, 4, 5.61, 8} m^-2 (both kinds; the other Viking
 Lander 1 statistics kept) and each knowledge mode (full map; sensing radius
 3 m), N replicates of a straight leg each on its own map
-(:func:`rovsim.sim.map_agent.simulate_map`).  Reported per case: simulated
+(:func:`rovsim.sim.map.agent.simulate_map`).  Reported per case: simulated
 ESLV with its 95 % CI against the analytic ESLV (Eq. 3.15), the ratio per
 obstacle class (simulated N·T̂ / Table 3.4 N·T̂), the blocked fraction, the
 tortuosity (driven / straight distance) and the covering number of the keep-
@@ -54,10 +54,10 @@ def _designs(mission, quick):
 
 def covering_number(design, mission, seed, heading, size=(50.0, 10.0)) -> float:
     """Σ π R² / area of the keep-out discs with centres in the leg's first ``size`` = (length, half-width) [m]."""
-    from rovsim.sim.legparams import check_traversability, leg_params
-    from rovsim.sim.planner import LegFrame
+    from rovsim.sim.leg_params import check_traversability, leg_params
+    from rovsim.sim.map.path_planner import LegFrame
     from rovsim.runtime.seeds import child, root_seed_sequence
-    from rovsim.sim.sampling import BUMP, TerrainMap
+    from rovsim.sim.map.terrain_map import BUMP, TerrainMap
 
     p = leg_params(design, mission, check_traversability(None, design))
     tmap = TerrainMap.for_design(mission, child(root_seed_sequence(seed), 0), design)
@@ -73,10 +73,10 @@ def covering_number(design, mission, seed, heading, size=(50.0, 10.0)) -> float:
 
 
 def run_case(design, mission, leg, n, seed, sensing):
-    from rovsim.sim.planner import DEFAULT_SENSING_RADIUS, PlannerOptions
+    from rovsim.sim.map.path_planner import DEFAULT_SENSING_RADIUS, PlannerOptions
     from rovsim.runtime.seeds import replicate_seeds
-    from rovsim.sim.thesis_engine import analytic_reference
-    from rovsim.sim.map_agent import simulate_map
+    from rovsim.sim.thesis.engine import analytic_reference
+    from rovsim.sim.map.agent import simulate_map
 
     opts = PlannerOptions(sensing_radius=DEFAULT_SENSING_RADIUS if sensing else None)
     t0 = time.perf_counter()

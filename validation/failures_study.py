@@ -88,7 +88,7 @@ def scaled(mission, factor: float):
 
 def _exposure(design, mission) -> float:
     """Expected immobilisations per km driven on ``mission``'s ground [1/km] (crossings per km x p̄)."""
-    from rovsim.sim.reliability import crossing_hazard
+    from rovsim.sim.mission.failure_model import crossing_hazard
     from rovsim.sim.traverse import analytic_reference
 
     ref = analytic_reference(design, mission)
@@ -103,8 +103,8 @@ def _simulate(mission, design, plan, cfg, seed, ex):
     from rovsim.runtime.parallel import run_replicates
     from rovsim.report.reliability import team_reliability
     from rovsim.study.run import team_seed
-    from rovsim.sim.executor import MissionParams
-    from rovsim.sim.failures import failure_replicate
+    from rovsim.sim.mission.executor import MissionParams
+    from rovsim.sim.mission.failures import failure_replicate
 
     kw = ex.run_kwargs()
     kw["resume"] = False

@@ -256,7 +256,7 @@ def write_outputs(doc: dict, outdir: Path) -> None:
 
 
 def main(argv=None) -> int:
-    from rovsim.io.mission import RovsimError
+    from rovsim.errors import RovsimError
     from rovsim.runtime.progress import progress_enabled
 
     args, cfg = parse_args(argv)

@@ -3,7 +3,7 @@
 Sub-commands live in this package, one module each, discovered at
 run time: a module ``rovsim/cli/<name>.py`` defines ``HELP`` (one line),
 ``add_arguments(parser)`` and ``run(args) -> int``.  Errors derived from
-:class:`rovsim.io.mission.RovsimError` (bad mission files, bad options) are
+:class:`rovsim.errors.RovsimError` (bad mission files, bad options) are
 printed without a traceback and exit with status 2.
 """
 
@@ -38,7 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from rovsim.io.mission import RovsimError
+    from rovsim.errors import RovsimError
 
     parser = build_parser()
     args = parser.parse_args(argv)

@@ -69,7 +69,7 @@ def summarize(batch, ref) -> dict:
     ``unfinished_reasons`` counts the replicates that did not finish by status.
     """
     from rovsim.model.eslv import CLASSES
-    from rovsim.sim.results import z_score
+    from rovsim.sim.traverse_results import z_score
 
     est = batch.eslv()
     n_ok = int(est.get("n") or 0)
@@ -133,7 +133,7 @@ def run(args) -> int:
         trav = Traversability.analytic(design)
     kw = {}
     if args.mode == "map":
-        from rovsim.sim.planner import DEFAULT_SENSING_RADIUS, PlannerOptions
+        from rovsim.sim.map.path_planner import DEFAULT_SENSING_RADIUS, PlannerOptions
 
         opts = {} if args.corridor is None else {"corridor": args.corridor}
         if args.knowledge == "sensing":

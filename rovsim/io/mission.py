@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from rovsim.errors import RovsimError
 from rovsim.io import units as u
 from rovsim.io.rock_abundance import size_frequency_from_rock_abundance
 
@@ -50,10 +51,6 @@ __all__ = [
 
 #: The repository's ``missions/`` folder (present in a source checkout).
 MISSIONS_DIR = Path(__file__).resolve().parents[1] / "_missions"  # the top-level missions/, shipped as package data
-
-
-class RovsimError(Exception):
-    """Base class for errors that the CLI reports without a traceback."""
 
 
 class MissionError(RovsimError):
@@ -328,7 +325,7 @@ class Reliability:
     """Robot failures and immobilisation (``[reliability]``; all rates 0 = the thesis's robots never fail, §1.3).
 
     The model is described in docs/failures.md and sampled by
-    :mod:`rovsim.sim.reliability`.
+    :mod:`rovsim.sim.mission.failure_model`.
     """
 
     failure_rate_time: float = 0.0  #: component failures per operating hour, λ_h [1/s]

@@ -59,7 +59,8 @@ import numpy as np
 
 from rovsim.model import evaluation as ev
 from rovsim.model import robot as rb
-from rovsim.io.mission import MissionError, RovsimError
+from rovsim.io.mission import MissionError
+from rovsim.errors import RovsimError
 from rovsim.io.units import DEG, LBM
 
 __all__ = [

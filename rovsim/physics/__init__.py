@@ -1,1 +1,1 @@
-"""pymunk side-view crossings, the quasi-static force balance as a linear program, crossing limits and delays. With rovsim.sim.contact, the only importers of pymunk."""
+"""pymunk side-view crossings, the quasi-static force balance as a linear program, crossing limits and delays. With rovsim.sim.map.disc_index, the only importers of pymunk."""

@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from rovsim.io.mission import RovsimError
+from rovsim.errors import RovsimError
 from rovsim.physics.limits import physics_traversability
 from rovsim.physics.physics import Obstacle, PhysicsSettings, rover_model, simulate_crossing
 from rovsim.sim.traversability import Traversability

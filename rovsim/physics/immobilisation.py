@@ -4,7 +4,7 @@ The thesis sizes a design so that it crosses bumps and ditches up to its
 limits y* (App. B) on the nominal soil (Table 4.1) with the nominal
 wheel-obstacle friction μ (Table E.1).  On real ground these vary.  This
 module turns that variation into the per-crossing immobilisation
-probability p(y) of :mod:`rovsim.sim.reliability` (``[reliability]
+probability p(y) of :mod:`rovsim.sim.mission.failure_model` (``[reliability]
 immobilisation = "physics"``):
 
 1. K conditions are drawn, independently and uniformly within the stated

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rovsim.io.mission import RovsimError
+from rovsim.errors import RovsimError
 
 __all__ = ["PLANNERS", "NATURAL_VARIANTS", "PlanError", "Site", "Stop", "Leg", "RobotPlan", "TeamPlan", "tasks_of",
            "sites_from_tasks", "path_lengths", "team_speeds", "check_team", "validate_plan", "format_stops",

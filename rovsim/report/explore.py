@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from rovsim.io.mission import RovsimError
+from rovsim.errors import RovsimError
 
 __all__ = [
     "DATA_SCHEMA",

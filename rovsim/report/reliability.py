@@ -1,6 +1,6 @@
 """What failures do to a team: completion probability, completion-time distributions, samples by a deadline.
 
-:func:`team_reliability` summarises one team's :func:`rovsim.sim.failures.failure_replicate`
+:func:`team_reliability` summarises one team's :func:`rovsim.sim.mission.failures.failure_replicate`
 records; :func:`best_teams` picks the best team size under each objective;
 :func:`reliability_section` and :func:`write_reliability_figures` add them
 to ``rovsim run``'s ``summary.md`` and figures when the mission has a
@@ -170,8 +170,8 @@ class TeamReliability:
 
 
 def team_reliability(records, rel) -> TeamReliability:
-    """Summarise :func:`rovsim.sim.failures.failure_replicate` records of one team; ``rel`` is the mission's Reliability."""
-    from rovsim.sim.failures import CAUSES
+    """Summarise :func:`rovsim.sim.mission.failures.failure_replicate` records of one team; ``rel`` is the mission's Reliability."""
+    from rovsim.sim.mission.failures import CAUSES
 
     recs = list(records)
     n = len(recs)

@@ -604,7 +604,7 @@ def figure_mission_map(team_result, mission):
 
 
 def figure_gantt(run, plan=None, title: str = ""):
-    """Gantt chart of one :class:`rovsim.sim.executor.MissionRun` (leg by leg): drives and samples per robot [h].
+    """Gantt chart of one :class:`rovsim.sim.mission.executor.MissionRun` (leg by leg): drives and samples per robot [h].
 
     With ``plan`` (the :class:`rovsim.plan.TeamPlan` driven) every robot's row is labelled with the path and
     sites it serves, and each sampling bar wide enough carries its site number.
@@ -658,7 +658,7 @@ def map_window_data(run, team_result, mission, seed, window: float) -> dict:
     window legs; slope cells within the same band are listed with their
     slope vector g [rad] (along-track slope on heading u is g·u).
     """
-    from rovsim.sim.executor import MissionParams, replicate_map, route_legs
+    from rovsim.sim.mission.executor import MissionParams, replicate_map, route_legs
     from rovsim.sim.traversability import Traversability
 
     design = team_result.design.design

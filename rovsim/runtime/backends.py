@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rovsim.io.mission import RovsimError
+from rovsim.errors import RovsimError
 from rovsim.runtime.seeds import child
 from rovsim.runtime.store import normalise_record
 

@@ -58,7 +58,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rovsim.io.mission import RovsimError
+from rovsim.errors import RovsimError
 from rovsim.runtime.progress import progress_bar
 from rovsim.runtime.backends import (
     DASK_INSTALL,

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rovsim.io.mission import RovsimError
+from rovsim.errors import RovsimError
 
 __all__ = [
     "SeedError",

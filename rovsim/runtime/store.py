@@ -43,7 +43,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rovsim.io.mission import Mission, RovsimError
+from rovsim.io.mission import Mission
+from rovsim.errors import RovsimError
 
 __all__ = [
     "StoreError",

@@ -2,7 +2,7 @@
 
 Thesis mode samples exactly the thesis's assumptions, so it can check the
 algebra but never find ESLV wrong.  Map mode drives every leg with the leg
-planner (:mod:`rovsim.sim.planner`) across one sampled terrain map per
+planner (:mod:`rovsim.sim.map.path_planner`) across one sampled terrain map per
 replicate, shared by the whole team.  By default the main job runs it for the
 team with the highest CESLV (the thesis's pick) and for the simulated best team,
 a few replicates each; their completion times are set beside (a), (b) and

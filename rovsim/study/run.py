@@ -10,7 +10,7 @@
    computed and reported), both planned with the team's ESLV
    (:mod:`rovsim.planning.plan`).
 3. **Simulation.**  ``replicates`` mission replicates per team through the
-   mission executor (:mod:`rovsim.sim.executor`) on the parallel layer
+   mission executor (:mod:`rovsim.sim.mission.executor`) on the parallel layer
    (:func:`rovsim.runtime.parallel.run_replicates`).  Team r's replicate i uses the
    stream ``SeedSequence(seed, spawn_key=(r, i))``, so teams are
    independent of each other and any team can be rerun alone.  With an
@@ -40,7 +40,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rovsim.io.mission import Mission, RovsimError
+from rovsim.io.mission import Mission
+from rovsim.errors import RovsimError
 from rovsim.planning.plan import TeamPlan, make_plan
 from rovsim.planning.predict import PlanEstimate, Predictions, plan_estimate, predict
 from rovsim.runtime.progress import progress_bar, progress_enabled
@@ -100,7 +101,7 @@ class RunOptions:
     replicates : int
         Mission replicates per team (>= 1).
     mode : {"thesis", "map"}
-        Executor mode (:mod:`rovsim.sim.executor`).
+        Executor mode (:mod:`rovsim.sim.mission.executor`).
     planner : {"makespan", "natural", "explicit"}
         The plan that is simulated; the natural plan is always reported too.
     seed : int
@@ -147,7 +148,7 @@ class RunOptions:
     map_teams: tuple | None = None
 
     def __post_init__(self):
-        from rovsim.sim.executor import MODES, ROUTES
+        from rovsim.sim.mission.executor import MODES, ROUTES
 
         problems = []
 
@@ -311,7 +312,7 @@ class CompletionStats:
 
 def status_names(codes) -> list:
     """Replicate status names from the executor's integer ``status_code`` values (:data:`STATUS_CODES`)."""
-    from rovsim.sim.executor import STATUS_CODES
+    from rovsim.sim.mission.executor import STATUS_CODES
 
     names = {v: k for k, v in STATUS_CODES.items()}
     return [names.get(int(c), f"status {int(c)}") for c in codes]
@@ -433,7 +434,7 @@ def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, 
     seed : int or numpy.random.SeedSequence
         Root of the replicates' streams (replicate i: child i).
     mode, route : str
-        See :class:`rovsim.sim.executor.MissionParams`.
+        See :class:`rovsim.sim.mission.executor.MissionParams`.
     traversability : Traversability or None
     store : path or None
         Results directory: each replicate is written as it finishes.
@@ -446,10 +447,10 @@ def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, 
     completion_times : ndarray (replicates,)
         [s], in replicate order.
     records : list of dict
-        :func:`rovsim.sim.executor.mission_replicate` records.
+        :func:`rovsim.sim.mission.executor.mission_replicate` records.
     """
     from rovsim.runtime.parallel import ExecutorOptions, run_replicates
-    from rovsim.sim.executor import MissionParams, mission_replicate, mission_split
+    from rovsim.sim.mission.executor import MissionParams, mission_replicate, mission_split
 
     opts = executor if executor is not None else ExecutorOptions()
     kw = opts.run_kwargs()
@@ -458,8 +459,8 @@ def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, 
         kw["resume"] = False
     params = MissionParams(plan, design, mission, mode=mode, traversability=traversability, route=route)
     work, split = mission_replicate, mission_split()  # map mode: one task per robot (the same records)
-    if mission.reliability.active:  # failures on: the executor with failures (rovsim.sim.failures); NaN = incomplete
-        from rovsim.sim.failures import failure_replicate as work  # robots re-planned together: whole replicates
+    if mission.reliability.active:  # failures on: the executor with failures (rovsim.sim.mission.failures); NaN = incomplete
+        from rovsim.sim.mission.failures import failure_replicate as work  # robots re-planned together: whole replicates
 
         split = None
     records = run_replicates(work, params, seed, replicates, store=None if store is None else str(store), split=split, **kw)
@@ -500,7 +501,7 @@ def team_traversability(design, mission: Mission, source: str = "analytic", cach
 
 def _map_worker(params, child, conn) -> None:  # pragma: no cover - runs in a child process
     try:
-        from rovsim.sim.executor import run_mission
+        from rovsim.sim.mission.executor import run_mission
 
         conn.send(("ok", run_mission(params, child, record_tracks=True)))
     except BaseException as exc:  # reported to the parent, which decides
@@ -703,7 +704,7 @@ class RunResult:
     map_run : MissionRun or None
         One map-mode replicate of the best team's first ``map_window`` metres.
     map_seed : SeedSequence or None
-        Its stream (:func:`rovsim.sim.executor.replicate_map` rebuilds its ground).
+        Its stream (:func:`rovsim.sim.mission.executor.replicate_map` rebuilds its ground).
     notes : tuple of str
         Things the reader should know (a figure that could not be made, ...).
     map_comparison : dict
@@ -816,7 +817,7 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
     """
     from rovsim.runtime import parallel
     from rovsim.runtime.parallel import ExecutorOptions, replicate_seed
-    from rovsim.sim.executor import MissionParams, run_mission
+    from rovsim.sim.mission.executor import MissionParams, run_mission
 
     options = RunOptions() if options is None else options
     executor = ExecutorOptions() if executor is None else executor

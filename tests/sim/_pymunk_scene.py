@@ -1,6 +1,6 @@
-"""pymunk's answer to the contact questions of :mod:`rovsim.sim.contact` (the tests' reference).
+"""pymunk's answer to the contact questions of :mod:`rovsim.sim.map.disc_index` (the tests' reference).
 
-Test-only: the engine uses the numpy/scipy indexes of rovsim.sim.contact; the
+Test-only: the engine uses the numpy/scipy indexes of rovsim.sim.map.disc_index; the
 tests and the traverse benchmark check those against pymunk's segment queries.
 """
 
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rovsim.sim.contact import Path2D
+from rovsim.sim.map.disc_index import Path2D
 
 
 class PymunkDiscScene:

@@ -21,9 +21,9 @@ import math
 import numpy as np
 import pytest
 
-from rovsim.sim import planner as pl
-from rovsim.sim.legparams import check_traversability, leg_params
-from rovsim.sim.sampling import TerrainMap
+from rovsim.sim.map import path_planner as pl
+from rovsim.sim.leg_params import check_traversability, leg_params
+from rovsim.sim.map.terrain_map import TerrainMap
 
 
 def _planner(p, source, frame):

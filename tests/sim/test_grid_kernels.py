@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rovsim.sim import grid_search as gs
-from rovsim.sim.counting import counting_sort
+from rovsim.sim.map import grid_kernels as gs
+from rovsim.sim.map.counting_sort import counting_sort
 
 
 def _brute_clear(p0, p1, c, R):
@@ -336,9 +336,9 @@ def test_map_source_window_holds_exactly_the_discs_of_its_rectangle(mission, tab
     # brute force: every obstacle of a generous tile box, to the leg frame by hand, classified by the
     # design's limits; the window must hold exactly those with centre in its rectangle grown by
     # e = margin + reach (t half-open, d closed), sorted by t, and the slope cells of its box
-    from rovsim.sim import planner as pl
-    from rovsim.sim.legparams import check_traversability, leg_params
-    from rovsim.sim.sampling import BUMP, TerrainMap
+    from rovsim.sim.map import path_planner as pl
+    from rovsim.sim.leg_params import check_traversability, leg_params
+    from rovsim.sim.map.terrain_map import BUMP, TerrainMap
 
     p = leg_params(table43, mission, check_traversability(None, table43))
     tmap = TerrainMap.for_design(mission, 7, table43)

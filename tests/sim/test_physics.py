@@ -233,7 +233,7 @@ def test_calibrated_t_star_charges_the_measured_delay_under_physics_limits(missi
 
 
 def test_delay_input_errors(mission, table43):
-    from rovsim.io.mission import RovsimError
+    from rovsim.errors import RovsimError
 
     with pytest.raises(RovsimError, match="sizes"):
         dl.measure_delays(table43, mission, "bump", sizes=[0.1, -1.0])

@@ -15,11 +15,11 @@ import math
 import numpy as np
 import pytest
 
-from rovsim.sim import planner as pl
+from rovsim.sim.map import path_planner as pl
 from rovsim.sim import traverse as tv
-from rovsim.sim.legparams import check_traversability, leg_params
-from rovsim.sim.map_agent import audit_track
-from rovsim.sim.sampling import BUMP, TerrainMap
+from rovsim.sim.leg_params import check_traversability, leg_params
+from rovsim.sim.map.agent import audit_track
+from rovsim.sim.map.terrain_map import BUMP, TerrainMap
 
 
 @pytest.fixture(scope="module")

@@ -14,8 +14,11 @@ import pytest
 from scipy import integrate
 from scipy.stats import norm
 
-from rovsim.io.mission import MissionError, RovsimError
-from rovsim.sim.sampling import BUMP, DITCH, CLASS_INDEX, RenewalTerrain, SamplingError, TerrainMap, replicate_seeds
+from rovsim.io.mission import MissionError
+from rovsim.errors import RovsimError
+from rovsim.sim.map.terrain_map import BUMP, DITCH, TerrainMap
+from rovsim.sim.thesis.renewal import CLASS_INDEX, RenewalTerrain
+from rovsim.runtime.seeds import SeedError as SamplingError, replicate_seeds
 
 
 def _state(ss):
@@ -233,7 +236,7 @@ def test_map_is_lazy_along_a_long_leg(mission, table43):
     near = tmap.obstacles_near_segment(a, b, margin)
     box = np.array([[i, j] for i in range(-1, 9) for j in range(-2, 4)])
     allobs = tmap.obstacles_in_tiles(box)
-    from rovsim.sim.contact import point_segment_distance
+    from rovsim.sim.map.disc_index import point_segment_distance
 
     dist = point_segment_distance(allobs["x"], allobs["y"], a[0], a[1], b[0], b[1])
     assert set(near["id"].tolist()) == set(allobs["id"][dist <= margin].tolist())

@@ -14,9 +14,10 @@ import math
 import numpy as np
 import pytest
 
-from rovsim.io.mission import RovsimError
+from rovsim.errors import RovsimError
 from rovsim.sim import traverse as tv
-from rovsim.sim.sampling import TerrainMap, replicate_seeds
+from rovsim.sim.map.terrain_map import TerrainMap
+from rovsim.runtime.seeds import replicate_seeds
 from rovsim.sim.traversability import Traversability
 
 
@@ -151,8 +152,8 @@ def test_map_same_ground_same_obstacles_and_reverse_sees_opposite_slope(mission,
     r3 = tv.traverse_leg(table43, mission, A, B, TerrainMap.for_design(mission, 77, table43), trav)  # another robot, same seed
     assert r1.counts == r2.counts == r3.counts and r1.time == r2.time == r3.time
     # the same straight line driven both ways meets the same discs and sees every slope reversed
-    from rovsim.sim.legparams import leg_params
-    from rovsim.sim.map_agent import audit_track
+    from rovsim.sim.leg_params import leg_params
+    from rovsim.sim.map.agent import audit_track
 
     p = leg_params(table43, mission, trav)
     fwd = audit_track(p, shared, np.array([A, B]), A, B)

@@ -1,5 +1,5 @@
 """Compiled stable counting sorts: the bucket grids of the map-mode planner and the
-tiles of a :class:`rovsim.sim.sampling.TerrainMap` block.
+tiles of a :class:`rovsim.sim.map.terrain_map.TerrainMap` block.
 
 numba compiles these on first use (cached on disk next to this module).
 """

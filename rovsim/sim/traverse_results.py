@@ -44,7 +44,7 @@ class TraverseResult:
         mode: no path exists in the corridor at the planner's resolution).
     info : dict
         Mode-specific diagnostics (thesis: cascade ``layers``; map: the
-        fields of :class:`rovsim.sim.map_agent.MapLegInfo`).
+        fields of :class:`rovsim.sim.map.agent.MapLegInfo`).
     track : ndarray or None
         Driven track, (N, 2) world coordinates [m], when requested.
     """

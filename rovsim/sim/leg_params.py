@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rovsim.io.mission import RovsimError
+from rovsim.errors import RovsimError
 from rovsim.sim.traversability import Traversability
 
 __all__ = ["TraverseError", "LegParams", "check_traversability", "leg_params", "check_distance", "check_n", "check_point"]

@@ -29,8 +29,8 @@ Modes
     ``route="legs"`` drives every leg as its own traverse, and gives the
     per-leg timeline (the Gantt chart of ``rovsim run``).
 ``"map"``
-    Leg by leg with :func:`rovsim.sim.map_agent.traverse_leg` across ONE
-    :class:`rovsim.sim.sampling.TerrainMap` per replicate, shared by the whole
+    Leg by leg with :func:`rovsim.sim.map.agent.traverse_leg` across ONE
+    :class:`rovsim.sim.map.terrain_map.TerrainMap` per replicate, shared by the whole
     team, so robots that drive the same ground meet the same rocks, ditches
     and slope cells.  Map mode costs about 1.5-4 s of one core per km at
     the Viking Lander 1 density (``benchmarks/map_planner.py``), so a
@@ -52,7 +52,7 @@ Failures
 --------
 :func:`run_mission` is the failure-free executor of the thesis (§1.3): it
 ignores the mission's ``[reliability]`` section.  Missions with failures run
-through :func:`rovsim.sim.failures.run_mission_failures`, which drives the same
+through :func:`rovsim.sim.mission.failures.run_mission_failures`, which drives the same
 traverses on the same streams and adds failures (``rovsim run`` picks it when
 any rate is non-zero).
 
@@ -66,16 +66,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rovsim.io.mission import Mission, RovsimError
+from rovsim.io.mission import Mission
+from rovsim.errors import RovsimError
 from rovsim.model.eslv import CLASSES
 from rovsim.model.robot import RobotDesign
 from rovsim.planning.plan import Leg, TeamPlan
 from rovsim.runtime import seeds
 from rovsim.runtime.backends import Split
-from rovsim.sim.map_agent import traverse_leg
-from rovsim.sim.planner import PlannerOptions
-from rovsim.sim.sampling import TerrainMap
-from rovsim.sim.thesis_engine import thesis_replicate
+from rovsim.sim.map.agent import traverse_leg
+from rovsim.sim.map.path_planner import PlannerOptions
+from rovsim.sim.map.terrain_map import TerrainMap
+from rovsim.sim.thesis.engine import thesis_replicate
 from rovsim.sim.traversability import Traversability
 
 __all__ = [
@@ -141,7 +142,7 @@ class MissionParams:
         its distance is stopped as "diverged" (K_m >= 1) [-].
     planner : PlannerOptions or None
         Map mode: corridor half-width, resolution and the other options of the
-        leg planner (:mod:`rovsim.sim.planner`); None: its defaults.
+        leg planner (:mod:`rovsim.sim.map.path_planner`); None: its defaults.
     """
 
     plan: TeamPlan
@@ -174,7 +175,7 @@ class MissionParams:
         if self.window is not None and not (isinstance(self.window, (int, float)) and math.isfinite(self.window) and self.window > 0):
             problems.append(f"window {self.window!r} must be None or a finite length > 0 [m]")
         if self.planner is not None and not isinstance(self.planner, PlannerOptions):
-            problems.append(f"planner must be a rovsim.sim.planner.PlannerOptions or None, not {type(self.planner).__name__}")
+            problems.append(f"planner must be a rovsim.sim.map.path_planner.PlannerOptions or None, not {type(self.planner).__name__}")
         f = self.max_extra_factor
         if isinstance(f, bool) or not (isinstance(f, (int, float)) and math.isfinite(f) and f > 0):
             problems.append(f"max_extra_factor {f!r} must be a finite number > 0")
@@ -498,7 +499,7 @@ def run_mission(params: MissionParams, child, *, record_tracks: bool = False) ->
         sampling times; the completion time is the largest finish.
     """
     if not isinstance(params, MissionParams):
-        raise ExecutorError(f"params must be a rovsim.sim.executor.MissionParams, not {type(params).__name__}")
+        raise ExecutorError(f"params must be a rovsim.sim.mission.executor.MissionParams, not {type(params).__name__}")
     child = _as_seed_sequence(child)
     tmap = replicate_map(params, child) if params.mode == "map" else None
     return _assemble(params, [_robot(params, j, child, tmap, record_tracks) for j in range(len(params.plan.robots))])

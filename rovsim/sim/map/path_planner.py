@@ -6,7 +6,7 @@ Eq. (3.2) delay; each move is judged on the slope cells it crosses by its own
 heading (pitch g·u against θ_up / θ_dn, roll |g × u| against the crosshill
 limit θ_cs of Eq. B.3); climbing costs the Eq. (3.5) delay by height climbed.
 
-Search (:mod:`rovsim.sim.grid_search`): a 32-connected grid of side h in the
+Search (:mod:`rovsim.sim.map.grid_kernels`): a 32-connected grid of side h in the
 leg frame, searched window by window along the corridor (a receding horizon):
 each window searches from the robot's committed position over
 [t - back, t + window + lookahead] x a lateral band for the best node of the
@@ -40,7 +40,7 @@ In the crossing-delay field the Eq. (3.2) delay of a crossable disc is spread
 over its inflated area as δ / (πR/2) per metre of path (πR/2 is the mean chord
 of a disc of radius R for straight lines at random offsets), so the search
 sees the expected delay of a path; the traverse's reported time charges each
-disc touched by the final path exactly once (:mod:`rovsim.sim.map_agent`).
+disc touched by the final path exactly once (:mod:`rovsim.sim.map.agent`).
 
 Units: lengths [m], times [s], angles [rad].
 """
@@ -53,9 +53,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rovsim.sim import grid_search as gs
-from rovsim.sim.legparams import LegParams, TraverseError
-from rovsim.sim.sampling import BUMP, TerrainMap
+from rovsim.sim.map import grid_kernels as gs
+from rovsim.sim.leg_params import LegParams, TraverseError
+from rovsim.sim.map.terrain_map import BUMP, TerrainMap
 
 #: Default sensing radius [m] of the limited-perception mode: of the order of the range of a Mars
 #: rover's hazard cameras (the MER and Curiosity hazard-avoidance maps reach about 3 m ahead).
@@ -82,7 +82,7 @@ class PlannerOptions:
     resolution : float or None
         Grid side h [m]; None: width / 10 (8 cm for the Table 4.3 design, 11 cm for the 12-robot optimum).
         Passages narrower than the footprint plus about h/2 on each side may
-        be missed (the conservative edge test, see :mod:`rovsim.sim.grid_search`).
+        be missed (the conservative edge test, see :mod:`rovsim.sim.map.grid_kernels`).
     window, lookahead : float
         Committed length per search window and the extra length searched
         beyond it [m].
@@ -106,7 +106,7 @@ class PlannerOptions:
     sensing_radius : float or None
         None: full knowledge of the map.  Otherwise the robot knows only what
         came within this distance [m] of where it has been (see
-        :mod:`rovsim.sim.map_agent`).
+        :mod:`rovsim.sim.map.agent`).
     max_look : int
         String pulling tries shortcuts over at most this many grid vertices.
     """

@@ -13,7 +13,7 @@ import numpy as np
 from _pymunk_scene import PymunkDiscScene
 import pytest
 
-from rovsim.sim.contact import (
+from rovsim.sim.map.disc_index import (
     ARC,
     DiscIndex,
     Path2D,

@@ -1,6 +1,6 @@
 """Map-mode traversal: the robot drives a planned leg across a sampled :class:`TerrainMap`.
 
-:func:`traverse_leg` plans the leg with :func:`rovsim.sim.planner.plan_leg`
+:func:`traverse_leg` plans the leg with :func:`rovsim.sim.map.path_planner.plan_leg`
 (a complete minimum-time planner in a corridor) and then accounts for the
 driven polyline exactly, independently of the planner's bookkeeping:
 
@@ -34,15 +34,15 @@ import numpy as np
 
 from rovsim.model import eslv as es
 from rovsim.model.eslv import CLASSES
-from rovsim.sim import contact as ct
-from rovsim.sim import grid_search as gs
-from rovsim.sim.legparams import (LegParams, TraverseError, check_distance, check_n, check_point, check_traversability,
+from rovsim.sim.map import disc_index as ct
+from rovsim.sim.map import grid_kernels as gs
+from rovsim.sim.leg_params import (LegParams, TraverseError, check_distance, check_n, check_point, check_traversability,
                         leg_params)
-from rovsim.sim.pathcells import cell_chords
-from rovsim.sim.planner import PlannerOptions, plan_leg
-from rovsim.sim.results import TraverseBatch, TraverseResult, run_batch
+from rovsim.sim.map.path_cells import cell_chords
+from rovsim.sim.map.path_planner import PlannerOptions, plan_leg
+from rovsim.sim.traverse_results import TraverseBatch, TraverseResult, run_batch
 from rovsim.runtime.seeds import child, replicate_seeds, root_seed_sequence
-from rovsim.sim.sampling import BUMP, DITCH, TerrainMap
+from rovsim.sim.map.terrain_map import BUMP, DITCH, TerrainMap
 
 __all__ = ["MapLegInfo", "TrackAudit", "audit_track", "traverse_leg", "map_replicate", "iter_map", "simulate_map"]
 
@@ -72,7 +72,7 @@ class MapLegInfo:
     keepout_touched, slope_violations : int
         Track audit: keep-out discs the track touches, chords driven against a slope limit (0 by construction).
     blocked_reason : str or None
-        "corridor", "start", "goal" or "trapped" when blocked (:class:`rovsim.sim.planner.Blocked`).
+        "corridor", "start", "goal" or "trapped" when blocked (:class:`rovsim.sim.map.path_planner.Blocked`).
     blocked_at : tuple or None
         World point (x, y) farthest reached when blocked [m].
     end_xy : tuple
@@ -278,9 +278,9 @@ def traverse_leg(design, mission, start_xy, end_xy, terrain_map: TerrainMap, tra
     trav = check_traversability(traversability, design)
     p = leg_params(design, mission, trav)
     if not isinstance(terrain_map, TerrainMap):
-        raise TraverseError(f"terrain_map must be a rovsim.sim.sampling.TerrainMap, not {type(terrain_map).__name__}")
+        raise TraverseError(f"terrain_map must be a rovsim.sim.map.terrain_map.TerrainMap, not {type(terrain_map).__name__}")
     if planner is not None and not isinstance(planner, PlannerOptions):
-        raise TraverseError(f"planner must be a rovsim.sim.planner.PlannerOptions or None, not {type(planner).__name__}")
+        raise TraverseError(f"planner must be a rovsim.sim.map.path_planner.PlannerOptions or None, not {type(planner).__name__}")
     opts = (planner or PlannerOptions()).validated()
     A = check_point(start_xy, "start_xy")
     B = check_point(end_xy, "end_xy")
@@ -355,7 +355,7 @@ def simulate_map(design, mission, distance, n_replicates, rng=None, traversabili
     """Map-mode Monte Carlo: each replicate drives a straight leg of ``distance`` [m]
     from the origin at a random heading across its own map (see :func:`map_replicate`).
 
-    Arguments as :func:`rovsim.sim.thesis_engine.simulate_thesis`; ``planner`` as :func:`traverse_leg`.
+    Arguments as :func:`rovsim.sim.thesis.engine.simulate_thesis`; ``planner`` as :func:`traverse_leg`.
     """
     trav = check_traversability(traversability, design)
     p = leg_params(design, mission, trav)

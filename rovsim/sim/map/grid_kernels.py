@@ -1,7 +1,7 @@
 """Compiled kernels of the map-mode planner: rasterising obstacles, the grid search,
 exact segment checks and string pulling.
 
-The planner (:mod:`rovsim.sim.planner`) works in the leg frame (t along A -> B,
+The planner (:mod:`rovsim.sim.map.path_planner`) works in the leg frame (t along A -> B,
 d to the left) on a square grid of side ``h``: node (i, j) is the point
 t = t0 + i h, d = d0 + j h of a window.  Nodes are joined to 32
 neighbours (the 8 of the unit square, the 8 knight moves, the (3, 1) and
@@ -34,7 +34,7 @@ import math
 import numpy as np
 from numba import njit
 
-from rovsim.sim.counting import counting_sort
+from rovsim.sim.map.counting_sort import counting_sort
 
 __all__ = [
     "DIRS",

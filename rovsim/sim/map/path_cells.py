@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rovsim.sim.contact import ranges_to_pairs
+from rovsim.sim.map.disc_index import ranges_to_pairs
 
 __all__ = ["CellChords", "cell_chords"]
 

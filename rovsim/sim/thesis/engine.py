@@ -1,7 +1,7 @@
 """Thesis-mode traversal: the renewal process of the thesis (§2.2, §3.2, App. D).
 
 Each replicate drives the straight distance D; what it meets is sampled by
-:class:`rovsim.sim.sampling.RenewalTerrain` and sorted into the eight classes
+:class:`rovsim.sim.thesis.renewal.RenewalTerrain` and sorted into the eight classes
 of Table 3.3 by a :class:`Traversability`; crossing costs Eqs. (3.2), (3.5),
 (3.6); avoiding adds (π-2)y/2 (Eq. 3.3) or Δ (Eq. 3.7) of extra distance at
 speed v.  The extra distance of one layer is driven as the next layer's
@@ -20,11 +20,11 @@ import numpy as np
 
 from rovsim.model import eslv as es
 from rovsim.model.eslv import CLASSES
-from rovsim.sim.legparams import LegParams, TraverseError, check_distance, check_n, check_traversability, leg_params
-from rovsim.sim.results import TraverseResult, TraverseBatch, run_batch
-from rovsim.sim.sampling import CLASS_INDEX as _I
+from rovsim.sim.leg_params import LegParams, TraverseError, check_distance, check_n, check_traversability, leg_params
+from rovsim.sim.traverse_results import TraverseResult, TraverseBatch, run_batch
+from rovsim.sim.thesis.renewal import CLASS_INDEX as _I
 from rovsim.runtime.seeds import replicate_seeds
-from rovsim.sim.sampling import RenewalTerrain
+from rovsim.sim.thesis.renewal import RenewalTerrain
 
 __all__ = ["AnalyticReference", "analytic_reference", "simulate_thesis", "iter_thesis", "thesis_replicate"]
 
@@ -175,7 +175,7 @@ def simulate_thesis(design, mission, distance, n_replicates, rng=None, traversab
         Straight-line distance D [m].
     n_replicates : int
     rng : int, SeedSequence, Generator or None
-        Root seed; replicate i uses child i (:func:`rovsim.sim.sampling.replicate_seeds`).
+        Root seed; replicate i uses child i (:func:`rovsim.runtime.seeds.replicate_seeds`).
     traversability : Traversability or None
         Limits deciding cross or avoid; None = the design's own (analytic).
     first_replicate : int

@@ -3,7 +3,7 @@
 The thesis's robots never fail (§1.3); its future work (§5.2) asks what
 failures do to the best team.  This module samples the failure model of a
 mission's ``[reliability]`` section (:class:`rovsim.io.mission.Reliability`);
-:mod:`rovsim.sim.failures` drives the robots with it.  docs/failures.md
+:mod:`rovsim.sim.mission.failures` drives the robots with it.  docs/failures.md
 states the model and its defaults.
 
 Component failures

@@ -1,9 +1,9 @@
 """The mission executor with robot failures, immobilisation and re-planning.
 
 :func:`run_mission_failures` drives a :class:`rovsim.planning.tasks.TeamPlan` like
-:func:`rovsim.sim.executor.run_mission` (same modes, routes, terrain and
+:func:`rovsim.sim.mission.executor.run_mission` (same modes, routes, terrain and
 streams) and adds the failure model of the mission's ``[reliability]``
-section (:mod:`rovsim.sim.reliability`):
+section (:mod:`rovsim.sim.mission.failure_model`):
 
 * every robot carries three clocks (operating time and distance to a
   component failure, operating time to the partial failure) and every
@@ -60,8 +60,8 @@ import numpy as np
 from rovsim.planning.tasks import Leg, PlanError, RobotPlan, Stop
 from rovsim.planning.replan import Survivor, replan_orphans
 from rovsim.runtime.seeds import as_seed_sequence, child as child_key
-from rovsim.sim.executor import ExecutorError, MissionParams, replicate_map, route_legs
-from rovsim.sim.reliability import CrossingHazard, crossing_hazard, first_immobilisation, sample_lifetimes
+from rovsim.sim.mission.executor import ExecutorError, MissionParams, replicate_map, route_legs
+from rovsim.sim.mission.failure_model import CrossingHazard, crossing_hazard, first_immobilisation, sample_lifetimes
 from rovsim.sim.traverse import analytic_reference, thesis_replicate, traverse_leg
 
 __all__ = ["CAUSES", "RobotOutcome", "FailureRun", "run_mission_failures", "failure_replicate", "failure_record_columns"]
@@ -419,7 +419,7 @@ def _immobilisation_rate(params: MissionParams, hazard: CrossingHazard) -> float
     crossing immobilises with probability p̄ independently of the delay sums; thinning that stream leaves a
     Poisson stream of rate ρ, so the driven distance to the first immobilising crossing is Exp(ρ), drawn
     before any terrain.  0 in map mode, whose crossings are those of the driven path
-    (:func:`rovsim.sim.reliability.first_immobilisation` per traverse).
+    (:func:`rovsim.sim.mission.failure_model.first_immobilisation` per traverse).
     """
     if params.mode != "thesis" or not (hazard.bump > 0.0 or hazard.ditch > 0.0):
         return 0.0
@@ -609,7 +609,7 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
     FailureRun
     """
     if not isinstance(params, MissionParams):
-        raise ExecutorError(f"params must be a rovsim.sim.executor.MissionParams, not {type(params).__name__}")
+        raise ExecutorError(f"params must be a rovsim.sim.mission.executor.MissionParams, not {type(params).__name__}")
     child = as_seed_sequence(child, "child")
     rel = params.mission.reliability
     replanning = rel.replanning if replanning is None else bool(replanning)

@@ -1,0 +1,1 @@
+"""Mission execution: a team plan through one replicate, with or without robot failures."""
