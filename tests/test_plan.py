@@ -307,9 +307,32 @@ EXPLICIT = MISSIONS_DIR / "mars_viking1_explicit_plan.toml"
 
 def test_explicit_plan_variant_is_the_canonical_mission():
     m = load_mission(EXPLICIT)
-    assert [p.team for p in m.plans] == [12, 16]
+    assert [team for team, _name, _robots in m.plans] == [12, 16]
     same = m.replace(name=MARS.name, path=MARS.path, plans=())
     assert same == MARS  # the variant is a verbatim copy plus [[plans]]
+
+
+def test_mission_plans_are_plain_data_and_replace_takes_them_back():
+    # Mission.plans holds (team, name, robots) plain tuples (rovsim.io.plans); the planning
+    # layer's ExplicitPlan is built from them and gives them back as .data.
+    m = load_mission(EXPLICIT)
+    for team, name, robots in m.plans:
+        assert isinstance(team, int) and isinstance(name, str) and len(robots) == team
+        assert all(isinstance(stop, tuple) and len(stop) == 3 for stops in robots for stop in stops)
+    objs = pl.explicit_plans(m)
+    assert [p.team for p in objs] == [12, 16] and tuple(p.data for p in objs) == m.plans
+    only16 = MARS.replace(plans=(objs[1].data,))
+    assert [p[0] for p in only16.plans] == [16]
+    assert only16.changes[-1].field == "plans" and only16.changes[-1].new == (16,)
+    assert pl.explicit_plan(only16, 16).robots == pl.explicit_plan(m, 16).robots
+    # replace validates the plans against the tasks like the loader does
+    team, name, robots = objs[1].data
+    with pytest.raises(MissionError) as err:
+        MARS.replace(plans=((team, name, robots[:-1]),))
+    assert "has 15 robot(s) but team = 16" in dict(err.value.problems)["plans[0].robots"]
+    with pytest.raises(MissionError) as err:
+        MARS.replace(plans=(objs[1],))  # a plan object, not its plain data
+    assert "plans[0]" in dict(err.value.problems)
 
 
 def test_explicit_plans_load_and_match_hand_distances():

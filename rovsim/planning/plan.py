@@ -18,7 +18,8 @@ Planners (any team size r >= 1; docs/planning.md says exactly what they do):
 * :func:`makespan_plan`: minimises the planned makespan
   max_i(D_i / ESLV_i + S_i) with an exact min-max partition of serpentine
   tours followed by local search; never worse than :func:`natural_plan`;
-* :func:`explicit_plan`: a plan written in the mission file (``[[plans]]``).
+* :func:`explicit_plan`: a plan written in the mission file (``[[plans]]``,
+  read by :mod:`rovsim.planning.explicit`).
 
 Planned travel time uses Eq. (3.9), E[T] = D / v_esl, for each leg.  All
 lengths are in m, times in s, speeds in m/s.
@@ -26,6 +27,7 @@ lengths are in m, times in s, speeds in m/s.
 
 from __future__ import annotations
 
+from rovsim.planning.explicit import ExplicitPlan, explicit_plans
 from rovsim.planning.makespan import makespan_plan
 from rovsim.planning.natural import natural_plan
 from rovsim.planning.tasks import (
@@ -62,6 +64,8 @@ __all__ = [
     "format_stops",
     "natural_plan",
     "makespan_plan",
+    "ExplicitPlan",
+    "explicit_plans",
     "explicit_plan",
     "make_plan",
 ]
@@ -72,7 +76,7 @@ __all__ = [
 def explicit_plan(mission, team: int, *, return_to_start: bool = False) -> TeamPlan:
     """The plan for ``team`` robots written in the mission file's ``[[plans]]`` (see docs/planning.md)."""
     team = check_team(team)
-    plans = getattr(mission, "plans", ())
+    plans = explicit_plans(mission)
     match = [p for p in plans if p.team == team]
     if not match:
         have = ", ".join(str(p.team) for p in plans) or "none"

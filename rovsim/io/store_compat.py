@@ -1,0 +1,49 @@
+"""Keeping the results store's content hash of a mission stable as the mission grows new fields.
+
+The results store (:mod:`rovsim.runtime.store`) names its inputs by the
+SHA-256 of ``Mission.to_dict()`` (less provenance), so a result directory can
+be resumed only while that dictionary stays the same.  ``[reliability]`` and
+its physics-immobilisation fields were added after result stores had been
+written; :func:`omit_unset_reliability_for_store_hash` leaves them out of the
+dictionary while they hold their defaults, so missions without failures (and
+failure missions without the physics model) keep the hash they had before.
+
+This is a property of the store's hash, not of the mission, and belongs in
+:func:`rovsim.runtime.store.mission_content`; it lives here until the store
+applies it itself, at which point ``Mission.to_dict()`` can return every field.
+"""
+
+from __future__ import annotations
+
+__all__ = ["RELIABILITY_PHYSICS_FIELDS", "omit_unset_reliability_for_store_hash"]
+
+#: The ``[reliability]`` fields of the physics-derived immobilisation, added after the rest of the section.
+RELIABILITY_PHYSICS_FIELDS = ("immobilisation", "physics_cohesion_range", "physics_friction_angle_range",
+                              "physics_obstacle_friction_range", "physics_samples", "physics_seed")
+
+
+def omit_unset_reliability_for_store_hash(d: dict, reliability) -> dict:
+    """Drop the default-valued reliability values from a mission's ``to_dict()`` output, in place.
+
+    Parameters
+    ----------
+    d : dict
+        ``dataclasses.asdict`` of a :class:`~rovsim.io.mission.Mission`.
+    reliability : rovsim.io.sections.Reliability
+        The mission's ``[reliability]`` section.
+
+    Returns
+    -------
+    dict
+        ``d``, without its ``"reliability"`` entry when the whole section is
+        at its defaults (robots never fail), otherwise without those of
+        :data:`RELIABILITY_PHYSICS_FIELDS` that hold their defaults.
+    """
+    base = type(reliability)()
+    if reliability == base:
+        d.pop("reliability")
+    else:
+        for name in RELIABILITY_PHYSICS_FIELDS:
+            if getattr(reliability, name) == getattr(base, name):
+                d["reliability"].pop(name)
+    return d
