@@ -154,15 +154,21 @@ def executor_options_from_args(args) -> ExecutorOptions:
 
 
 def team_sizes_type(text: str) -> tuple:
-    """argparse type for team sizes such as ``8,11,12,16`` or ``1-20``."""
+    """argparse type for team sizes such as ``8,11,12,16`` or ``1-20``.
+
+    The same reading and message as :func:`rovsim.optimize.tradespace.parse_teams`
+    (the one wrapper of :func:`rovsim.io.fields.parse_team_sizes`), reported by
+    argparse as ``argument --teams: ...``.
+    """
     import argparse
 
-    from rovsim.io.mission import parse_team_sizes
+    from rovsim.io.mission import MissionError
+    from rovsim.optimize.tradespace import parse_teams
 
     try:
-        return parse_team_sizes(text)
-    except (ValueError, TypeError) as exc:
-        raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
+        return parse_teams(text)
+    except MissionError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: " + "; ".join(m for _, m in exc.problems)) from None
 
 
 def floats_type(example: str, what: str = "every value"):

@@ -44,7 +44,24 @@ CSV_COLUMNS = (
 
 
 def parse_teams(text) -> tuple:
-    """``"1-20"``, ``"8,11,12"`` or a sequence of ints -> sorted tuple; clear error otherwise."""
+    """Team sizes from ``--teams`` (or ``run_tradespace(teams="1-20")``): the one wrapper of
+    :func:`rovsim.io.fields.parse_team_sizes` that turns its error into a :class:`MissionError`.
+
+    Parameters
+    ----------
+    text : str or sequence of int
+        ``"1-20"``, ``"8,11,12"``, ``"1-5,8"`` or a sequence of ints.
+
+    Returns
+    -------
+    tuple of int
+        The team sizes, sorted, each once.
+
+    Raises
+    ------
+    MissionError
+        Naming ``--teams``, the value, and the syntax allowed.
+    """
     try:
         return parse_team_sizes(text)
     except (ValueError, TypeError) as exc:
