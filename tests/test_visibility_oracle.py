@@ -10,7 +10,7 @@ import pytest
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from tests._visibility_oracle import segment_point_distance, shortest_path
+from _visibility_oracle import segment_point_distance, shortest_path
 
 
 def _side(d, R):
