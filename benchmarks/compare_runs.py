@@ -7,7 +7,8 @@ the analysis layer) is checked by running the default job before and after
 and comparing the two directories with this script.  It compares
 
 * ``run.json`` and ``tradespace.json`` value by value, ignoring the wall-time
-  keys (``elapsed_s``, ``seconds``, ``created``) and nothing else;
+  keys (``elapsed_s``, ``seconds``, ``created``) and reading each directory's
+  own path in a string as ``<out>``;
 * ``run.csv``, ``tradespace.csv``, every ``designs/*.toml``, ``gantt_*.csv``
   and ``map_*.json`` byte for byte;
 * every replicate table (``sim/*/replicates.csv``, ``sim_map/*/replicates.csv``)
@@ -31,6 +32,17 @@ from pathlib import Path
 
 #: Keys whose values are wall-clock measurements or timestamps.
 WALL_KEYS = {"elapsed_s", "seconds", "created"}
+
+
+def _relative(x, root: str):
+    """``x`` with the output directory's path replaced by ``<out>`` in every string (paths differ between runs)."""
+    if isinstance(x, str):
+        return x.replace(root, "<out>")
+    if isinstance(x, dict):
+        return {k: _relative(v, root) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_relative(v, root) for v in x]
+    return x
 
 
 def _diff_json(a, b, where: str, out: list) -> None:
@@ -87,7 +99,8 @@ def compare(old: Path, new: Path) -> tuple[list, list]:
             if not ((old / name).exists() and (new / name).exists()):
                 out.append(f"{name}: present in only one directory")
                 continue
-            _diff_json(json.loads((old / name).read_text()), json.loads((new / name).read_text()), name, out)
+            _diff_json(_relative(json.loads((old / name).read_text()), str(old)),
+                       _relative(json.loads((new / name).read_text()), str(new)), name, out)
     exact = sorted({p.relative_to(old).as_posix() for pat in ("run.csv", "tradespace.csv", "designs/*.toml", "gantt_*.csv", "map_*.json")
                     for p in old.glob(pat)} | {p.relative_to(new).as_posix() for pat in ("run.csv", "tradespace.csv", "designs/*.toml",
                                                                                            "gantt_*.csv", "map_*.json") for p in new.glob(pat)})
