@@ -56,3 +56,26 @@ def test_bad_seeds_are_named(bad, field):
 def test_team_keys_stay_below_the_planner_namespace():
     with pytest.raises(seeds.SeedError, match="team size"):
         seeds.team_seed(0, seeds.MAX_TEAM_KEY)
+
+
+def test_a_task_rebuilds_replicate_streams_from_the_plain_root_state():
+    # A sweep carries (entropy, spawn_key, pool_size) to its workers; replicate i rebuilt from it is
+    # SeedSequence.spawn's child i (reference: numpy's own spawn), for a plain and a team root.
+    for root in (np.random.SeedSequence(12345), np.random.SeedSequence(7, spawn_key=(3,))):
+        state = seeds.seed_state(root)
+        assert state == (root.entropy, tuple(root.spawn_key), root.pool_size)
+        ref = np.random.SeedSequence(root.entropy, spawn_key=root.spawn_key).spawn(6)
+        assert [_state(seeds.replicate_from_state(state, i)) for i in range(6)] == [_state(s) for s in ref]
+    with pytest.raises(seeds.SeedError, match="SeedSequence"):
+        seeds.seed_state(3)
+
+
+def test_global_sensitivity_streams_are_the_documented_ones():
+    # Sobol samples: default_rng(seed); bootstrap: SeedSequence(seed).spawn(1)[0] (the layout before
+    # these streams were named in rovsim.runtime.seeds; the numbers must stay the same).
+    for seed in (0, 3, 12345):
+        assert np.array_equal(seeds.sobol_sample_rng(seed).random(5), np.random.default_rng(seed).random(5))
+        ref = np.random.SeedSequence(seed).spawn(1)[0]
+        assert _state(seeds.bootstrap_seed(seed)) == _state(ref)
+        assert np.array_equal(np.random.default_rng(seeds.bootstrap_seed(seed)).integers(0, 100, 8),
+                              np.random.default_rng(ref).integers(0, 100, 8))

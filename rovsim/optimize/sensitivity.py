@@ -44,6 +44,7 @@ import numpy as np
 from rovsim.optimize import design as ds
 from rovsim.io.mission import MissionError
 from rovsim.optimize.tradespace import Tradespace, load_tradespace, run_tradespace
+from rovsim.runtime.seeds import bootstrap_seed, sobol_sample_rng
 
 __all__ = [
     "PARAMETERS",
@@ -504,7 +505,7 @@ def global_sensitivity(mission, params=GLOBAL_PARAMS, *, spread: float = 0.25, n
             recorded.append(np.array(x, copy=True))
             return np.zeros((2, x.shape[1]))
 
-        stats.sobol_indices(func=record, n=n, dists=dists, rng=np.random.default_rng(seed))
+        stats.sobol_indices(func=record, n=n, dists=dists, rng=sobol_sample_rng(seed))
         samples = np.concatenate([x.T for x in recorded], axis=0)  # A, B, AB columns -> rows
         vals, infeasible = _set_optima(mission, keys, samples, teams, warm, bar, cache_dir)
         sizes = [x.shape[1] for x in recorded]
@@ -517,7 +518,7 @@ def global_sensitivity(mission, params=GLOBAL_PARAMS, *, spread: float = 0.25, n
                 raise RuntimeError("scipy.stats.sobol_indices drew different samples on the second pass")
             return v.T.copy()  # sobol_indices centres its inputs in place
 
-        res = stats.sobol_indices(func=lookup, n=n, dists=dists, rng=np.random.default_rng(seed))
+        res = stats.sobol_indices(func=lookup, n=n, dists=dists, rng=sobol_sample_rng(seed))
         f_A, f_B = parts[0].T, parts[1].T
         d = len(keys)
         f_AB = np.moveaxis(parts[2].T.reshape((-1, n, d)), -1, 0)  # as sobol_indices reshapes AB
@@ -526,7 +527,7 @@ def global_sensitivity(mission, params=GLOBAL_PARAMS, *, spread: float = 0.25, n
             raise RuntimeError("could not reproduce scipy's Sobol indices from the stored outputs")
         ci1 = ci2 = None
         if n_resamples:
-            rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
+            rng = np.random.default_rng(bootstrap_seed(seed))
             b1, b2 = [], []
             for _ in range(n_resamples):
                 i = rng.integers(0, n, n)

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rovsim.errors import RovsimError
-from rovsim.runtime.seeds import child
+from rovsim.runtime.seeds import replicate_from_state
 from rovsim.runtime.store import normalise_record
 
 __all__ = ["EXECUTORS", "DASK_INSTALL", "ParallelError", "ChunkResult", "Split", "SharedProcessPool", "run_chunk", "run_part_chunk",
@@ -99,9 +99,9 @@ class Split:
 
 
 def replicate_stream(root: tuple, i: int) -> np.random.SeedSequence:
-    """Replicate ``i``'s stream: child i of the root SeedSequence ``root`` = (entropy, spawn_key, pool_size)."""
-    entropy, key, pool = root
-    return child(np.random.SeedSequence(entropy, spawn_key=tuple(key), pool_size=pool), int(i))
+    """Replicate ``i``'s stream: child i of the root ``root`` = (entropy, spawn_key, pool_size)
+    (:func:`rovsim.runtime.seeds.replicate_from_state`)."""
+    return replicate_from_state(root, int(i))
 
 
 def run_chunk(work_fn, params, root: tuple, indices) -> ChunkResult:

@@ -18,6 +18,15 @@ streams can be read in one page:
 * **map-mode comparison of team r** (the main job's map-mode replicates beside
   its thesis-mode ones): ``SeedSequence(seed, spawn_key=(MAP_STREAM, r))``
   (:func:`map_team_seed`); its replicate i has spawn key ``(MAP_STREAM, r, i)``.
+* **a sweep's tasks**: a sweep sends its root to the workers as the plain
+  tuple :func:`seed_state` ``(entropy, spawn_key, pool_size)``; a worker
+  rebuilds replicate i's stream from it with :func:`replicate_from_state`,
+  the child with the extra spawn key ``(i,)``.
+* **global sensitivity** (:func:`rovsim.optimize.sensitivity.global_sensitivity`):
+  scipy's Sobol-index samples use ``default_rng(seed)``, the root itself
+  (:func:`sobol_sample_rng`); the bootstrap of their confidence intervals uses
+  the root's child with spawn key ``(0,)`` (:func:`bootstrap_seed`, the same
+  as ``SeedSequence(seed).spawn(1)[0]``).
 
 A child is a pure function of its parent's entropy and spawn key, built
 without advancing anything, so replicate i is the same whether it runs alone,
@@ -44,6 +53,10 @@ __all__ = [
     "map_team_seed",
     "optimizer_rng",
     "as_seed_sequence",
+    "seed_state",
+    "replicate_from_state",
+    "sobol_sample_rng",
+    "bootstrap_seed",
 ]
 
 #: Team sizes (and other first-level keys of the simulation streams) stay below this.
@@ -146,3 +159,39 @@ def map_team_seed(seed: int, team: int) -> np.random.SeedSequence:
 def optimizer_rng(seed) -> np.random.Generator:
     """The optimizer's generator: ``default_rng(seed)``, the root stream itself."""
     return np.random.default_rng(seed)
+
+
+def seed_state(ss: np.random.SeedSequence) -> tuple:
+    """``(entropy, spawn_key, pool_size)`` of ``ss``: the plain, picklable form a sweep's tasks carry to their workers."""
+    if not isinstance(ss, np.random.SeedSequence):
+        raise SeedError(f"expected a numpy.random.SeedSequence, not {type(ss).__name__}")
+    return (ss.entropy, tuple(ss.spawn_key), ss.pool_size)
+
+
+def replicate_from_state(state: tuple, i: int) -> np.random.SeedSequence:
+    """Replicate ``i``'s stream from a root given as :func:`seed_state` ``(entropy, spawn_key, pool_size)``.
+
+    The child of that root with the extra spawn key ``(i,)``: for a root
+    ``SeedSequence(seed)`` exactly ``SeedSequence(seed).spawn(n)[i]``
+    (:func:`replicate_seed`), on any worker.
+    """
+    entropy, key, pool = state
+    return child(np.random.SeedSequence(entropy, spawn_key=tuple(key), pool_size=pool), _check_int(i, "replicate index"))
+
+
+def sobol_sample_rng(seed) -> np.random.Generator:
+    """The generator of the global sensitivity's Sobol-index samples: ``default_rng(seed)``, the root itself.
+
+    Called once per pass over the samples; the same ``seed`` gives the same samples on every pass.
+    """
+    return np.random.default_rng(seed)
+
+
+def bootstrap_seed(seed) -> np.random.SeedSequence:
+    """The stream of the global sensitivity's bootstrap resamples: the root's child with spawn key ``(0,)``.
+
+    Equal to ``np.random.SeedSequence(seed).spawn(1)[0]`` (and so to
+    :func:`replicate_seed` ``(seed, 0)``; the bootstrap and a replicate sweep
+    with the same seed are different computations and never share a run).
+    """
+    return child(as_seed_sequence(seed, "seed"), 0)
