@@ -75,8 +75,7 @@ def test_astar_window_optimum_equals_full_dijkstra_on_random_terrain(mission, ta
         D = rng.uniform(12.0, 30.0)
         B = A + D * np.array([math.cos(ang), math.sin(ang)])
         frame = pl.LegFrame(A, B)
-        margin = p.width + 3.0 * pl.LegPlanner.grid_side(p, frame, pl.PlannerOptions())
-        planner = _planner(p, pl.MapSource(p, tmap, frame, corridor=25.0, margin=margin), frame)
+        planner = _planner(p, pl.MapSource(p, tmap, frame), frame)
         h, iB = planner.h, planner.iB
         # far-edge window over [0.2 D, 0.6 D] x ±(1-3) m
         i_lo, i_hi = int(0.2 * iB), int(0.6 * iB)

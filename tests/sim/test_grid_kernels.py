@@ -34,14 +34,14 @@ def test_fat_buckets_decide_every_segment_as_brute_force(seed):
     d = rng.uniform(-1.5, 1.5, n)
     R = rng.exponential(0.15, n) + 0.01
     side = float(rng.choice([0.05, 0.2, 0.7]))
-    geo, start, items = gs.bucket_fat_discs(t, d, R, side)
+    fat = gs.bucket_fat_discs(t, d, R, side)
     c = np.stack([t, d], axis=1)
     n_blocked = 0
     for _ in range(400):
         p0 = rng.uniform([-1.5, -2.0], [5.5, 2.0])
         p1 = p0 + rng.normal(0.0, float(rng.choice([0.05, 0.3, 2.0])), 2)
         want = _brute_clear(p0, p1, c, R) if n else True
-        got = gs.segment_clear_fat(p0[0], p0[1], p1[0], p1[1], t, d, R, start, items, geo)
+        got = gs.segment_clear_fat(p0[0], p0[1], p1[0], p1[1], fat)
         assert got == want, (p0, p1)
         n_blocked += not want
     assert n == 0 or n_blocked > 0  # the scenes do exercise blocked segments
@@ -53,9 +53,10 @@ def test_fat_buckets_list_each_disc_in_every_bucket_its_square_overlaps():
     # disc 1, (3, 0) R 0.1: t [2.9, 3.1] -> (2.9 + 0.25) / 0.2 = 15.75 .. 16.75: 15..16; d [-0.1, 0.1] -> 1..2: 4;
     # disc 2, (0, -0.2) R 0.05: its square starts on a bucket edge; the slack adds the bucket before: 2 x 2 = 4.
     t, d, R = np.array([0.5, 3.0, 0.0]), np.array([0.5, 0.0, -0.2]), np.array([0.24, 0.1, 0.05])
-    geo, start, items = gs.bucket_fat_discs(t, d, R, 0.2)
-    assert geo[0] == pytest.approx(-0.25, abs=1e-15) and geo[1] == pytest.approx(-0.45, abs=1e-15)
-    nbd = int(geo[4])
+    fat = gs.bucket_fat_discs(t, d, R, 0.2)
+    start, items = fat.start, fat.items
+    assert fat.x0 == pytest.approx(-0.25, abs=1e-15) and fat.y0 == pytest.approx(-0.45, abs=1e-15)
+    nbd = fat.ny
     lists = [set(items[start[b]:start[b + 1]].tolist()) for b in range(start.size - 1)]
     holding = {k: sorted((b // nbd, b % nbd) for b, s in enumerate(lists) if k in s) for k in range(3)}
     assert holding[0] == [(i, j) for i in (2, 3, 4) for j in (3, 4, 5)]
@@ -65,8 +66,8 @@ def test_fat_buckets_list_each_disc_in_every_bucket_its_square_overlaps():
 
 
 def test_fat_buckets_of_no_discs_clear_every_segment():
-    geo, start, items = gs.bucket_fat_discs(np.zeros(0), np.zeros(0), np.zeros(0), 0.3)
-    assert gs.segment_clear_fat(0.0, 0.0, 5.0, 1.0, np.zeros(0), np.zeros(0), np.zeros(0), start, items, geo)
+    fat = gs.bucket_fat_discs(np.zeros(0), np.zeros(0), np.zeros(0), 0.3)
+    assert gs.segment_clear_fat(0.0, 0.0, 5.0, 1.0, fat)
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -236,8 +237,9 @@ def test_bucket_discs_order_is_a_stable_argsort_of_the_bucket_numbers(seed):
     n = int(rng.integers(1, 400))
     x = np.round(rng.uniform(-3.0, 7.0, n), 1)
     y = np.round(rng.uniform(-2.0, 2.0, n), 1)
-    geo, start, order = gs.bucket_discs(x, y, 0.5)
-    x0, y0, side, nbx, nby = geo
+    bk = gs.bucket_discs(x, y, np.full(n, 0.1), 0.5)
+    start, order = bk.start, bk.items
+    x0, y0, side, nbx, nby = bk.x0, bk.y0, bk.side, bk.nx, bk.ny
     b = ((x - x0) // side).astype(np.int64) * int(nby) + ((y - y0) // side).astype(np.int64)
     want = np.argsort(b, kind="stable")
     assert np.array_equal(order, want)
@@ -287,8 +289,7 @@ def test_node_cells_are_the_cells_of_the_nodes_world_points(heading):
     d = d0 + h * np.arange(nj)[None, :]
     x, y = ax + t * ex - d * ey, ay + t * ey + d * ex
     cx0, cy0 = int(np.floor(x.min() / a)) - 1, int(np.floor(y.min() / a)) - 1
-    geo = np.array([t0, d0, h, ax, ay, ex, ey, a, cx0, cy0], float)
-    got = gs.node_cells(t0, d0, h, ni, nj, geo)
+    got = gs.node_cells(t0, d0, h, ni, nj, gs.CellFrame(ax, ay, float(ex), float(ey), a, cx0, cy0))
     want = np.stack([np.floor(x / a).astype(np.int32) - cx0, np.floor(y / a).astype(np.int32) - cy0])
     assert got.dtype == np.int32 and np.array_equal(got, want)
     assert got.min() >= 1 and got[0].max() >= 2  # the window spans several cells
@@ -345,7 +346,7 @@ def test_map_source_window_holds_exactly_the_discs_of_its_rectangle(mission, tab
     D = 60.0
     A, B = np.array([3.0, -2.0]), np.array([3.0 + D * np.cos(heading), -2.0 + D * np.sin(heading)])
     frame = pl.LegFrame(A, B)
-    src = pl.MapSource(p, tmap, frame, corridor=25.0, margin=1.0)
+    src = pl.MapSource(p, tmap, frame)
     t_lo, t_hi, d_lo, d_hi = 10.0, 30.0, -4.0, 3.0
     sc = src.load(t_lo, t_hi, d_lo, d_hi, 1.0)
     e = 1.0 + src.reach
@@ -367,10 +368,10 @@ def test_map_source_window_holds_exactly_the_discs_of_its_rectangle(mission, tab
     assert np.array_equal(sc.gvec.reshape(-1, 2), want)
     # a rectangle read partly from the tile cache (tiny, so tiles are evicted and read again) holds the
     # same discs, in the same order, as one read by a fresh source
-    small = pl.MapSource(p, tmap, frame, corridor=25.0, margin=1.0, cache_tiles=3)
+    small = pl.MapSource(p, tmap, frame, cache_tiles=3)
     for lo in (5.0, 12.0, 25.0, 12.0):
         got = small.load(lo, lo + 15.0, -6.0, 2.0, 1.0)
-        ref = pl.MapSource(p, tmap, frame, corridor=25.0, margin=1.0).load(lo, lo + 15.0, -6.0, 2.0, 1.0)
+        ref = pl.MapSource(p, tmap, frame).load(lo, lo + 15.0, -6.0, 2.0, 1.0)
         for name in ("kt", "kd", "kR", "kid", "ct", "cd", "cR", "cdelay", "cid"):
             assert np.array_equal(getattr(got, name), getattr(ref, name))
 
@@ -393,14 +394,14 @@ def test_dijkstra_costs_equal_scipy_csgraph_on_random_weighted_grids(seed):
     dirs = gs.DIRS
     dir_len = gs.DIR_LEN * h
     wxy = np.stack([dir_len * dirs[:, 0] / gs.DIR_LEN, dir_len * dirs[:, 1] / gs.DIR_LEN], axis=1)
-    masks = np.full((2, 1, 1), 0xFFFFFFFF, np.uint32)
-    gvec = np.zeros((1, 1, 2))
-    cell = np.zeros((2, ni, nj), np.int32)
-    geo = np.array([0.0, 0.0, h, 0.0, 0.0, 1.0, 0.0, 100.0, 0.0, 0.0])
+    # one flat 100 m slope cell allowing every heading, limits 1 rad
+    frame = gs.CellFrame(0.0, 0.0, 1.0, 0.0, 100.0, 0, 0)
+    slopes = gs.SlopeField(np.zeros((1, 1, 2)), np.full((2, 1, 1), 0xFFFFFFFF, np.uint32), np.zeros((2, ni, nj), np.int32),
+                           frame, 1.0, 1.0, 1.0)
     none = np.zeros(0)
-    bgeo, bstart, bitems = gs.bucket_fat_discs(none, none, none, 0.4)
-    cost, par = gs.dijkstra(clr, gam, masks, gvec, cell, src, src_cost, dirs, dir_len, wxy, inv_v, 0.0, geo,
-                            np.zeros((3, 0)), bstart, bitems, bgeo, np.array([1.0, 1.0, 1.0]), *gs.cover_table(h))
+    fat = gs.bucket_fat_discs(none, none, none, 0.4)
+    model = gs.CostModel(dirs, dir_len, wxy, *gs.cover_table(h), inv_v, 0.0)
+    cost, par = gs.dijkstra(gs.WindowGrid(0.0, 0.0, h, clr, gam), slopes, fat, model, src, src_cost)
     rows, cols, w = [], [], []
     for i in range(ni):
         for j in range(nj):

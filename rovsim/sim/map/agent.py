@@ -181,8 +181,8 @@ def audit_track(p: LegParams, tmap: TerrainMap, points, A, B) -> TrackAudit:
     crossed = {BUMP: np.zeros(0), DITCH: np.zeros(0)}
     touched = 0
     if pts.shape[0] >= 2 and obs["x"].size:
-        geo, start, items = gs.bucket_discs(obs["x"], obs["y"], max(0.5, float(R.max())))
-        hit = np.nonzero(gs.discs_touched(pts[:, 0].copy(), pts[:, 1].copy(), obs["x"], obs["y"], R, start, items, geo))[0]
+        buckets = gs.bucket_discs(obs["x"], obs["y"], R, max(0.5, float(R.max())))
+        hit = np.nonzero(gs.discs_touched(pts[:, 0].copy(), pts[:, 1].copy(), buckets))[0]
         # classify only the discs touched (in map order)
         x, y, diam, kind, Rh = obs["x"][hit], obs["y"][hit], obs["diameter"][hit], obs["kind"][hit], R[hit]
         keep_out = diam > np.where(kind == BUMP, p.bump_limit, p.ditch_limit)

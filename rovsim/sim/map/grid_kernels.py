@@ -30,6 +30,7 @@ module, so later processes load them in well under a second).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -39,6 +40,14 @@ from rovsim.sim.map.counting_sort import counting_sort
 __all__ = [
     "DIRS",
     "DIR_LEN",
+    "WindowGrid",
+    "CellFrame",
+    "SlopeField",
+    "DiscBuckets",
+    "FatDiscBuckets",
+    "CostModel",
+    "bucket_discs",
+    "bucket_fat_discs",
     "stamp_clearance",
     "stamp_cost",
     "slope_masks",
@@ -60,6 +69,101 @@ DIRS = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1
                  (3, 2), (2, 3), (-2, 3), (-3, 2), (-3, -2), (-2, -3), (2, -3), (3, -2)], dtype=np.int64)
 #: Their lengths in grid units.
 DIR_LEN = np.hypot(DIRS[:, 0], DIRS[:, 1])
+
+
+# ----------------------------------------------------------------------------
+# The kernels' arguments: named tuples of arrays and scalars (numba passes them
+# by value and reads their fields by name at compile time).  Build them with
+# the types given (float, int, C-contiguous arrays): another field type compiles
+# (and caches) another specialisation of every kernel that takes them.
+# ----------------------------------------------------------------------------
+class WindowGrid(NamedTuple):
+    """A search window's grid: node (i, j) at t = t0 + i h, d = d0 + j h (leg frame), and its node fields."""
+
+    t0: float  #: t of node row 0 [m]
+    d0: float  #: d of node column 0 [m]
+    h: float  #: grid side [m]
+    clr: np.ndarray  #: (ni, nj) clearance of each node from the keep-out discs [m] (<= 0: not free)
+    gam: np.ndarray  #: (ni, nj) crossing-delay density of each node [s/m]
+
+
+class CellFrame(NamedTuple):
+    """Where a leg-frame point lies among the slope cells: the leg frame in the world and the cells' lattice.
+
+    World x = ax + t ex - d ey, y = ay + t ey + d ex; the point's local cell is
+    (floor(x / a) - cx0, floor(y / a) - cy0).
+    """
+
+    ax: float  #: A, world x [m]
+    ay: float  #: A, world y [m]
+    ex: float  #: unit vector A -> B, world x
+    ey: float  #: unit vector A -> B, world y
+    a: float  #: slope cell side [m]
+    cx0: int  #: world index of local cell column 0
+    cy0: int  #: world index of local cell row 0
+
+
+class SlopeField(NamedTuple):
+    """The slope cells covering a window and the limits a move is judged by."""
+
+    gvec: np.ndarray  #: (nx, ny, 2) slope vector g of each local cell [rad]
+    masks: np.ndarray  #: (2, nx, ny) uint32 allowed-heading bits: [0] with the limits, [1] tightened by SLOPE_MARGIN
+    cell: np.ndarray  #: (2, ni, nj) int32 local cell (x, y) of each window node (:func:`node_cells`)
+    frame: CellFrame  #: leg frame and cell lattice
+    theta_up: float  #: uphill pitch limit [rad]
+    theta_dn: float  #: downhill pitch limit [rad]
+    theta_cs: float  #: crosshill roll limit [rad]
+
+
+class DiscBuckets(NamedTuple):
+    """Discs (centre x, y, radius R [m]) bucketed by centre (:func:`bucket_discs`; side >= the largest R).
+
+    Bucket (i, j) = [x0 + i side, x0 + (i + 1) side) x [y0 + j side, ...) lists
+    ``items[start[i ny + j]:start[i ny + j + 1]]``.  Queried with one bucket of
+    slack round a segment's box (:func:`segment_disc_ok`, :func:`discs_touched`).
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    R: np.ndarray
+    start: np.ndarray  #: (nx ny + 1,) CSR start of each bucket
+    items: np.ndarray  #: disc indices, bucket by bucket
+    x0: float
+    y0: float
+    side: float
+    nx: int
+    ny: int
+
+
+class FatDiscBuckets(NamedTuple):
+    """Discs bucketed in every bucket their bounding square overlaps (:func:`bucket_fat_discs`).
+
+    Same layout as :class:`DiscBuckets`; queried with the buckets of a
+    segment's own bounding box (:func:`segment_clear_fat`).
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    R: np.ndarray
+    start: np.ndarray
+    items: np.ndarray
+    x0: float
+    y0: float
+    side: float
+    nx: int
+    ny: int
+
+
+class CostModel(NamedTuple):
+    """The grid moves and what they cost: move k goes from node (i, j) to (i, j) + dirs[k]."""
+
+    dirs: np.ndarray  #: (n, 2) int64 grid moves (a prefix of :data:`DIRS`)
+    dir_len: np.ndarray  #: (n,) their lengths [m]
+    wxy: np.ndarray  #: (n, 2) their world-frame displacements [m] (climbing)
+    cover: np.ndarray  #: (32, N_COVER, 4) :func:`cover_table` of the grid side
+    ncover: np.ndarray  #: (32,) its counts
+    inv_v: float  #: 1 / v [s/m]
+    climb_k: float  #: k / (v θ_up) [s/m]: delay per metre climbed (Eq. 3.5)
 
 
 #: Largest number of intermediate nodes tried per move by the ball-cover test of the search.
@@ -203,16 +307,15 @@ def slope_masks(g, ux, uy, theta_up, theta_dn, theta_cs):
 
 
 @njit(cache=True)
-def node_cells(t0, d0, h, ni, nj, geo):
+def node_cells(t0, d0, h, ni, nj, frame):
     """Slope cell of each node of a window, local indices (2, ni, nj) int32.
 
-    Node (i, j) lies at t = t0 + h i, d = d0 + h j (leg frame); ``geo`` holds
-    the frame (A_x, A_y, e_x, e_y at 3..6), the cell side a (7) and the first
-    cell cx0, cy0 (8, 9).  World x = A_x + t e_x - d e_y, y = A_y + t e_y + d e_x.
+    Node (i, j) lies at t = t0 + h i, d = d0 + h j (leg frame); ``frame`` is
+    the :class:`CellFrame` (world x = A_x + t e_x - d e_y, y = A_y + t e_y + d e_x).
     """
-    ax, ay, ex, ey, a = geo[3], geo[4], geo[5], geo[6], geo[7]
-    cx0 = int(geo[8])
-    cy0 = int(geo[9])
+    ax, ay, ex, ey, a = frame.ax, frame.ay, frame.ex, frame.ey, frame.a
+    cx0 = frame.cx0
+    cy0 = frame.cy0
     out = np.empty((2, ni, nj), np.int32)
     for i in range(ni):
         t = t0 + h * i
@@ -221,13 +324,6 @@ def node_cells(t0, d0, h, ni, nj, geo):
             out[0, i, j] = int(math.floor((ax + t * ex - d * ey) / a)) - cx0
             out[1, i, j] = int(math.floor((ay + t * ey + d * ex) / a)) - cy0
     return out
-
-
-@njit(cache=True)
-def _cell_of(t, d, ax, ay, ex, ey, a, cx0, cy0):
-    x = ax + t * ex - d * ey
-    y = ay + t * ey + d * ex
-    return int(math.floor(x / a)) - cx0, int(math.floor(y / a)) - cy0
 
 
 @njit(cache=True)
@@ -252,14 +348,18 @@ def _dist2_to_segment(qx, qy, sx, sy, den):
 
 
 @njit(cache=True)
-def segment_disc_ok(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, bt0, bd0, bs, nbt, nbd):
-    b0, b1, c0, c1 = _bucket_box(p0t, p0d, p1t, p1d, bt0, bd0, bs, nbt, nbd)
-    return _buckets_clear(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, nbd, b0, b1, c0, c1)
+def segment_disc_ok(p0t, p0d, p1t, p1d, buckets):
+    """True when segment p0-p1 comes no closer than R to any disc of a :class:`DiscBuckets` grid."""
+    b0, b1, c0, c1 = _bucket_box(p0t, p0d, p1t, p1d, buckets.x0, buckets.y0, buckets.side, buckets.nx, buckets.ny)
+    return _buckets_clear(p0t, p0d, p1t, p1d, buckets, b0, b1, c0, c1)
 
 
 @njit(cache=True)
-def _buckets_clear(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, nbd, b0, b1, c0, c1):
+def _buckets_clear(p0t, p0d, p1t, p1d, buckets, b0, b1, c0, c1):
     """True when segment p0-p1 comes no closer than R to any disc listed in buckets [b0, b1] x [c0, c1]."""
+    dt, dd, R = buckets.x, buckets.y, buckets.R
+    bstart, bitems = buckets.start, buckets.items
+    nbd = buckets.ny
     sx = p1t - p0t
     sy = p1d - p0d
     den = sx * sx + sy * sy
@@ -274,15 +374,20 @@ def _buckets_clear(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, nbd, b0, b1, c
 
 
 @njit(cache=True)
-def segment_slope(p0t, p0d, p1t, p1d, gvec, geo, theta_up, theta_dn, theta_cs, climb_k, check):
+def segment_slope(p0t, p0d, p1t, p1d, slopes, climb_k, check):
     """Walk the world-frame slope cells crossed by a move; return (ok, climb cost [s]).
 
-    Exact: every cell the open segment passes through is visited (Amanatides-Woo
-    traversal), its pitch g·u and roll |g × u| compared with the limits.
+    Exact: every cell of ``slopes`` (:class:`SlopeField`) the open segment
+    passes through is visited (Amanatides-Woo traversal); with ``check`` its
+    pitch g·u and roll |g × u| are compared with the limits.  The climb cost
+    is ``climb_k`` [s/m] times the height climbed.
     """
-    ax, ay, ex, ey, a = geo[3], geo[4], geo[5], geo[6], geo[7]
-    cx0 = int(geo[8])
-    cy0 = int(geo[9])
+    fr = slopes.frame
+    ax, ay, ex, ey, a = fr.ax, fr.ay, fr.ex, fr.ey, fr.a
+    cx0 = fr.cx0
+    cy0 = fr.cy0
+    gvec = slopes.gvec
+    theta_up, theta_dn, theta_cs = slopes.theta_up, slopes.theta_dn, slopes.theta_cs
     nx = gvec.shape[0]
     ny = gvec.shape[1]
     x0 = ax + p0t * ex - p0d * ey
@@ -350,29 +455,36 @@ FAT_SLACK = 1e-9
 
 
 @njit(cache=True)
-def _fat_box(t_lo, t_hi, d_lo, d_hi, geo):
-    """Bucket index ranges (i0, i1, j0, j1) of the box [t_lo, t_hi] x [d_lo, d_hi] grown by FAT_SLACK."""
-    t0, d0, bs = geo[0], geo[1], geo[2]
+def _fat_box(t_lo, t_hi, d_lo, d_hi, t0, d0, bs, nbt, nbd):
+    """Bucket index ranges (i0, i1, j0, j1) of the box [t_lo, t_hi] x [d_lo, d_hi] grown by FAT_SLACK
+    (buckets of side ``bs`` from (t0, d0), nbt x nbd of them)."""
     i0 = max(0, int(math.floor((t_lo - FAT_SLACK - t0) / bs)))
-    i1 = min(int(geo[3]) - 1, int(math.floor((t_hi + FAT_SLACK - t0) / bs)))
+    i1 = min(nbt - 1, int(math.floor((t_hi + FAT_SLACK - t0) / bs)))
     j0 = max(0, int(math.floor((d_lo - FAT_SLACK - d0) / bs)))
-    j1 = min(int(geo[4]) - 1, int(math.floor((d_hi + FAT_SLACK - d0) / bs)))
+    j1 = min(nbd - 1, int(math.floor((d_hi + FAT_SLACK - d0) / bs)))
     return i0, i1, j0, j1
 
 
-@njit(cache=True)
-def bucket_fat_discs(t, d, R, side):
-    """Bucket grid listing each disc (centre t, d, radius R [m]) in every bucket its bounding square overlaps.
+def bucket_fat_discs(t, d, R, side) -> FatDiscBuckets:
+    """Bucket grid listing each disc (centre t, d, radius R [m]) in every bucket (side ``side`` [m]) its bounding
+    square overlaps, as a :class:`FatDiscBuckets`.
 
-    Returns (geometry [t0, d0, side, nbt, nbd], CSR start, items).  A segment
-    can then meet only the discs listed in the buckets its own bounding box
-    overlaps (:func:`segment_clear_fat`): a point of the segment inside a disc
-    lies in both boxes, hence in a bucket of both (FAT_SLACK covers rounding).
+    A segment can then meet only the discs listed in the buckets its own
+    bounding box overlaps (:func:`segment_clear_fat`): a point of the segment
+    inside a disc lies in both boxes, hence in a bucket of both (FAT_SLACK
+    covers rounding).
     """
+    t, d, R = (np.ascontiguousarray(a, dtype=float) for a in (t, d, R))
+    t0, d0, nbt, nbd, start, items = _fat_buckets(t, d, R, float(side))
+    return FatDiscBuckets(t, d, R, start, items, t0, d0, float(side), nbt, nbd)
+
+
+@njit(cache=True)
+def _fat_buckets(t, d, R, side):
+    """The grid of :func:`bucket_fat_discs`: (t0, d0, nbt, nbd, CSR start, items)."""
     n = t.size
-    geo = np.array([0.0, 0.0, side, 1.0, 1.0])
     if n == 0:
-        return geo, np.zeros(2, np.int64), np.zeros(0, np.int64)
+        return 0.0, 0.0, 1, 1, np.zeros(2, np.int64), np.zeros(0, np.int64)
     t0 = np.inf
     d0 = np.inf
     t1 = -np.inf
@@ -386,10 +498,9 @@ def bucket_fat_discs(t, d, R, side):
     d0 -= side
     nbt = int((t1 - t0) // side) + 2
     nbd = int((d1 - d0) // side) + 2
-    geo[0], geo[1], geo[3], geo[4] = t0, d0, nbt, nbd
     start = np.zeros(nbt * nbd + 1, np.int64)
     for k in range(n):
-        i0, i1, j0, j1 = _fat_box(t[k] - R[k], t[k] + R[k], d[k] - R[k], d[k] + R[k], geo)
+        i0, i1, j0, j1 = _fat_box(t[k] - R[k], t[k] + R[k], d[k] - R[k], d[k] + R[k], t0, d0, side, nbt, nbd)
         for i in range(i0, i1 + 1):
             for j in range(j0, j1 + 1):
                 start[i * nbd + j + 1] += 1
@@ -398,20 +509,20 @@ def bucket_fat_discs(t, d, R, side):
     items = np.empty(start[-1], np.int64)
     fill = start[:-1].copy()
     for k in range(n):
-        i0, i1, j0, j1 = _fat_box(t[k] - R[k], t[k] + R[k], d[k] - R[k], d[k] + R[k], geo)
+        i0, i1, j0, j1 = _fat_box(t[k] - R[k], t[k] + R[k], d[k] - R[k], d[k] + R[k], t0, d0, side, nbt, nbd)
         for i in range(i0, i1 + 1):
             for j in range(j0, j1 + 1):
                 items[fill[i * nbd + j]] = k
                 fill[i * nbd + j] += 1
-    return geo, start, items
+    return t0, d0, nbt, nbd, start, items
 
 
 @njit(cache=True)
-def segment_clear_fat(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, bgeo):
-    """True when segment p0-p1 comes no closer than R to any disc (t, d, R) of a :func:`bucket_fat_discs` grid."""
-    nbd = int(bgeo[4])
-    i0, i1, j0, j1 = _fat_box(min(p0t, p1t), max(p0t, p1t), min(p0d, p1d), max(p0d, p1d), bgeo)
-    return _buckets_clear(p0t, p0d, p1t, p1d, dt, dd, R, bstart, bitems, nbd, i0, i1, j0, j1)
+def segment_clear_fat(p0t, p0d, p1t, p1d, fat):
+    """True when segment p0-p1 comes no closer than R to any disc of a :class:`FatDiscBuckets` grid ``fat``."""
+    i0, i1, j0, j1 = _fat_box(min(p0t, p1t), max(p0t, p1t), min(p0d, p1d), max(p0d, p1d), fat.x0, fat.y0, fat.side,
+                              fat.nx, fat.ny)
+    return _buckets_clear(p0t, p0d, p1t, p1d, fat, i0, i1, j0, j1)
 
 
 #: Margin [rad] by which the strict heading masks tighten the slope limits.  The exact check's
@@ -523,43 +634,33 @@ def _pop(hk, hv, n, pos):
 
 
 @njit(cache=True)
-def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo, discs, bstart, bitems,
-             bgeo, lim, cover, ncover):
+def dijkstra(grid, slopes, fat, model, seeds, seed_cost):
     """Multi-source Dijkstra on a window grid; returns (cost, parent direction).
 
     Parameters
     ----------
-    clr, gam : ndarray (ni, nj)
-        Clearance [m] and crossing-delay density [s/m] of each node.
-    masks, gvec : ndarray
-        Allowed-heading bit masks (2, nx, ny) and slope vectors (nx, ny, 2) [rad]
-        of the slope cells covering the window (local cell indices): masks[0]
-        with the limits, masks[1] with the limits tightened by SLOPE_MARGIN.
-        A move between two cells is allowed at once when every cell of the
-        box of cells between its ends allows its heading in masks[1] (far
-        above any rounding of the heading); otherwise the cells it crosses
-        are walked exactly (:func:`segment_slope`).
-    cell : ndarray (2, ni, nj) int32
-        Local slope cell indices of each node.
-    geo, lim : ndarray
-        Window geometry (t0, d0, h, ax, ay, ex, ey, a, cx0, cy0) and the
-        limits (θ_up, θ_dn, θ_cs) [rad], for the exact checks of moves that
-        pass close to a disc or cross a slope cell boundary.
-    discs, bstart, bitems, bgeo : ndarray
-        Keep-out discs (3, n): t, d, R [m] and their bucket grid of
-        :func:`bucket_fat_discs` (each disc listed in every bucket it overlaps).
-    cover, ncover : ndarray
-        :func:`cover_table`: a move whose end balls do not cover it is first
-        tried with one intermediate node's ball (:func:`ball_cover`), and only
-        then checked exactly against the discs.
+    grid : WindowGrid
+        The window's nodes, their clearance [m] (a node is free when > 0) and
+        crossing-delay density [s/m].
+    slopes : SlopeField
+        Slope cells covering the window (local cell indices), their heading
+        masks and the limits.  A move inside one cell is allowed when the
+        cell's masks[0] allows its heading; a move between two cells is
+        allowed at once when every cell of the box of cells between its ends
+        allows its heading in masks[1] (tightened by SLOPE_MARGIN, far above
+        any rounding of the heading); otherwise the cells it crosses are
+        walked exactly (:func:`segment_slope`).
+    fat : FatDiscBuckets
+        Keep-out discs (t, d, R [m]) in the grid of :func:`bucket_fat_discs`
+        (each disc listed in every bucket it overlaps), for the exact checks
+        of moves that pass close to a disc.
+    model : CostModel
+        The moves, their lengths, world displacements, cover table (a move
+        whose end balls do not cover it is first tried with one intermediate
+        node's ball, :func:`ball_cover`, and only then checked exactly
+        against the discs), 1 / v and the climbing delay per metre climbed.
     seeds : ndarray of int64
         Flat node indices (i nj + j) of the sources; ``seed_cost`` their costs [s].
-    wxy : ndarray (32, 2)
-        World-frame displacement of each grid move [m].
-    inv_v : float
-        1 / v [s/m].
-    climb_k : float
-        k / (v θ_up) [s/m]: delay per metre climbed (Eq. 3.5).
 
     Returns
     -------
@@ -568,24 +669,22 @@ def dijkstra(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, 
     par : ndarray (ni, nj) int8
         Direction index of the move that reached the node (-1: a source; -2: not reached).
     """
-    cost, par, _, _ = _search(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo,
-                              discs, bstart, bitems, bgeo, lim, cover, ncover, np.zeros(2), np.empty(0), 0.0)
+    cost, par, _, _ = _search(grid, slopes, fat, model, seeds, seed_cost, 0.0, 0.0, np.empty(0), 0.0)
     return cost, par
 
 
 @njit(cache=True)
-def astar(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo, discs, bstart, bitems,
-          bgeo, lim, cover, ncover, goal, exit_cost):
+def astar(grid, slopes, fat, model, seeds, seed_cost, goal_t, goal_d, exit_cost):
     """A* on a window grid towards a set of target nodes, each with an exit cost; returns (cost, parent, best, settled).
 
     The moves, their checks and their costs are those of :func:`dijkstra`.
     The heap is keyed by g(n) + h(n) with h(n) = |n - goal| / v, the straight
-    time to ``goal`` (leg frame).  Every move of length l costs at least
-    l / v (crossing delays and climbing only add), so h is consistent:
-    h(p) <= w(p, q) + h(q) by the triangle inequality, and a popped node's
-    cost is final.  A target n is left through a virtual sink edge of cost
-    ``exit_cost[n]``; when n is settled the sink is pushed with key
-    g(n) + exit_cost[n], which is >= g(n) + h(n) as long as
+    time to the goal (goal_t, goal_d) (leg frame [m]).  Every move of length
+    l costs at least l / v (crossing delays and climbing only add), so h is
+    consistent: h(p) <= w(p, q) + h(q) by the triangle inequality, and a
+    popped node's cost is final.  A target n is left through a virtual sink
+    edge of cost ``exit_cost[n]``; when n is settled the sink is pushed with
+    key g(n) + exit_cost[n], which is >= g(n) + h(n) as long as
     exit_cost[n] >= |n - goal| / v (true of both uses: the straight time
     from a far-edge node to B, and twice the approach of a goal-site node).
     The first sink popped is therefore a target minimising g + exit_cost,
@@ -594,10 +693,10 @@ def astar(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv
 
     Parameters
     ----------
-    clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo, discs, bstart, bitems, bgeo, lim, cover, ncover
-        As :func:`dijkstra` (``bstart``, ``bitems``, ``bgeo``: the :func:`bucket_fat_discs` grid).
-    goal : ndarray (2,)
-        Leg-frame point (t, d) [m] the heuristic aims at (B).
+    grid, slopes, fat, model, seeds, seed_cost
+        As :func:`dijkstra`.
+    goal_t, goal_d : float
+        Leg-frame point [m] the heuristic aims at (B).
     exit_cost : ndarray (ni nj,)
         Cost [s] of leaving each node to the sink (inf: not a target).
 
@@ -615,20 +714,21 @@ def astar(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv
     settled : int
         Number of nodes settled.
     """
-    return _search(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo, discs, bstart,
-                   bitems, bgeo, lim, cover, ncover, goal, exit_cost, inv_v)
+    return _search(grid, slopes, fat, model, seeds, seed_cost, goal_t, goal_d, exit_cost, model.inv_v)
 
 
 @njit(cache=True)
-def _search(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, inv_v, climb_k, geo, discs, bstart, bitems,
-            bgeo, lim, cover, ncover, goal, exit_cost, h_per_m):
-    """The search of :func:`dijkstra` and :func:`astar`: heap key g(n) + h_per_m |n - goal| (0: Dijkstra);
+def _search(grid, slopes, fat, model, seeds, seed_cost, gt, gd, exit_cost, h_per_m):
+    """The search of :func:`dijkstra` and :func:`astar`: heap key g(n) + h_per_m |n - (gt, gd)| (0: Dijkstra);
     targets have a finite ``exit_cost`` (size 0: none, the heap is run to exhaustion).  Returns
     (cost, par, best, settled) as :func:`astar` does."""
+    clr, gam = grid.clr, grid.gam
+    t0, d0, h = grid.t0, grid.d0, grid.h
+    masks, gvec, cell = slopes.masks, slopes.gvec, slopes.cell
+    dirs, dir_len, wxy = model.dirs, model.dir_len, model.wxy
+    cover, ncover = model.cover, model.ncover
+    inv_v, climb_k = model.inv_v, model.climb_k
     ni, nj = clr.shape
-    t0, d0, h = geo[0], geo[1], geo[2]
-    dt, dd, R = discs[0], discs[1], discs[2]
-    gt, gd = goal[0], goal[1]
     targets = exit_cost.size > 0
     cost = np.full((ni, nj), np.inf)
     par = np.full((ni, nj), -2, np.int8)
@@ -691,8 +791,7 @@ def _search(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, i
                 continue
             if cp + c2 <= ln and not ball_cover(clr, i, j, k, cp, c2, ln, cover, ncover):
                 # the balls do not cover the move: check it exactly
-                if not segment_clear_fat(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, dt, dd, R, bstart, bitems,
-                                         bgeo):
+                if not segment_clear_fat(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, fat):
                     continue
             qxc = cell[0, i2, j2]
             qyc = cell[1, i2, j2]
@@ -701,8 +800,7 @@ def _search(clr, gam, masks, gvec, cell, seeds, seed_cost, dirs, dir_len, wxy, i
                     continue
             elif not box_allows(masks, pxc, pyc, qxc, qyc, k):
                 # crosses a slope cell boundary: every cell crossed must allow the heading
-                ok, _ = segment_slope(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, gvec, geo, lim[0], lim[1], lim[2],
-                                      0.0, True)
+                ok, _ = segment_slope(t0 + i * h, d0 + j * h, t0 + i2 * h, d0 + j2 * h, slopes, 0.0, True)
                 if not ok:
                     continue
             cost[i2, j2] = nc
@@ -746,8 +844,9 @@ def backtrack(par, li, lj, dirs):
 
 
 @njit(cache=True)
-def _seg_gamma(p0t, p0d, p1t, p1d, gam, t0, d0, h):
-    """Crossing-delay cost of a move: ∫ Γ ds with Γ sampled at nearest nodes every h/2 [s]."""
+def _seg_gamma(p0t, p0d, p1t, p1d, grid):
+    """Crossing-delay cost of a move: ∫ Γ ds with Γ (``grid.gam``) sampled at nearest nodes every h/2 [s]."""
+    gam, t0, d0, h = grid.gam, grid.t0, grid.d0, grid.h
     ni, nj = gam.shape
     dx = p1t - p0t
     dy = p1d - p0d
@@ -765,27 +864,25 @@ def _seg_gamma(p0t, p0d, p1t, p1d, gam, t0, d0, h):
 
 
 @njit(cache=True)
-def string_pull(pt, pd, gam, gvec, geo, dt, dd, R, bstart, bitems, bgeo, lim, inv_v, climb_k, max_look):
-    """Any-angle smoothing of a grid path (leg frame points ``pt``, ``pd``).
+def string_pull(pt, pd, grid, slopes, buckets, model, max_look):
+    """Any-angle smoothing of a grid path (leg frame points ``pt``, ``pd`` [m]) on a window.
 
     From each anchor the path jumps to the farthest later vertex (at most
     ``max_look`` ahead) whose straight move is exactly clear of the keep-out
-    discs and within the slope limits at its own heading, and whose cost
-    (length / v + crossing-delay field + climb) is not above that of the grid
-    path it replaces.  Returns the indices of the kept vertices.
+    discs (``buckets``, a :class:`DiscBuckets`) and within the slope limits
+    of ``slopes`` at its own heading, and whose cost (length / v +
+    crossing-delay field of ``grid`` + climb, ``model``'s 1 / v and climbing
+    delay) is not above that of the grid path it replaces.  Returns the
+    indices of the kept vertices.
     """
     n = pt.size
-    t0, d0, h = geo[0], geo[1], geo[2]
-    bt0, bd0, bs = bgeo[0], bgeo[1], bgeo[2]
-    nbt = int(bgeo[3])
-    nbd = int(bgeo[4])
-    theta_up, theta_dn, theta_cs = lim[0], lim[1], lim[2]
+    inv_v, climb_k = model.inv_v, model.climb_k
     # cost of each grid move, cumulated
     cum = np.zeros(n)
     for q in range(1, n):
         ln = math.sqrt((pt[q] - pt[q - 1]) ** 2 + (pd[q] - pd[q - 1]) ** 2)
-        ok, cl = segment_slope(pt[q - 1], pd[q - 1], pt[q], pd[q], gvec, geo, theta_up, theta_dn, theta_cs, climb_k, False)
-        cum[q] = cum[q - 1] + ln * inv_v + _seg_gamma(pt[q - 1], pd[q - 1], pt[q], pd[q], gam, t0, d0, h) + cl
+        ok, cl = segment_slope(pt[q - 1], pd[q - 1], pt[q], pd[q], slopes, climb_k, False)
+        cum[q] = cum[q - 1] + ln * inv_v + _seg_gamma(pt[q - 1], pd[q - 1], pt[q], pd[q], grid) + cl
     keep = np.zeros(n, np.int64)
     m = 0
     keep[m] = 0
@@ -794,13 +891,13 @@ def string_pull(pt, pd, gam, gvec, geo, dt, dd, R, bstart, bitems, bgeo, lim, in
     while i < n - 1:
         best = i + 1
         for j in range(min(n - 1, i + max_look), i + 1, -1):
-            if not segment_disc_ok(pt[i], pd[i], pt[j], pd[j], dt, dd, R, bstart, bitems, bt0, bd0, bs, nbt, nbd):
+            if not segment_disc_ok(pt[i], pd[i], pt[j], pd[j], buckets):
                 continue
-            ok, cl = segment_slope(pt[i], pd[i], pt[j], pd[j], gvec, geo, theta_up, theta_dn, theta_cs, climb_k, True)
+            ok, cl = segment_slope(pt[i], pd[i], pt[j], pd[j], slopes, climb_k, True)
             if not ok:
                 continue
             ln = math.sqrt((pt[j] - pt[i]) ** 2 + (pd[j] - pd[i]) ** 2)
-            c = ln * inv_v + _seg_gamma(pt[i], pd[i], pt[j], pd[j], gam, t0, d0, h) + cl
+            c = ln * inv_v + _seg_gamma(pt[i], pd[i], pt[j], pd[j], grid) + cl
             if c <= cum[j] - cum[i] + 1e-12:
                 best = j
                 break
@@ -849,31 +946,33 @@ def cells_near(nx, ny, cx0, cy0, a, px, py, r):
     return out
 
 
-def bucket_discs(x, y, side):
-    """Bucket grid of disc centres: (geometry [x0, y0, side, nbx, nby], CSR start, item order)."""
-    x = np.asarray(x, float)
-    y = np.asarray(y, float)
+def bucket_discs(x, y, R, side) -> DiscBuckets:
+    """Bucket grid (side ``side`` >= the largest R [m]) of the centres of discs (x, y, radius R [m]), a :class:`DiscBuckets`.
+
+    Each disc is listed in the bucket of its centre, in input order within a bucket.
+    """
+    x, y, R = (np.ascontiguousarray(a, dtype=float) for a in (x, y, R))
+    side = float(side)
     if x.size == 0:
-        return np.array([0.0, 0.0, side, 1, 1]), np.zeros(2, np.int64), np.zeros(0, np.int64)
+        return DiscBuckets(x, y, R, np.zeros(2, np.int64), np.zeros(0, np.int64), 0.0, 0.0, side, 1, 1)
     x0, y0 = float(x.min()) - side, float(y.min()) - side
     nbx = int((x.max() - x0) // side) + 2
     nby = int((y.max() - y0) // side) + 2
     b = ((x - x0) // side).astype(np.int64) * nby + ((y - y0) // side).astype(np.int64)
     start, order = counting_sort(b, nbx * nby)
-    return np.array([x0, y0, side, nbx, nby], float), start, order
+    return DiscBuckets(x, y, R, start, order, x0, y0, side, nbx, nby)
 
 
 @njit(cache=True)
-def discs_touched(px, py, cx, cy, R, bstart, bitems, bgeo):
-    """Flags of the discs (centre, radius R) that some segment of the polyline (px, py) comes closer to than R.
-
-    ``bgeo``, ``bstart``, ``bitems``: the bucket grid of :func:`bucket_discs`
-    (side >= the largest R).  Exact point-segment distances.
-    """
+def discs_touched(px, py, buckets):
+    """Flags of the discs of ``buckets`` (a :class:`DiscBuckets`) that some segment of the polyline (px, py) comes
+    closer to than their R.  Exact point-segment distances."""
+    cx, cy, R = buckets.x, buckets.y, buckets.R
+    bstart, bitems = buckets.start, buckets.items
     hit = np.zeros(cx.size, np.bool_)
-    x0, y0, bs = bgeo[0], bgeo[1], bgeo[2]
-    nbx = int(bgeo[3])
-    nby = int(bgeo[4])
+    x0, y0, bs = buckets.x0, buckets.y0, buckets.side
+    nbx = buckets.nx
+    nby = buckets.ny
     for s in range(px.size - 1):
         ax, ay, bx, by = px[s], py[s], px[s + 1], py[s + 1]
         i0, i1, j0, j1 = _bucket_box(ax, ay, bx, by, x0, y0, bs, nbx, nby)

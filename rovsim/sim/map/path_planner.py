@@ -241,14 +241,12 @@ class MapSource:
     read from the map directly.
     """
 
-    def __init__(self, p: LegParams, tmap: TerrainMap, frame: LegFrame, *, corridor: float, margin: float,
-                 cache_tiles: int = 1024):
+    def __init__(self, p: LegParams, tmap: TerrainMap, frame: LegFrame, *, cache_tiles: int = 1024):
         self.p = p
         self.map = tmap
         self.frame = frame
         self.a = tmap.slope_cell
         self.reach = 0.5 * p.width + max(tmap.reach(BUMP), tmap.reach(1))
-        self.margin = margin
         self._tiles = OrderedDict()  # (I, J) -> leg-frame (keep-out arrays, crossable arrays) of the tile
         self._cache_max = int(cache_tiles)
 
@@ -374,17 +372,22 @@ class Window:
         self.masks = np.stack([gs.slope_masks(scene.gvec, planner.ux, planner.uy, p.theta_up, p.theta_dn, p.theta_cs),
                                gs.slope_masks(scene.gvec, planner.ux, planner.uy, p.theta_up - m, p.theta_dn - m, p.theta_cs - m)])
         f = planner.frame
-        self.geo = np.array([self.t0, self.d0, h, f.A[0], f.A[1], f.ex, f.ey, planner.a, scene.cx0, scene.cy0], float)
-        self.cell = gs.node_cells(self.t0, self.d0, h, self.ni, self.nj, self.geo)
+        frame = gs.CellFrame(float(f.A[0]), float(f.A[1]), float(f.ex), float(f.ey), float(planner.a), int(scene.cx0),
+                             int(scene.cy0))
+        self.cell = gs.node_cells(float(self.t0), float(self.d0), float(h), self.ni, self.nj, frame)
+        self.grid = gs.WindowGrid(float(self.t0), float(self.d0), float(h), self.clr, self.gam)
+        self.slopes = gs.SlopeField(np.ascontiguousarray(scene.gvec, dtype=float), self.masks, self.cell, frame,
+                                    float(p.theta_up), float(p.theta_dn), float(p.theta_cs))
+
+    def fat_buckets(self, planner) -> gs.FatDiscBuckets:
+        """The keep-out discs in buckets of about 4 grid sides (a move's box touches 1-4 of them), built once."""
+        if self._fat is None:
+            s = self.scene
+            self._fat = gs.bucket_fat_discs(s.kt, s.kd, s.kR, FAT_BUCKET * planner.h)
+        return self._fat
 
     def search(self, planner, seeds, seed_cost):
-        s = self.scene
-        if self._fat is None:  # buckets of about 4 grid sides: a move's box touches 1-4 of them
-            self._fat = gs.bucket_fat_discs(s.kt, s.kd, s.kR, FAT_BUCKET * planner.h)
-        bgeo, start, items = self._fat
-        cost, par = gs.dijkstra(self.clr, self.gam, self.masks, s.gvec, self.cell, seeds, seed_cost,
-                                gs.DIRS[:planner.ndir], planner.dir_len, planner.wxy, 1.0 / planner.p.v, planner.climb_k, self.geo,
-                                np.stack([s.kt, s.kd, s.kR]), start, items, bgeo, planner.lim, *planner.cover)
+        cost, par = gs.dijkstra(self.grid, self.slopes, self.fat_buckets(planner), planner.model, seeds, seed_cost)
         planner.stats.nodes += int(np.isfinite(cost).sum())
         return cost, par
 
@@ -395,15 +398,8 @@ class Window:
         node and ``cost`` is the full Dijkstra's; otherwise it is final only
         at settled nodes (backtrack from ``best`` only).
         """
-        s = self.scene
-        if self._fat is None:
-            self._fat = gs.bucket_fat_discs(s.kt, s.kd, s.kR, FAT_BUCKET * planner.h)
-        bgeo, start, items = self._fat
-        goal = np.array([planner.frame.D, 0.0])
-        cost, par, best, settled = gs.astar(self.clr, self.gam, self.masks, s.gvec, self.cell, seeds, seed_cost,
-                                            gs.DIRS[:planner.ndir], planner.dir_len, planner.wxy, 1.0 / planner.p.v,
-                                            planner.climb_k, self.geo, np.stack([s.kt, s.kd, s.kR]), start, items, bgeo,
-                                            planner.lim, *planner.cover, goal, exit_cost)
+        cost, par, best, settled = gs.astar(self.grid, self.slopes, self.fat_buckets(planner), planner.model, seeds,
+                                            seed_cost, float(planner.frame.D), 0.0, exit_cost)
         planner.stats.nodes += settled
         return cost, par, (None if best < 0 else (best // self.nj, best % self.nj))
 
@@ -414,9 +410,9 @@ class Window:
         """Grid path (local indices) from a source to node (li, lj)."""
         return gs.backtrack(par, int(li), int(lj), gs.DIRS)
 
-    def buckets(self):
+    def buckets(self) -> gs.DiscBuckets:
         s = self.scene
-        return gs.bucket_discs(s.kt, s.kd, max(0.5, float(s.kR.max()) if s.kR.size else 0.5))
+        return gs.bucket_discs(s.kt, s.kd, s.kR, max(0.5, float(s.kR.max()) if s.kR.size else 0.5))
 
     def string_pull(self, planner, ti, tj):
         """Any-angle vertices (leg frame) of the grid path (local indices ti, tj)."""
@@ -425,11 +421,7 @@ class Window:
         pd = self.d0 + tj * h
         if self._buckets is None:
             self._buckets = self.buckets()
-        bgeo, start, items = self._buckets
-        s = self.scene
-        lim = planner.lim
-        keep = gs.string_pull(pt, pd, self.gam, s.gvec, self.geo, s.kt, s.kd, s.kR, start, items, bgeo, lim,
-                              1.0 / planner.p.v, planner.climb_k, planner.opts.max_look)
+        keep = gs.string_pull(pt, pd, self.grid, self.slopes, self._buckets, planner.model, planner.opts.max_look)
         return ti[keep], tj[keep]
 
 
@@ -495,11 +487,12 @@ class LegPlanner:
         ang = np.arctan2(gs.DIRS[:, 1], gs.DIRS[:, 0]) + frame.heading
         self.ux, self.uy = np.cos(ang), np.sin(ang)
         self.dir_len = gs.DIR_LEN * self.h
-        self.cover = gs.cover_table(self.h)
         self.wxy = np.stack([self.dir_len * self.ux, self.dir_len * self.uy], axis=1)
-        self.lim = np.array([p.theta_up, p.theta_dn, p.theta_cs])
         self.ndir = 32
         self.climb_k = p.k_slope / (p.v * p.theta_up)  # Eq. (3.5): delay per metre climbed
+        cover, ncover = gs.cover_table(self.h)
+        self.model = gs.CostModel(gs.DIRS[:self.ndir], self.dir_len, self.wxy, cover, ncover, float(1.0 / p.v),
+                                  float(self.climb_k))
         self.stats = PlanStats()
         self.margin = p.width + 3.0 * self.h
         self.site_r = [float(opts.site_radius), float(opts.site_radius)]
@@ -791,8 +784,7 @@ def plan_leg(p: LegParams, tmap: TerrainMap, A, B, opts: PlannerOptions | None =
     frame = LegFrame(A, B)
     if frame.D == 0.0:
         return LegPlan(np.array([frame.A, frame.B]), "ok", None, float("nan"))
-    margin = p.width + 3.0 * LegPlanner.grid_side(p, frame, opts)
-    return LegPlanner(p, MapSource(p, tmap, frame, corridor=opts.corridor, margin=margin), frame, opts).plan()
+    return LegPlanner(p, MapSource(p, tmap, frame), frame, opts).plan()
 
 
 class DiscSource:
