@@ -111,9 +111,11 @@ exactly; the double cover's components come from
 walk through one node of a bad component from a breadth-first search
 (:func:`scipy.sparse.csgraph.breadth_first_order`), reduced to a simple odd
 cycle.  Cycles that do not use "outside" are looked for first: such a
-certificate holds for every corridor width.  Measured (``python -m
-rovsim.sim.map.certificate``, 40,000 discs in a 1000 m x 50 m corridor at
-covering number 0.87, one core): see the module's ``_benchmark``.
+certificate holds for every corridor width.  Measured with ``python -m
+rovsim.sim.map.certificate`` (:func:`_benchmark`: 40,000 discs, R = 0.25 m +
+exponential, in a 1000 m x 50 m corridor, plus 54,000 slope cells, one core):
+0.30-0.41 s at covering number 0.87 (no certificate: both searches run to the
+end), 0.16-0.33 s at 1.3 (a ring of 28 discs round A is found).
 
 Units: lengths [m], angles [rad].  A, B, the disc centres and the cells are in
 the world frame; the corridor rectangle is given in the leg frame of A -> B.
@@ -838,3 +840,36 @@ def _verify(cert: Certificate, A, B, rect, centres, radii, cells, eps):
     if not uses and cert.kind not in ("encloses_A", "encloses_B"):
         problems.append(f"a closed ring must be of kind 'encloses_A' or 'encloses_B', not {cert.kind!r}")
     return problems
+
+
+def _benchmark(n=40_000, length=1000.0, W=25.0, repeats=3, seed=1):
+    """Time :func:`separation_certificate` on ``n`` random discs in a ``length`` x 2 ``W`` corridor [s]."""
+    import time
+
+    rng = np.random.default_rng(seed)
+    A, B = np.array([1.0, 0.0]), np.array([length - 1.0, 0.0])
+    rect = (-1.0, length - 1.0, W)
+    rows = []
+    for eta in (0.87, 1.3):
+        dens = n / ((length + 4) * (2 * W + 4))
+        m = (-0.5 + math.sqrt(0.25 - 8 * (0.0625 - eta / (dens * math.pi)))) / 4  # E[R^2] = (0.25 + m)^2 + m^2
+        R = 0.25 + rng.exponential(m, n)
+        c = np.stack([rng.uniform(-2, length + 2, n), rng.uniform(-W - 2, W + 2, n)], axis=1)
+        keep = (np.hypot(*(c - A).T) >= R) & (np.hypot(*(c - B).T) >= R)
+        c, R = c[keep], R[keep]
+        I, J = np.meshgrid(np.arange(-1, int(length) + 2), np.arange(-int(W) - 2, int(W) + 2), indexing="ij")
+        cells = SlopeCells(1.0, np.stack([I.ravel(), J.ravel()], axis=1), rng.normal(0.0, 0.1, (I.size, 2)), 0.3, 0.3, 0.2)
+        for cc in (None, cells):
+            times = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                cert = separation_certificate(A, B, rect, c, R, cc)
+                times.append(time.perf_counter() - t0)
+            rows.append({"covering": eta, "discs": int(R.size), "cells": 0 if cc is None else int(cc.ij.shape[0]),
+                         "seconds": times, "result": None if cert is None else cert.verdict})
+    return rows
+
+
+if __name__ == "__main__":
+    for row in _benchmark():
+        print(row)
