@@ -195,6 +195,7 @@ def test_verify_rejects_tampered_certificates():
     assert not cert.verify(A, B, rect, c, R - 0.02)
     # wrong kind for a ring
     assert not _replace(cert, kind="separates").verify(A, B, rect, c, R)
+    assert not _replace(cert, kind="encloses_B").verify(A, B, rect, c, R)
     # a ring round A checked against a leg from outside the ring to B: parity even
     A2 = np.array([-2.0, 0.0])
     assert not cert.verify(A2, B, rect, c, R)

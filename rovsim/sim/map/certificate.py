@@ -813,6 +813,8 @@ def _verify(cert: Certificate, A, B, rect, centres, radii, cells, eps):
         problems.append("a separating chain needs at least two members")
         return problems
     crossings = 0
+    behind = 0  # crossings of the ray from A away from B (winding parity of A for a closed ring)
+    far = A - (2.0 * D + 1e6) * e  # beyond every member (the ring is bounded)
     for k in range(len(geo)):
         g1, g2 = geo[k], geo[(k + 1) % len(geo)]
         pts = link(g1, g2)
@@ -820,6 +822,8 @@ def _verify(cert: Certificate, A, B, rect, centres, radii, cells, eps):
             problems.append(f"members {cert.chain[k]} and {cert.chain[(k + 1) % len(geo)]} do not overlap by eps")
             continue
         for P, Q in zip(pts[:-1], pts[1:]):
+            if (_orient(A, B, P) >= 0) != (_orient(A, B, Q) >= 0) and (_orient(P, Q, A) > 0) != (_orient(P, Q, far) > 0):
+                behind += 1
             for X in (A, B):
                 if float(_point_seg_dist(P, Q, X)) < eps:
                     problems.append("the curve passes within eps of A or B")
@@ -837,8 +841,10 @@ def _verify(cert: Certificate, A, B, rect, centres, radii, cells, eps):
         problems.append("uses_walls disagrees with the chain")
     if uses and cert.kind != "separates":
         problems.append(f"a chain through the walls must be of kind 'separates', not {cert.kind!r}")
-    if not uses and cert.kind not in ("encloses_A", "encloses_B"):
-        problems.append(f"a closed ring must be of kind 'encloses_A' or 'encloses_B', not {cert.kind!r}")
+    if not uses:
+        kind = "encloses_A" if behind % 2 else "encloses_B"
+        if cert.kind != kind:
+            problems.append(f"a closed ring of this winding must be of kind {kind!r}, not {cert.kind!r}")
     return problems
 
 
