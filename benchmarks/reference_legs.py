@@ -5,15 +5,18 @@ Usage::
     python benchmarks/reference_legs.py --out FILE [--team12 DESIGN_TOML]
     python benchmarks/reference_legs.py --check FILE [--team12 DESIGN_TOML]
 
-Plans 12 fixed legs (``rovsim.sim.map.agent.traverse_leg``) at the Viking
+Plans 16 fixed legs (``rovsim.sim.map.agent.traverse_leg``) at the Viking
 Lander 1 density (``missions/mars_viking1.toml``), on
 ``TerrainMap.for_design(mission, seed, design)`` maps, for two designs: the
 named design ``thesis-table-4.3`` and the 12-robot optimum (the design file
 ``--team12``, read with ``RobotDesign.from_file`` as ``rovsim evaluate
 --design FILE`` reads it; default ``/tmp/baseline_mars/designs/team_12.toml``),
 with full knowledge and with the 3 m sensing radius, several map seeds,
-headings and lengths of 100-400 m.  Some of the legs come out blocked
-(the list is printed with each leg's status).
+headings and lengths of 100-400 m.  Three of the legs come out blocked
+("corridor" twice, "trapped" once), and the set goes through the planner's
+rarer branches: band widenings, back-ups after a cut test (full knowledge)
+and after a dead end (sensing), site radii grown (the list is printed with
+each leg's status and that work).
 
 Every field of each result is written: status, time, distance, straight
 distance, nominal velocity, counts and delays per class, the whole ``info``
@@ -56,6 +59,12 @@ LEGS = (
     ("team_12", "sensing", 3, 0.3, 200.0),
     ("team_12", "sensing", 6, 1.1, 150.0),
     ("team_12", "sensing", 12, -2.7, 250.0),
+    # full knowledge through the planner's rarer branches: backing up after a cut test (ok, and blocked)
+    # and a site radius grown
+    ("table_4_3", "full", 25, 1.8, 200.0),
+    ("table_4_3", "full", 27, -3.08, 220.0),
+    ("table_4_3", "full", 33, 1.12, 180.0),
+    ("team_12", "full", 37, -2.36, 220.0),
 )
 
 
@@ -103,7 +112,10 @@ def run_legs(team12: Path) -> dict:
         out[name] = _plain({"status": r.status, "time": r.time, "distance": r.distance,
                             "straight_distance": r.straight_distance, "nominal_velocity": r.nominal_velocity,
                             "mode": r.mode, "counts": r.counts, "delays": r.delays, "info": r.info, "track": r.track})
-        print(f"{name:45s} {r.status:8s} {r.info.get('blocked_reason') or '':9s} {wall:6.2f} s", flush=True)
+        i = r.info
+        print(f"{name:45s} {r.status:8s} {i['blocked_reason'] or '':9s} {wall:6.2f} s  windows {i['windows']}, widenings "
+              f"{i['widenings']}, backups {i['backups']}, cut tests {i['cut_tests']}, site growths {i['site_growths']}",
+              flush=True)
     return out
 
 

@@ -471,8 +471,176 @@ class Sensed:
                      scene.cx0, scene.cy0, scene.kid[kk], scene.cid[kc])
 
 
+@dataclass
+class _Walk:
+    """A leg being planned: the committed path (global lattice vertices) and the window state [nodes]."""
+
+    pts_i: list
+    pts_j: list
+    b0: int  # initial half-width of the band
+    bk0: int  # rows searched behind the robot
+    b: int  # current half-width of the band
+    bk: int  # current rows behind (sensing: doubled to search back out of a dead end)
+    need_hi: int = 0  # after a dead end, every later window must reach past this row (no receding-horizon oscillation)
+
+    @classmethod
+    def start(cls, planner: "LegPlanner") -> "_Walk":
+        o, h = planner.opts, planner.h
+        b0 = max(2, int(round(o.band / h)))
+        bk0 = max(1, int(round(o.back / h)))
+        return cls([0], [0], b0, bk0, b0, bk0)
+
+
+class _FullKnowledge:
+    """Knowledge policy of :meth:`LegPlanner.plan` with the whole map known.
+
+    Each window reaches ``window`` + ``lookahead`` past the robot and its path
+    is committed for ``window``.  When even the full corridor width finds no
+    target, the exact cut test (Dijkstra from every free node of the
+    window's back edge) decides whether the leg is blocked; otherwise the
+    committed path is backed up window by window (doubling) and searched again.
+    """
+
+    def __init__(self, planner: "LegPlanner"):
+        o, h = planner.opts, planner.h
+        self.planner = planner
+        self.walk = _Walk.start(planner)
+        self.wi = max(1, int(round(o.window / h)))  # committed rows per window
+        self.la = max(1, int(round(o.lookahead / h)))
+        self.ahead = self.wi + self.la  # rows searched past the robot
+        self.marks = [0]  # index in the path of the end of each committed window
+        self.backs = 1  # windows to back up at the next dead end
+
+    def at_start(self) -> bool:
+        return len(self.walk.pts_i) == 1
+
+    def aims_at_goal(self, final: bool, i_hi: int) -> bool:
+        return final
+
+    def dead_end(self, win: Window, cost, final: bool, i_lo: int, i_hi: int):
+        """No target on the full corridor width: a blocked :class:`LegPlan`, or None to search again."""
+        p, w = self.planner, self.walk
+        # exact cut test: can anything crossing the window's back edge get through?
+        p.stats.cut_tests += 1
+        free0 = np.nonzero(win.clr[0] > 0.0)[0]
+        cc, _ = win.search(p, free0.astype(np.int64), np.zeros(free0.size))
+        far_ok = bool(np.any(np.isfinite(cc[-1])))
+        if final:
+            gn, _ = p._site_nodes(win, p.iB)
+            got = bool(np.any(np.isfinite(cc.ravel()[gn])))
+        else:
+            got = far_ok
+        if not got:
+            reason = "goal" if (final and far_ok) else "corridor"
+            if reason == "goal" and p._grow_site(1):
+                return None
+            return p._result(w.pts_i, w.pts_j, "blocked", p._blocked(reason, win, cc))
+        if len(self.marks) <= 1:
+            if p._grow_site(0):
+                return None
+            return p._result(w.pts_i, w.pts_j, "blocked", p._blocked("start", win, cost))
+        # back up the committed path and search again from further back
+        p.stats.backups += 1
+        k = min(self.backs, len(self.marks) - 1)
+        cut = self.marks[-1 - k]
+        del self.marks[len(self.marks) - k:]
+        del w.pts_i[cut + 1:]
+        del w.pts_j[cut + 1:]
+        w.need_hi = i_hi + self.la
+        self.backs *= 2
+        return None
+
+    def advance(self, win: Window, ti, tj, goal: bool, final: bool, iP: int) -> bool:
+        """Commit the window's path (local ti, tj) up to ``window`` past row iP; True when the leg is finished."""
+        p, w = self.planner, self.walk
+        if not final:
+            gi = ti + win.i_lo
+            stop = int(np.argmax(gi > iP + self.wi)) if np.any(gi > iP + self.wi) else ti.size
+            ti, tj = ti[:max(stop, 2)], tj[:max(stop, 2)]
+        if len(w.pts_i) == 1:  # the robot starts at the best point of the start site
+            w.pts_i[0], w.pts_j[0] = int(ti[0] + win.i_lo), int(tj[0] + win.j_lo)
+        p._commit(w, win, ti, tj)
+        self.marks.append(len(w.pts_i) - 1)
+        if w.pts_i[-1] >= w.need_hi:
+            w.need_hi = 0
+            self.backs = 1
+        return final
+
+
+class _Sensing:
+    """Knowledge policy of :meth:`LegPlanner.plan` with a sensing radius r (:class:`Sensed`).
+
+    Each window reaches r + ``lookahead`` past the robot and is searched on
+    what has been seen; the robot drives at most r along the plan (so only
+    seen ground), looks again and replans.  At a dead end the search reaches
+    further back (doubling: the robot may drive back out); when it already
+    reaches the corridor's start the robot is enclosed ("start", "trapped")
+    or the goal is ("goal").
+    """
+
+    def __init__(self, planner: "LegPlanner"):
+        o, h = planner.opts, planner.h
+        self.planner = planner
+        self.walk = _Walk.start(planner)
+        self.sens = planner.sensed
+        self.ahead = max(1, int(round((self.sens.r + o.lookahead) / h)))
+        self.started = False
+        self.stuck_at = None
+        self.sens.add(0.0, 0.0)
+
+    def at_start(self) -> bool:
+        return not self.started
+
+    def aims_at_goal(self, final: bool, i_hi: int) -> bool:
+        return self.planner.iB <= i_hi
+
+    def dead_end(self, win: Window, cost, final: bool, i_lo: int, i_hi: int):
+        """No target on the full corridor width: a blocked :class:`LegPlan`, or None to search again."""
+        p, w = self.planner, self.walk
+        if i_lo > p.i_min:  # search further back: the robot may have to drive back out
+            iP = w.pts_i[-1]
+            w.bk *= 2
+            w.need_hi = max(w.need_hi, i_hi)
+            self.stuck_at = iP if self.stuck_at is None else max(self.stuck_at, iP)
+            p.stats.backups += 1
+            return None
+        p.stats.cut_tests += 1
+        # from where the robot stands nothing leads on: it is enclosed (it drove in over slopes it
+        # cannot drive back down, or the start site is ringed), or the corridor is cut
+        reason = "start" if len(w.pts_i) == 1 else "trapped"
+        if final and np.any(np.isfinite(cost[-1])):
+            reason = "goal"
+        if reason in ("start", "goal") and p._grow_site(0 if reason == "start" else 1):
+            w.bk = w.bk0
+            return None
+        return p._result(w.pts_i, w.pts_j, "blocked", p._blocked(reason, win, cost))
+
+    def advance(self, win: Window, ti, tj, goal: bool, final: bool, iP: int) -> bool:
+        """Drive at most r along the window's path (local ti, tj) and look again; True when B is reached."""
+        p, w, sens = self.planner, self.walk, self.sens
+        if not self.started:  # the robot starts at the best point of the start site: look from there first
+            self.started = True
+            w.pts_i[0], w.pts_j[0] = int(ti[0] + win.i_lo), int(tj[0] + win.j_lo)
+            if w.pts_i[0] != 0 or w.pts_j[0] != 0:
+                sens.add(w.pts_i[0] * p.h, w.pts_j[0] * p.h)
+                return False
+        # drive at most the sensing radius along the plan (every move of it lies in seen ground)
+        seg = np.hypot(np.diff(ti), np.diff(tj)) * p.h
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        stop = int(np.searchsorted(cum, 0.999 * sens.r, side="right"))  # nodes 0..stop-1 lie within r of the stop
+        done = goal and stop >= ti.size
+        ti, tj = ti[:max(stop, 2)], tj[:max(stop, 2)]
+        p._commit(w, win, ti, tj)
+        sens.add(w.pts_i[-1] * p.h, w.pts_j[-1] * p.h)
+        if self.stuck_at is None or w.pts_i[-1] > w.need_hi:
+            w.bk = w.bk0
+            self.stuck_at = None
+            w.need_hi = 0
+        return done
+
+
 class LegPlanner:
-    """Plans one leg (full knowledge of ``source``)."""
+    """Plans one leg on ``source``: with full knowledge, or with ``opts.sensing_radius`` on what has been seen."""
 
     def __init__(self, p: LegParams, source, frame: LegFrame, opts: PlannerOptions):
         self.p = p
@@ -530,134 +698,42 @@ class LegPlanner:
         return Blocked(reason, float(t), float(d), float(x), float(y))
 
     def plan(self) -> LegPlan:
-        if self.sensed is not None:
-            return self.plan_sensing()
+        """Plan the leg window by window (the module docstring); the knowledge policy decides what is committed.
+
+        Full knowledge (:class:`_FullKnowledge`): each window is searched
+        ``window`` + ``lookahead`` ahead, its path committed for ``window``;
+        a dead end is decided by the exact cut test and otherwise backed out of.
+        Sensing (:class:`_Sensing`): each window is searched on what has been
+        seen, at most the sensing radius of it is driven, the robot looks
+        again; "blocked" means the known map already proves that no path
+        exists (the search over the whole known corridor, behind the robot
+        too, since it may drive back, reaches neither the goal nor unseen
+        ground beyond).
+        """
         o = self.opts
         h = self.h
-        wi = max(1, int(round(o.window / h)))
-        la = max(1, int(round(o.lookahead / h)))
-        bk = max(1, int(round(o.back / h)))
-        b0 = max(2, int(round(o.band / h)))
-        pts_i, pts_j = [0], [0]  # committed vertices (global lattice indices)
-        marks = [0]
-        b = b0
-        need_hi = 0
-        backs = 1
-        finished = False
-        while not finished:
-            iP, jP = pts_i[-1], pts_j[-1]
-            i_lo = max(self.i_min, iP - bk)
-            i_hi = min(self.i_max, max(iP + wi + la, need_hi))
-            final = i_hi >= self.iB + bk or i_hi == self.i_max
+        policy = _FullKnowledge(self) if self.sensed is None else _Sensing(self)
+        walk = policy.walk
+        bk0 = walk.bk0
+        b0 = walk.b0
+        while True:
+            iP, jP = walk.pts_i[-1], walk.pts_j[-1]
+            i_lo = max(self.i_min, iP - walk.bk)
+            i_hi = min(self.i_max, max(iP + policy.ahead, walk.need_hi))
+            final = i_hi >= self.iB + bk0 or i_hi == self.i_max
             if final:
-                i_hi = min(self.i_max, max(i_hi, self.iB + bk))
-            j_lo, j_hi = max(-self.J, jP - b), min(self.J, jP + b)
+                i_hi = min(self.i_max, max(i_hi, self.iB + bk0))
+            j_lo, j_hi = max(-self.J, jP - walk.b), min(self.J, jP + walk.b)
             if final:  # the band must hold B (j = 0)
                 j_lo, j_hi = max(-self.J, min(j_lo, -b0)), min(self.J, max(j_hi, b0))
             full = j_lo == -self.J and j_hi == self.J
             win = self.window(i_lo, i_hi, j_lo, j_hi)
             self.stats.max_band = max(self.stats.max_band, 0.5 * (j_hi - j_lo) * h)
-            if len(pts_i) == 1:  # the start site: any free node within the site radius
+            if policy.at_start():  # the start site: any free node within the site radius
                 seeds, scost = self._site_nodes(win, 0)
             else:
                 seeds, scost = np.array([win.node(iP, jP)], np.int64), np.zeros(1)
-            exit_cost = self._goal_exit(win) if final else self._far_exit(win, i_hi)
-            cost, par, target = win.search_to(self, seeds, scost, exit_cost)
-            if target is None:
-                if not full:
-                    b *= 2
-                    self.stats.widenings += 1
-                    continue
-                # exact cut test: can anything crossing the window's back edge get through?
-                self.stats.cut_tests += 1
-                free0 = np.nonzero(win.clr[0] > 0.0)[0]
-                cc, _ = win.search(self, free0.astype(np.int64), np.zeros(free0.size))
-                far_ok = bool(np.any(np.isfinite(cc[-1])))
-                if final:
-                    gn, _ = self._site_nodes(win, self.iB)
-                    got = bool(np.any(np.isfinite(cc.ravel()[gn])))
-                else:
-                    got = far_ok
-                if not got:
-                    reason = "goal" if (final and far_ok) else "corridor"
-                    if reason == "goal" and self._grow_site(1):
-                        continue
-                    return self._result(pts_i, pts_j, "blocked", self._blocked(reason, win, cc))
-                if len(marks) <= 1:
-                    if self._grow_site(0):
-                        continue
-                    return self._result(pts_i, pts_j, "blocked", self._blocked("start", win, cost))
-                # back up the committed path and search again from further back
-                self.stats.backups += 1
-                k = min(backs, len(marks) - 1)
-                cut = marks[-1 - k]
-                del marks[len(marks) - k:]
-                del pts_i[cut + 1:]
-                del pts_j[cut + 1:]
-                need_hi = i_hi + la
-                backs *= 2
-                continue
-            ti, tj = win.backtrack(par, *target)
-            edge = (np.any(tj == 0) and j_lo > -self.J) or (np.any(tj == win.nj - 1) and j_hi < self.J)
-            if edge:
-                b *= 2
-                self.stats.widenings += 1
-                continue
-            if not final:
-                gi = ti + win.i_lo
-                stop = int(np.argmax(gi > iP + wi)) if np.any(gi > iP + wi) else ti.size
-                ti, tj = ti[:max(stop, 2)], tj[:max(stop, 2)]
-            si, sj = win.string_pull(self, ti, tj)
-            if len(pts_i) == 1:
-                pts_i[0], pts_j[0] = int(si[0] + win.i_lo), int(sj[0] + win.j_lo)
-            finished = final
-            pts_i.extend((si[1:] + win.i_lo).tolist())
-            pts_j.extend((sj[1:] + win.j_lo).tolist())
-            self.stats.max_excursion = max(self.stats.max_excursion, float(np.abs(tj + win.j_lo).max() * h))
-            marks.append(len(pts_i) - 1)
-            b = max(b0, b // 2)
-            if pts_i[-1] >= need_hi:
-                need_hi = 0
-                backs = 1
-        return self._result(pts_i, pts_j, "ok", None)
-
-    def plan_sensing(self) -> LegPlan:
-        """Limited perception: plan on what has been seen, drive at most the sensing radius, look again, replan.
-
-        "Blocked" means the known map already proves that no path exists: the
-        search over the whole known corridor (behind the robot too, since it
-        may drive back) reaches neither the goal nor unseen ground beyond.
-        """
-        o = self.opts
-        h = self.h
-        sens = self.sensed
-        la = max(1, int(round((sens.r + o.lookahead) / h)))
-        b0 = max(2, int(round(o.band / h)))
-        pts_i, pts_j = [0], [0]
-        b = b0
-        bk = max(1, int(round(o.back / h)))
-        sens.add(0.0, 0.0)
-        started = False
-        need_hi = 0  # after a dead end, every later window must reach past it (no receding-horizon oscillation)
-        stuck_at = None
-        while True:
-            iP, jP = pts_i[-1], pts_j[-1]
-            i_lo = max(self.i_min, iP - bk)
-            i_hi = min(self.i_max, max(iP + la, need_hi))
-            final = i_hi >= self.iB + max(1, int(round(o.back / h))) or i_hi == self.i_max
-            if final:
-                i_hi = min(self.i_max, max(i_hi, self.iB + max(1, int(round(o.back / h)))))
-            j_lo, j_hi = max(-self.J, jP - b), min(self.J, jP + b)
-            if final:
-                j_lo, j_hi = max(-self.J, min(j_lo, -b0)), min(self.J, max(j_hi, b0))
-            full = j_lo == -self.J and j_hi == self.J
-            win = self.window(i_lo, i_hi, j_lo, j_hi)
-            self.stats.max_band = max(self.stats.max_band, 0.5 * (j_hi - j_lo) * h)
-            if not started:
-                seeds, scost = self._site_nodes(win, 0)
-            else:
-                seeds, scost = np.array([win.node(iP, jP)], np.int64), np.zeros(1)
-            goal = self.iB <= i_hi
+            goal = policy.aims_at_goal(final, i_hi)
             exit_cost = self._goal_exit(win) if goal else self._far_exit(win, i_hi)
             cost, par, target = win.search_to(self, seeds, scost, exit_cost)
             if target is None and goal and not final:  # B unreachable: the search was exhausted, cost is complete
@@ -665,55 +741,29 @@ class LegPlanner:
                 target = self._far_target(win, cost, i_hi)
             if target is None:
                 if not full:
-                    b *= 2
+                    walk.b *= 2
                     self.stats.widenings += 1
                     continue
-                if i_lo > self.i_min:  # search further back: the robot may have to drive back out
-                    bk *= 2
-                    need_hi = max(need_hi, i_hi)
-                    stuck_at = iP if stuck_at is None else max(stuck_at, iP)
-                    self.stats.backups += 1
-                    continue
-                self.stats.cut_tests += 1
-                # from where the robot stands nothing leads on: it is enclosed (it drove in over slopes it
-                # cannot drive back down, or the start site is ringed), or the corridor is cut
-                reason = "start" if len(pts_i) == 1 else "trapped"
-                if final and np.any(np.isfinite(cost[-1])):
-                    reason = "goal"
-                if reason in ("start", "goal") and self._grow_site(0 if reason == "start" else 1):
-                    bk = max(1, int(round(o.back / h)))
-                    continue
-                return self._result(pts_i, pts_j, "blocked", self._blocked(reason, win, cost))
+                blocked = policy.dead_end(win, cost, final, i_lo, i_hi)
+                if blocked is not None:
+                    return blocked
+                continue
             ti, tj = win.backtrack(par, *target)
             edge = (np.any(tj == 0) and j_lo > -self.J) or (np.any(tj == win.nj - 1) and j_hi < self.J)
             if edge:
-                b *= 2
+                walk.b *= 2
                 self.stats.widenings += 1
                 continue
-            if not started:  # the robot starts at the best point of the start site: look from there first
-                started = True
-                pts_i[0], pts_j[0] = int(ti[0] + win.i_lo), int(tj[0] + win.j_lo)
-                if pts_i[0] != 0 or pts_j[0] != 0:
-                    sens.add(pts_i[0] * h, pts_j[0] * h)
-                    continue
-            # drive at most the sensing radius along the plan (every move of it lies in seen ground)
-            seg = np.hypot(np.diff(ti), np.diff(tj)) * h
-            cum = np.concatenate([[0.0], np.cumsum(seg)])
-            stop = int(np.searchsorted(cum, 0.999 * sens.r, side="right"))  # nodes 0..stop-1 lie within r of the stop
-            done = goal and stop >= ti.size
-            ti, tj = ti[:max(stop, 2)], tj[:max(stop, 2)]
-            si, sj = win.string_pull(self, ti, tj)
-            pts_i.extend((si[1:] + win.i_lo).tolist())
-            pts_j.extend((sj[1:] + win.j_lo).tolist())
-            self.stats.max_excursion = max(self.stats.max_excursion, float(np.abs(tj + win.j_lo).max() * h))
-            sens.add(pts_i[-1] * h, pts_j[-1] * h)
-            b = max(b0, b // 2)
-            if stuck_at is None or pts_i[-1] > need_hi:
-                bk = max(1, int(round(o.back / h)))
-                stuck_at = None
-                need_hi = 0
-            if done:
-                return self._result(pts_i, pts_j, "ok", None)
+            if policy.advance(win, ti, tj, goal, final, iP):
+                return self._result(walk.pts_i, walk.pts_j, "ok", None)
+
+    def _commit(self, walk: "_Walk", win: Window, ti, tj):
+        """String-pull the grid path (local ti, tj) and append its vertices to the committed path."""
+        si, sj = win.string_pull(self, ti, tj)
+        walk.pts_i.extend((si[1:] + win.i_lo).tolist())
+        walk.pts_j.extend((sj[1:] + win.j_lo).tolist())
+        self.stats.max_excursion = max(self.stats.max_excursion, float(np.abs(tj + win.j_lo).max() * self.h))
+        walk.b = max(walk.b0, walk.b // 2)
 
     def _goal_exit(self, win: Window):
         """Exit costs (flat, inf elsewhere) of the goal site's free nodes: the approach, charged as in the search."""
