@@ -710,7 +710,6 @@ class LegPlanner:
         too, since it may drive back, reaches neither the goal nor unseen
         ground beyond).
         """
-        o = self.opts
         h = self.h
         policy = _FullKnowledge(self) if self.sensed is None else _Sensing(self)
         walk = policy.walk
