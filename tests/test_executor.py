@@ -194,7 +194,7 @@ def test_replicates_are_independent(table43):
     m = tiny(n_paths=2, sites=3)
     p = MissionParams(make_plan(m, 2, 0.7, "natural"), table43, m)
     n = 300
-    x = np.array([mission_replicate(s, p)["completion_time_s"] for s in seeds(n, 3)])
+    x = np.array([mission_replicate(s, p)["mission_time_s"] for s in seeds(n, 3)])
     assert len(np.unique(x)) == n
     rho = np.corrcoef(x[:-1], x[1:])[0, 1]
     assert abs(rho) < 4 / math.sqrt(n - 1)
@@ -212,7 +212,7 @@ def test_completion_is_the_last_robots_finish_and_idle_robots_finish_at_zero(tab
     for j in idle:
         assert fin[j] == 0.0 and run.robots[j].n_legs == 0
     rec = run.to_record()
-    assert rec["completion_time_s"] == max(rec[f"finish_s.r{j}"] for j in range(5))
+    assert rec["mission_time_s"] == max(rec[f"finish_s.r{j}"] for j in range(5))
     assert rec["travel_time_s"] == pytest.approx(sum(rec[f"travel_s.r{j}"] for j in range(5)), rel=RTOL)
     assert rec["delay_s.bm"] == pytest.approx(sum(r.delays["bm"] for r in run.robots), rel=RTOL)
 
@@ -244,6 +244,7 @@ def test_diverged_cascade_is_reported_not_crashed(table43):
     assert run.status == "diverged" and math.isinf(run.completion_time)
     rec = run.to_record()
     assert rec["ok"] is False and rec["status_code"] == 1 and rec["n_failed_robots"] == 1
+    assert math.isnan(rec["mission_time_s"])  # a replicate that did not finish has no completion time
 
 
 # ----------------------------------------------------------------------------

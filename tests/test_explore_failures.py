@@ -78,8 +78,8 @@ def _stored(d, r):
 def _truth(d, r):
     """What the explorer must show for team r, from the stored replicates only."""
     rows = _stored(d, r)
-    done = np.array([int(x["complete"]) for x in rows], bool)
-    t = np.array([float(x["completion_time_s"]) for x in rows])
+    done = np.array([int(x["status_code"]) == 0 for x in rows], bool)
+    t = np.array([float(x["mission_time_s"]) for x in rows])
     byd = np.array([int(x["complete_by_deadline"]) for x in rows], bool)
     return {"n": len(rows), "k": int(done.sum()), "times": np.sort(t[done]), "k_deadline": int(byd.sum()),
             "samples_by_deadline": float(np.mean([int(x["samples_by_deadline"]) for x in rows])),

@@ -136,6 +136,7 @@ def test_failure_stream_does_not_perturb_the_terrain(table43):
 
 
 def test_default_run_uses_the_executor_record(table43):
+    from rovsim.analysis.record import ReplicateRecord
     from rovsim.study.run import simulate_plan
     from rovsim.runtime.parallel import ExecutorOptions, replicate_seed
 
@@ -145,7 +146,7 @@ def test_default_run_uses_the_executor_record(table43):
                                 progress=False)
     p = MissionParams(plan, table43, m)
     for i, rec in enumerate(recs):
-        assert rec == mission_replicate(replicate_seed(np.random.SeedSequence(7), i), p)
+        assert rec == ReplicateRecord.from_row(mission_replicate(replicate_seed(np.random.SeedSequence(7), i), p))
 
 
 # ----------------------------------------------------------------------------
@@ -347,7 +348,7 @@ def test_reach_cut_changes_nothing_leg_by_leg(table43, monkeypatch):
     cut = [failure_replicate(c, p) for c in seeds(12, 21)]
     _uncut(monkeypatch)
     full = [failure_replicate(c, p) for c in seeds(12, 21)]
-    assert sum(r["n_failed"] for r in cut) >= 3  # failures happen, so the cut was exercised
+    assert sum(r["n_failed_robots"] for r in cut) >= 3  # failures happen, so the cut was exercised
     for a, b in zip(cut, full):
         assert a.keys() == b.keys()
         assert all(a[k] == b[k] or (isinstance(a[k], float) and math.isnan(a[k]) and math.isnan(b[k])) for k in a)
@@ -380,12 +381,12 @@ def test_reach_cut_keeps_the_distribution_of_whole_routes(table43, monkeypatch):
     cut = [failure_replicate(c, p) for c in seeds(n, 23)]
     _uncut(monkeypatch)
     full = [failure_replicate(c, p) for c in seeds(n, 23)]
-    for key in ("complete", "samples_taken", "n_failed"):
-        a = np.array([r[key] for r in cut], float)
-        b = np.array([r[key] for r in full], float)
+    for key in ("complete", "samples_taken", "n_failed_robots"):
+        a = np.array([r["status_code"] == 0 if key == "complete" else r[key] for r in cut], float)
+        b = np.array([r["status_code"] == 0 if key == "complete" else r[key] for r in full], float)
         se = math.hypot(a.std(ddof=1), b.std(ddof=1)) / math.sqrt(n)
         assert abs(a.mean() - b.mean()) <= 4.0 * se, (key, a.mean(), b.mean(), se)
-    assert sum(r["n_failed"] for r in cut) >= 30  # the rates fail about one robot in two: the cut is exercised
+    assert sum(r["n_failed_robots"] for r in cut) >= 30  # the rates fail about one robot in two: the cut is exercised
 
 
 def _first_traverse_fails(monkeypatch, name: str, status: str) -> list:

@@ -14,7 +14,7 @@ import pytest
 PKG = Path(__file__).resolve().parents[1] / "rovsim"
 
 #: Layers from the bottom up; a module may import its own layer and the ones below it.
-LAYERS = ["errors", "io", "runtime", "model", "optimize", "planning", "sim", "physics", "report", "study", "cli"]
+LAYERS = ["errors", "io", "runtime", "model", "optimize", "planning", "sim", "physics", "analysis", "report", "study", "cli"]
 #: Top-level modules: the package itself (version, re-exports), the entry point and documented re-export paths.
 TOP = {"errors": "errors", "__init__": "model", "__main__": "cli", "run": "study", "tradespace": "optimize"}
 #: Only these may import pymunk.
@@ -160,7 +160,6 @@ def _cycles(graph: dict) -> list:
     return out
 
 
-@pytest.mark.xfail(strict=True, reason="study.run and study.map_compare import each other until the analysis layer owns the statistics")
 def test_no_import_cycles():
     graph = {_module_name(rel): _edges(path, NAMES) for rel, _, path in MODULES}
     cycles = _cycles(graph)

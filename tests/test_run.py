@@ -18,6 +18,7 @@ import pytest
 from scipy import stats
 
 from rovsim.cli import main
+from rovsim.errors import RovsimError
 from rovsim.report.explore import build_page, extract_page_data, load_results
 from rovsim.runtime.parallel import ExecutorOptions, replicate_seed
 from rovsim.report.run import fmt_hours
@@ -135,7 +136,7 @@ def test_statistics_match_the_stored_replicates(study):
         with (out / "sim" / f"team_{r:02d}" / "replicates.csv").open() as fh:
             rows = sorted(csv.DictReader(fh), key=lambda row: int(row["replicate"]))
         assert [int(row["replicate"]) for row in rows] == list(range(N))
-        x = np.array([float(row["completion_time_s"]) for row in rows])
+        x = np.array([float(row["mission_time_s"]) for row in rows])
         ct = _entry(doc, r)["simulation"]["completion_time_s"]
         se = x.std(ddof=1) / math.sqrt(N)
         half = stats.t.ppf(0.975, N - 1) * se  # Student t, n - 1 degrees of freedom
@@ -163,7 +164,7 @@ def test_map_comparison_runs_for_the_ceslv_and_simulated_best_teams(study):
         # statistics recomputed from the stored map-mode replicates
         with (out / "sim_map" / f"team_{r:02d}" / "replicates.csv").open() as fh:
             rows = sorted(csv.DictReader(fh), key=lambda row: int(row["replicate"]))
-        x = np.array([float(row["completion_time_s"]) for row in rows])
+        x = np.array([float(row["mission_time_s"]) for row in rows])
         assert x.size == DEFAULT_MAP_REPLICATES and np.all(np.isfinite(x))  # sparse ground: every replicate finishes
         ct = ms["completion_time_s"]
         half = stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size)
@@ -227,7 +228,7 @@ def test_map_comparison_can_be_left_out_or_pointed_at_teams(study, tmp_path):
     import dataclasses
 
     from rovsim.report.run import write_summary
-    from rovsim.study.map_compare import map_comparison_teams
+    from rovsim.study.map_runs import map_comparison_teams
 
     res, _, _ = study
     # left out (map_replicates=0 gives an empty comparison): no map block in run.json, no section
@@ -354,7 +355,7 @@ def test_completion_stats_small_cases():
     assert not none.defined and none.n_failed == 2 and none.reasons == {"diverged": 1, "blocked": 1}
     assert all(math.isnan(v) for v in (none.mean, none.ci95_low, none.ci95_high, none.p5, none.p95))
     assert none.reasons_text() == "1 blocked, 1 diverged"
-    with pytest.raises(RunError, match="no completion times"):
+    with pytest.raises(RovsimError, match="no completion times"):
         CompletionStats.from_times([])
 
 
@@ -599,15 +600,15 @@ def test_unfinished_replicates_are_reported_as_such(study, tmp_path):
 
 
 def test_cli_says_so_and_exits_3_when_nothing_finished(capsys, tmp_path, monkeypatch):
-    # every replicate "blocked": the executor's record of an unfinished mission (inf time, status code 2)
-    import rovsim.study.run as run_mod
-    from rovsim.sim.mission.executor import STATUS_CODES
+    # every replicate "blocked": the record of an unfinished mission (a status and no time)
+    import rovsim.study.main_job as main_job
+    from rovsim.analysis.record import ReplicateRecord
 
     def blocked(mission, design, plan, *, replicates, **kw):
-        recs = [{"completion_time_s": math.inf, "status_code": STATUS_CODES["blocked"]} for _ in range(replicates)]
-        return np.full(replicates, math.inf), recs
+        recs = [ReplicateRecord("blocked", None, 1, 10.0) for _ in range(replicates)]
+        return np.full(replicates, math.nan), recs
 
-    monkeypatch.setattr(run_mod, "simulate_plan", blocked)
+    monkeypatch.setattr(main_job, "simulate_plan", blocked)
     out = tmp_path / "blocked"
     rc = main(["run", "mars_viking1", "--set", "tasks.n_paths=2", "--set", "tasks.sites_per_path=3", "--teams", "1,2",
                "--starts", "1", "--replicates", "3", "--executor", "serial", "--no-figures", "--quiet", "--out", str(out)])

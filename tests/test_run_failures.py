@@ -1,4 +1,4 @@
-"""`rovsim run` with failures (rovsim/study/run.py hooks, rovsim/report/reliability.py).
+"""`rovsim run` with failures (rovsim/study/main_job.py, rovsim/analysis/reliability.py, rovsim/report/failures_section.py).
 
 One small run with failures is made once per module (two 1.2-km paths,
 teams 1 and 2, sparse ground as in tests/test_run.py).  Truths: the
@@ -51,12 +51,12 @@ def test_statistics_follow_from_the_stored_replicates(study):
     for r in (1, 2):
         rows = _stored(out, r)
         assert len(rows) == N
-        done = np.array([int(x["complete"]) for x in rows], bool)
+        done = np.array([int(x["status_code"]) == 0 for x in rows], bool)
         rel = next(t for t in doc["teams"] if t["team"] == r)["simulation"]["reliability"]
         p = done.mean()
         assert rel["p_complete"] == pytest.approx(p, rel=1e-12)
         assert rel["p_complete_se"] == pytest.approx(math.sqrt(p * (1 - p) / N), rel=1e-12)
-        t = np.array([float(x["completion_time_s"]) for x in rows])
+        t = np.array([float(x["mission_time_s"]) for x in rows])
         assert np.all(np.isnan(t[~done])) and np.all(np.isfinite(t[done]) & (t[done] > 0))
         if done.any():
             assert rel["time_mean"] == pytest.approx(t[done].mean(), rel=1e-12)
@@ -98,17 +98,24 @@ def test_cli_prints_completion_probability(tmp_path, capsys):
 
 
 def test_map_comparison_with_failures_counts_incomplete_missions(study):
-    # map mode with failures (the executor with failures, on a shared map): an incomplete mission is NaN in the
-    # store and "incomplete" in the statistics; the completed ones give the mean, recomputed here from the store
+    # map mode with failures (the executor with failures, on a shared map): a mission that did not complete is NaN
+    # in the store, with its status ("incomplete" or "failed": no robot survived) counted in the statistics; the
+    # completed ones give the mean, recomputed here from the store
     res, out, doc = study
     assert res.map_comparison
     for r, c in res.map_comparison.items():
         with (out / "sim_map" / f"team_{r:02d}" / "replicates.csv").open() as fh:
-            x = np.array([float(row["completion_time_s"]) for row in csv.DictReader(fh)])
+            rows = list(csv.DictReader(fh))
+        x = np.array([float(row["mission_time_s"]) for row in rows])
+        why = {4: "failed", 5: "incomplete"}
+        truth = {}
+        for row in rows:
+            if int(row["status_code"]) != 0:
+                truth[why[int(row["status_code"])]] = truth.get(why[int(row["status_code"])], 0) + 1
         assert x.size == c.stats.n == 2
         done = x[np.isfinite(x)]
         assert c.stats.n_finished == done.size
-        assert c.stats.reasons == ({"incomplete": int(x.size - done.size)} if done.size < x.size else {})
+        assert c.stats.reasons == truth and sum(truth.values()) == x.size - done.size
         ct = next(t for t in doc["teams"] if t["team"] == r)["map_simulation"]["completion_time_s"]
         if done.size:
             assert ct["mean"] == pytest.approx(done.mean(), rel=1e-12)

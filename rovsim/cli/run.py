@@ -184,7 +184,7 @@ NOTHING_FINISHED = 3
 
 def _print_failures(result) -> int:
     """The terminal table of a run with failures: P(complete), completion among completed, samples."""
-    from rovsim.report.reliability import best_teams
+    from rovsim.analysis.best_team import best_teams
 
     print(f"  {'r':>3}  {'CESLV m/s':>9}  {'(b) h':>7}  {'P(complete)':>11}  {'mean h, completed':>17}  {'samples':>8}")
     for r in sorted(result.teams):

@@ -47,7 +47,7 @@ def _finding(r, c, tr) -> str:
     th = tr.stats
     if th.defined:
         words.append(f"thesis mode's mean is {_rel(th.mean, s.mean)} from it")
-    tail = "" if s.all_finished else f"; {s.n_unfinished} of {s.n} replicates did not finish ({s.reasons_text()})"
+    tail = "" if s.all_finished else f"; {s.n_failed} of {s.n} replicates did not finish ({s.reasons_text()})"
     tort = c.tortuosity
     drive = "" if tort is None else f"; the robots drove {tort:.3f}× the planned straight-line distance"
     return (f"- Team {r} ({' and '.join(c.why)}): map-mode mean {_h(s.mean)} h over {s.n_finished} finished "

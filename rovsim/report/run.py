@@ -29,7 +29,8 @@
     One replicate of the best team, leg by leg: each robot's drives and
     stops, every row labelled with the path and sites it serves.
 ``map_team_XX.png`` / ``.json``
-    One map-mode replicate of the first metres of every robot's route: the
+    One map-mode replicate of the first metres of every robot's route
+    (``RunResult.map_window``, computed by :mod:`rovsim.study.illustration`): the
     rocks and ditches (untraversable ones darker), steep slope cells, the
     planned straight legs and the tracks actually driven (with their detours).
 
@@ -49,8 +50,8 @@ import numpy as np
 
 from rovsim.report.figure import new_figure
 
-__all__ = ["write_report", "write_summary", "write_rows_csv", "figure_completion_vs_team", "plot_completion_vs_team",
-           "figure_mission_map", "figure_gantt", "plot_gantt", "plot_map", "map_window_data", "fmt_hours",
+__all__ = ["write_report", "write_run_json", "write_summary", "write_rows_csv", "figure_completion_vs_team", "plot_completion_vs_team",
+           "figure_mission_map", "figure_gantt", "plot_gantt", "plot_map", "fmt_hours",
            "competitive_teams", "route_words"]
 
 HOUR = 3600.0  #: [s]
@@ -157,8 +158,7 @@ def write_report(result, out) -> dict:
     result.tradespace.write(out)
     files["tradespace.json"] = out / "tradespace.json"
     doc = result.to_dict()
-    (out / "run.json").write_text(dumps(doc, indent=1) + "\n", encoding="utf-8")
-    files["run.json"] = out / "run.json"
+    files["run.json"] = write_run_json(result, out, doc)
     write_rows_csv(result.rows(), out / "run.csv")
     files["run.csv"] = out / "run.csv"
     files["designs"] = write_design_files(doc.get("teams", []), out)
@@ -180,21 +180,30 @@ def write_report(result, out) -> dict:
                        title=f"Team {b}: when each robot drives and takes samples (one simulated mission)")
             write_rows_csv([s.to_dict() for r in result.timeline.robots for s in r.segments], out / f"{name}.csv")
             figures["gantt"] = out / f"{name}.png"
-        if result.map_run is not None:
+        data = getattr(result, "map_window", None)
+        if data is not None:
             name = f"map_team_{b:02d}"
-            data = map_window_data(result.map_run, result.teams[b], result.mission, result.map_seed, result.options.map_window)
             plot_map(data, out / f"{name}.png",
                      title=f"Team {b}, map mode: the first {result.options.map_window:g} m of every route (one replicate)")
             (out / f"{name}.json").write_text(dumps(data, indent=None) + "\n", encoding="utf-8")
             figures["map"] = out / f"{name}.png"
-        if result.mission.reliability.active:
-            from rovsim.report.reliability import write_reliability_figures
+        if any(t.reliability is not None for t in result.teams.values()):
+            from rovsim.report.failures_section import write_reliability_figures
 
             figures.update(write_reliability_figures(result, out))
     files.update({k: v for k, v in figures.items()})
     write_summary(result, out / "summary.md", figures)
     files["summary.md"] = out / "summary.md"
     return files
+
+
+def write_run_json(result, out, doc=None) -> Path:
+    """Write ``out/run.json`` from ``result.to_dict()`` (or ``doc``, that dict already made) and return its path."""
+    from rovsim.io.jsonout import dumps
+
+    path = Path(out) / "run.json"
+    path.write_text(dumps(result.to_dict() if doc is None else doc, indent=1) + "\n", encoding="utf-8")
+    return path
 
 
 def _save(fig, path) -> Path:
@@ -213,12 +222,12 @@ def _difference(a, b) -> tuple:
 
 
 def _unfinished_line(r, s) -> str:
-    return f"team {r}: {s.n_unfinished} of {s.n} replicates did not finish ({s.reasons_text()})"
+    return f"team {r}: {s.n_failed} of {s.n} replicates did not finish ({s.reasons_text()})"
 
 
 def _answer(result, out_name: str) -> list:
     """The headline bullets: simulated best team, how sure, its design file, CESLV's pick, unfinished teams, map mode."""
-    from rovsim.report.map_compare import map_answer_lines
+    from rovsim.report.map_section import map_answer_lines
 
     lines = []
     teams = result.teams
@@ -252,7 +261,7 @@ def _answer(result, out_name: str) -> list:
             s = teams[cb].stats
             same = cb == best
             txt = (f"- Highest CESLV (the thesis's choice): team {cb} ({td.ceslv:.3f} m/s); simulated mean "
-                   f"{_stat(s, s.mean)} h" + ("" if s.all_finished else f", {s.n_unfinished} of {s.n} replicates unfinished"))
+                   f"{_stat(s, s.mean)} h" + ("" if s.all_finished else f", {s.n_failed} of {s.n} replicates unfinished"))
             if same:
                 txt += "; CESLV and the simulation agree."
             elif best is not None and s.all_finished:
@@ -305,7 +314,7 @@ def _design_rows(result) -> list:
 
 def write_summary(result, path, figures=None) -> None:
     """Write ``summary.md``: the answer, inputs, tradespace and design tables, prediction-vs-simulation table, files."""
-    from rovsim.report.map_compare import map_comparison_section
+    from rovsim.report.map_section import map_comparison_section
 
     figures = figures or {}
     m, o = result.mission, result.options
@@ -400,7 +409,7 @@ def write_summary(result, path, figures=None) -> None:
                      f"| {fmt_hours(tr.limits_prediction)} | {_stat(tr.stats, tr.stats.mean)} | {_pct(err)} |")
         L.append("")
     if m.reliability.active:
-        from rovsim.report.reliability import reliability_section
+        from rovsim.report.failures_section import reliability_section
 
         L.extend(reliability_section(result, figures))
     L.append("## Findings")
@@ -649,60 +658,6 @@ def figure_gantt(run, plan=None, title: str = ""):
 def plot_gantt(run, path, title: str = "", plan=None):
     """Save :func:`figure_gantt` as ``path`` and return the path."""
     return _save(figure_gantt(run, plan=plan, title=title), path)
-
-
-def map_window_data(run, team_result, mission, seed, window: float) -> dict:
-    """The ground and tracks of a map-mode window replicate, as JSON-ready data (SI).
-
-    Obstacles are those whose centre lies within 3 m of a robot's planned
-    window legs; slope cells within the same band are listed with their
-    slope vector g [rad] (along-track slope on heading u is g·u).
-    """
-    from rovsim.sim.mission.executor import MissionParams, replicate_map, route_legs
-    from rovsim.sim.traversability import Traversability
-
-    design = team_result.design.design
-    params = MissionParams(team_result.plan, design, mission, mode="map", window=window, traversability=team_result.traversability)
-    tmap = replicate_map(params, seed)
-    trav = team_result.traversability if team_result.traversability is not None else Traversability.analytic(design)
-    legs = [(j, leg) for j, rp in enumerate(team_result.plan.robots) for leg in route_legs(rp, window)]
-    margin = 3.0
-    parts = [tmap.obstacles_near_segment((leg.x0, leg.y0), (leg.x1, leg.y1), margin) for _, leg in legs if leg.length > 0]
-    if parts:
-        obs = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-        _, keep = np.unique(obs["id"], return_index=True)
-        obs = {k: v[keep] for k, v in obs.items()}
-    else:
-        obs = {"kind": np.zeros(0, int), "x": np.zeros(0), "y": np.zeros(0), "diameter": np.zeros(0), "id": np.zeros(0, int)}
-    limit = np.where(obs["kind"] == 0, trav.rock_or_bump_limit, trav.ditch_limit)
-    a = tmap.slope_cell
-    xs = [leg.x0 for _, leg in legs] + [leg.x1 for _, leg in legs]
-    ys = [leg.y0 for _, leg in legs] + [leg.y1 for _, leg in legs]
-    for rb in run.robots:  # detours can leave the band round the planned legs: keep every track in the frame
-        for tr in rb.tracks:
-            a_ = np.asarray(tr, float).reshape(-1, 2)
-            xs += a_[:, 0].tolist()
-            ys += a_[:, 1].tolist()
-    box = (min(xs) - margin, max(xs) + margin, min(ys) - margin, max(ys) + margin) if xs else (-1.0, 1.0, -1.0, 1.0)
-    ix, iy = np.meshgrid(np.arange(math.floor(box[0] / a), math.floor(box[1] / a) + 1),
-                         np.arange(math.floor(box[2] / a), math.floor(box[3] / a) + 1), indexing="ij")
-    g = tmap.slope_vectors(ix.ravel(), iy.ravel())
-    steep = np.hypot(g[:, 0], g[:, 1]) > min(trav.theta_up, trav.theta_dn)
-    return {
-        "schema": "rovsim.map_window/1",
-        "window_m": float(window),
-        "box_m": list(box),
-        "traversability": trav.to_dict(),
-        "obstacles": {"kind": obs["kind"].tolist(), "x_m": obs["x"].tolist(), "y_m": obs["y"].tolist(),
-                      "diameter_m": obs["diameter"].tolist(), "traversable": (obs["diameter"] <= limit).tolist()},
-        "slope_cell_m": float(a),
-        "steep_cells": {"ix": ix.ravel()[steep].tolist(), "iy": iy.ravel()[steep].tolist(),
-                        "g_rad": g[steep].tolist()},
-        "legs": [{"robot": j, "x0_m": leg.x0, "y0_m": leg.y0, "x1_m": leg.x1, "y1_m": leg.y1} for j, leg in legs],
-        "tracks": [{"robot": rb.robot, "status": rb.status, "track_m": [np.asarray(t).tolist() for t in rb.tracks],
-                    "planned_m": rb.planned_distance, "driven_m": rb.driven_distance,
-                    "counts": {k: int(v) for k, v in rb.counts.items()}} for rb in run.robots],
-    }
 
 
 def plot_map(data: dict, path, title: str = ""):

@@ -17,14 +17,15 @@ replicates.  Replicates are stored in ``OUT/sim_map/team_XX`` as they finish
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from rovsim.runtime.seeds import map_team_seed
+from rovsim.analysis.completion import CompletionStats
+from rovsim.runtime.seeds import MAP_STREAM, map_team_seed
+from rovsim.study.simulate import simulate_plan
 
 __all__ = ["MapComparison", "map_comparison_teams", "run_map_comparison"]
 
@@ -38,18 +39,19 @@ class MapComparison:
     team : int
     why : tuple of str
         Why this team was compared: ``"ceslv-best"``, ``"simulated-best"`` or ``"asked"``.
-    stats : rovsim.study.run.CompletionStats
+    stats : rovsim.analysis.completion.CompletionStats
         Completion time over the replicates that finished; the others are
         counted with their reason ("blocked": a robot met ground it could not
         get through; its mission cannot complete).
     completion_times : ndarray
-        Every replicate's completion time [s] (inf: did not finish).
+        Every replicate's completion time [s] (NaN: did not finish; its status is in ``stats``).
     driven_m : ndarray
         Distance every replicate's robots drove in all [m] (finished or not).
     planned_m : float
         The plan's total straight-line distance [m].
     blocked_robots : ndarray of int
-        Robots of each replicate that did not finish their route.
+        Robots of each replicate that did not finish their work (the record's ``n_failed_robots``,
+        with or without failures).
     seconds : float
         Wall time of the team's map-mode replicates [s].
     store : str or None
@@ -79,7 +81,7 @@ class MapComparison:
                 "planned_distance_m": self.planned_m, "tortuosity": self.tortuosity,
                 "robots_not_finished": [int(x) for x in self.blocked_robots], "seconds": self.seconds,
                 "store": self.store, "seed_streams": "team r, replicate i: SeedSequence(seed, spawn_key=(MAP_STREAM, r, i)), "
-                                                     f"MAP_STREAM = {map_team_seed(0, 1).spawn_key[0]}"}
+                                                     f"MAP_STREAM = {MAP_STREAM}"}
 
 
 def map_comparison_teams(ceslv_best, simulated_best, asked, simulated) -> dict:
@@ -107,7 +109,7 @@ def run_map_comparison(mission, team_result, why, *, replicates: int, seed: int,
     ----------
     mission : Mission
         Its terrain must have ``slope_mean`` = 0 (map mode's isotropic slope field).
-    team_result : rovsim.study.run.TeamResult
+    team_result : rovsim.study.results.TeamResult
         The team's design, plan and crossing limits (as simulated in thesis mode).
     why : tuple of str
     replicates : int
@@ -118,8 +120,6 @@ def run_map_comparison(mission, team_result, why, *, replicates: int, seed: int,
     executor : rovsim.runtime.parallel.ExecutorOptions or None
     progress : bool
     """
-    from rovsim.study.run import CompletionStats, completed_stats, simulate_plan, status_names
-
     r = team_result.team
     store = None if out is None else Path(out) / "sim_map" / f"team_{r:02d}"
     t0 = time.perf_counter()
@@ -127,11 +127,8 @@ def run_map_comparison(mission, team_result, why, *, replicates: int, seed: int,
                                    seed=map_team_seed(seed, r), mode="map", traversability=team_result.traversability,
                                    store=store, executor=executor, progress=progress)
     seconds = time.perf_counter() - t0
-    if mission.reliability.active:  # the executor with failures: NaN marks an incomplete mission
-        stats = completed_stats(times)
-    else:
-        stats = CompletionStats.from_times(times, status_names([rec["status_code"] for rec in records]))
-    driven = np.array([float(rec.get("driven_distance_m", math.nan)) for rec in records])
-    blocked = np.array([int(rec.get("n_failed_robots", 0)) for rec in records], int)
+    stats = CompletionStats.from_records(records)
+    driven = np.array([rec.driven_distance for rec in records], float)
+    blocked = np.array([rec.n_failed_robots for rec in records], int)
     return MapComparison(r, tuple(why), stats, np.asarray(times, float), driven, float(team_result.plan.total_distance),
                          blocked, seconds, None if store is None else str(store))

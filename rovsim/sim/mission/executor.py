@@ -46,7 +46,7 @@ child's spawn key:
 
 * ``child + (0,)``: the replicate's terrain map (map mode);
 * ``child + (1, j)``: robot j's whole route (thesis mode, ``route="whole"``);
-* ``child + (2, j, k)``: leg k of robot j (thesis legs; map-mode tie breaks).
+* ``child + (2, j, k)``: leg k of robot j (thesis mode, ``route="legs"``).
 
 Failures
 --------
@@ -83,6 +83,9 @@ __all__ = [
     "MODES",
     "ROUTES",
     "STATUS_CODES",
+    "ROW_HEAD",
+    "NO_CERTIFICATE",
+    "row_head",
     "ExecutorError",
     "MissionParams",
     "Segment",
@@ -104,8 +107,20 @@ __all__ = [
 MODES = ("thesis", "map")
 #: How thesis mode drives a route: one traverse of the total distance, or leg by leg.
 ROUTES = ("whole", "legs")
-#: Robot / replicate status and its integer code in replicate records.
-STATUS_CODES = {"ok": 0, "diverged": 1, "blocked": 2}
+#: Replicate status and its integer code in replicate rows: the one vocabulary of
+#: :class:`rovsim.analysis.record.ReplicateRecord`, shared by both executors.
+#: ``ok``: every robot finished (the only status with a completion time);
+#: ``diverged``: a thesis-mode detour cascade diverged (K_m >= 1); ``blocked``:
+#: a map-mode leg found no path (later with a certificate); ``unresolved``: the
+#: planner could not decide (representable, not produced yet); ``failed``: with
+#: failures, every robot failed before the samples were taken; ``incomplete``:
+#: with failures, samples are missing at the end.  A robot's status is one of
+#: the first three.
+STATUS_CODES = {"ok": 0, "diverged": 1, "blocked": 2, "unresolved": 3, "failed": 4, "incomplete": 5}
+#: The first columns of every replicate row, in order (both executors).
+ROW_HEAD = ("status_code", "mission_time_s", "n_failed_robots", "driven_distance_m", "certificate")
+#: ``certificate`` value of a row without one.
+NO_CERTIFICATE = -1
 
 
 class ExecutorError(RovsimError):
@@ -328,16 +343,16 @@ class MissionRun:
         return np.array([r.finish_time for r in self.robots], float)
 
     def to_record(self) -> dict:
-        """The replicate's small scalars (the :func:`mission_replicate` record); see :func:`record_columns`."""
-        rec = {
-            "completion_time_s": self.completion_time,
-            "last_robot": self.last_robot,
-            "ok": self.status == "ok",
-            "status_code": STATUS_CODES[self.status],
-            "n_failed_robots": sum(r.status != "ok" for r in self.robots),
-            "travel_time_s": float(sum(r.travel_time for r in self.robots)),
-            "driven_distance_m": float(sum(r.driven_distance for r in self.robots)),
-        }
+        """The replicate's flat row (the :func:`mission_replicate` record; keys: :func:`record_columns`).
+
+        :meth:`rovsim.analysis.record.ReplicateRecord.from_row` reads it:
+        ``mission_time_s`` is NaN unless every robot finished.
+        """
+        rec = row_head(self.status, self.completion_time, sum(r.status != "ok" for r in self.robots),
+                       float(sum(r.driven_distance for r in self.robots)))
+        rec["last_robot"] = self.last_robot
+        rec["ok"] = self.status == "ok"
+        rec["travel_time_s"] = float(sum(r.travel_time for r in self.robots))
         for c in CLASSES:
             rec[f"delay_s.{c}"] = float(sum(r.delays[c] for r in self.robots))
         for c in CLASSES:
@@ -354,16 +369,33 @@ class MissionRun:
                 "nominal_velocity_m_s": self.nominal_velocity, "robots": [r.to_dict(tracks) for r in self.robots]}
 
 
+def row_head(status: str, completion_time: float, n_failed_robots: int, driven_distance: float,
+             certificate: int = NO_CERTIFICATE) -> dict:
+    """The :data:`ROW_HEAD` columns of a replicate row (both executors build their rows on it).
+
+    ``mission_time_s`` is ``completion_time`` [s] when ``status == "ok"`` and
+    NaN otherwise: a replicate that did not finish has no completion time.
+    ``driven_distance`` [m]; ``certificate`` is :data:`NO_CERTIFICATE` unless blocked.
+    """
+    if status not in STATUS_CODES:
+        raise ExecutorError(f"replicate status {status!r} is not allowed; allowed: {', '.join(STATUS_CODES)}")
+    return {"status_code": STATUS_CODES[status], "mission_time_s": float(completion_time) if status == "ok" else math.nan,
+            "n_failed_robots": int(n_failed_robots), "driven_distance_m": float(driven_distance),
+            "certificate": int(certificate)}
+
+
 def record_columns(team: int) -> tuple:
     """Names of the scalars in a :func:`mission_replicate` record for a team of ``team`` robots.
 
-    ``completion_time_s`` [s], ``last_robot``, ``ok`` (0/1), ``status_code``
-    (:data:`STATUS_CODES`), ``n_failed_robots``, ``travel_time_s`` (summed
-    over robots) [s], ``driven_distance_m`` (summed) [m], ``delay_s.<class>``
+    :data:`ROW_HEAD` (``status_code`` (:data:`STATUS_CODES`), ``mission_time_s``
+    [s] (NaN unless ``ok``), ``n_failed_robots``, ``driven_distance_m``
+    (summed over robots) [m], ``certificate``), then ``last_robot``, ``ok``
+    (0/1), ``travel_time_s`` (summed over robots) [s], ``delay_s.<class>``
     (summed over robots) [s], ``count.<class>`` (summed) [-], then per robot
-    j ``finish_s.r<j>`` and ``travel_s.r<j>`` [s].
+    j ``finish_s.r<j>`` and ``travel_s.r<j>`` [s] (``finish_s`` is ``inf``
+    for a robot that did not finish).
     """
-    head = ("completion_time_s", "last_robot", "ok", "status_code", "n_failed_robots", "travel_time_s", "driven_distance_m")
+    head = ROW_HEAD + ("last_robot", "ok", "travel_time_s")
     return (head + tuple(f"delay_s.{c}" for c in CLASSES) + tuple(f"count.{c}" for c in CLASSES)
             + tuple(f"finish_s.r{j}" for j in range(team)) + tuple(f"travel_s.r{j}" for j in range(team)))
 
@@ -425,7 +457,6 @@ def _leg_by_leg(params: MissionParams, j: int, legs, child, tmap, record_tracks:
     status, segments, tracks, n = "ok", [], [], 0
     pos = None  # map mode: where the robot stands (a site is reached anywhere within the planner's site radius)
     for k, leg in enumerate(legs):
-        seed = seeds.child(child, 2, j, k)
         if params.mode == "map":
             start = (leg.x0, leg.y0) if pos is None else pos
             r = traverse_leg(params.design, params.mission, start, (leg.x1, leg.y1), tmap, params.traversability,
@@ -435,7 +466,7 @@ def _leg_by_leg(params: MissionParams, j: int, legs, child, tmap, record_tracks:
             if record_tracks and r.track is not None:
                 tracks.append(np.asarray(r.track))
         elif leg.length > 0.0:
-            r = thesis_replicate(params.design, params.mission, leg.length, seed, params.traversability,
+            r = thesis_replicate(params.design, params.mission, leg.length, seeds.child(child, 2, j, k), params.traversability,
                                  max_extra_factor=params.max_extra_factor)
         else:
             r = None  # a zero-length leg (a second visit to the same site) takes no time

@@ -60,11 +60,12 @@ import numpy as np
 from rovsim.planning.tasks import Leg, PlanError, RobotPlan, Stop
 from rovsim.planning.replan import Survivor, replan_orphans
 from rovsim.runtime.seeds import as_seed_sequence, child as child_key
-from rovsim.sim.mission.executor import ExecutorError, MissionParams, replicate_map, route_legs
+from rovsim.sim.mission.executor import ROW_HEAD, ExecutorError, MissionParams, replicate_map, route_legs, row_head
 from rovsim.sim.mission.failure_model import CrossingHazard, crossing_hazard, first_immobilisation, sample_lifetimes
 from rovsim.sim.traverse import analytic_reference, thesis_replicate, traverse_leg
 
-__all__ = ["CAUSES", "RobotOutcome", "FailureRun", "run_mission_failures", "failure_replicate", "failure_record_columns"]
+__all__ = ["CAUSES", "RobotOutcome", "FailureRun", "run_mission_failures", "failure_replicate", "failure_record_columns",
+           "failure_status"]
 
 #: Why a robot stopped early, and the code in records (0: it did not).
 CAUSES = {"none": 0, "component_time": 1, "component_distance": 2, "immobilised": 3, "stuck": 4}
@@ -177,24 +178,38 @@ class FailureRun:
                                   "samples_taken": int(self.baseline_sample_times.size)}}
 
 
+def failure_status(run: "FailureRun") -> str:
+    """The replicate status of ``run`` (:data:`rovsim.sim.mission.executor.STATUS_CODES`).
+
+    ``"ok"`` when every sample was taken; otherwise ``"failed"`` when every
+    robot stopped for a cause (none survived to finish its work) and
+    ``"incomplete"`` when some survived but samples are missing.
+    """
+    if run.complete:
+        return "ok"
+    return "failed" if run.robots and all(r.cause != "none" for r in run.robots) else "incomplete"
+
+
 def failure_record_columns(team: int) -> tuple:
     """Names of the scalars of a :func:`failure_replicate` record.
 
-    ``completion_time_s`` [s] (NaN: incomplete), ``complete`` (0/1),
-    ``end_time_s`` [s], ``samples_required``, ``samples_taken``,
-    ``samples_missing``, ``samples_by_deadline`` (``-1`` when the mission sets no
-    deadline), ``complete_by_deadline`` (0/1, ``-1`` without deadline),
-    ``replans``, ``n_failed``, ``n_<cause>`` for every cause,
-    ``n_partial``, ``first_failure_s`` [s] (NaN: none), ``driven_distance_m``;
-    the no-replanning baseline ``nr_complete``, ``nr_completion_time_s``,
+    :data:`rovsim.sim.mission.executor.ROW_HEAD` (``status_code``
+    (:func:`failure_status`), ``mission_time_s`` [s] (NaN unless ``ok``),
+    ``n_failed_robots`` (robots stopped by a cause), ``driven_distance_m``,
+    ``certificate``), then ``end_time_s`` [s], ``samples_required``,
+    ``samples_taken``, ``samples_missing``, ``samples_by_deadline`` (``-1``
+    when the mission sets no deadline), ``complete_by_deadline`` (0/1, ``-1``
+    without deadline), ``replans``, ``n_<cause>`` for every cause,
+    ``n_partial``, ``first_failure_s`` [s] (NaN: none); the no-replanning
+    baseline ``nr_complete``, ``nr_completion_time_s`` (NaN: incomplete),
     ``nr_end_time_s``, ``nr_samples_taken``, ``nr_samples_by_deadline``,
     ``nr_complete_by_deadline``; per robot ``cause.r<j>`` (:data:`CAUSES`)
     and ``stop_s.r<j>`` [s].
     """
-    head = ("completion_time_s", "complete", "end_time_s", "samples_required", "samples_taken", "samples_missing",
-            "samples_by_deadline", "complete_by_deadline", "replans", "n_failed")
+    head = ROW_HEAD + ("end_time_s", "samples_required", "samples_taken", "samples_missing",
+                       "samples_by_deadline", "complete_by_deadline", "replans")
     causes = tuple(f"n_{c}" for c in CAUSES if c != "none")
-    tail = ("n_partial", "first_failure_s", "driven_distance_m", "nr_complete", "nr_completion_time_s", "nr_end_time_s",
+    tail = ("n_partial", "first_failure_s", "nr_complete", "nr_completion_time_s", "nr_end_time_s",
             "nr_samples_taken", "nr_samples_by_deadline", "nr_complete_by_deadline")
     return head + causes + tail + tuple(f"cause.r{j}" for j in range(team)) + tuple(f"stop_s.r{j}" for j in range(team))
 
@@ -760,9 +775,9 @@ def failure_replicate(child, params: MissionParams) -> dict:
     """The work unit of :func:`rovsim.runtime.parallel.run_replicates` for missions with failures (keys: :func:`failure_record_columns`)."""
     run = run_mission_failures(params, child)
     dl = params.mission.reliability.deadline
-    rec = {
-        "completion_time_s": run.completion_time,
-        "complete": int(run.complete),
+    rec = row_head(failure_status(run), run.completion_time, sum(r.cause != "none" for r in run.robots),
+                   float(sum(r.driven_distance for r in run.robots)))
+    rec.update({
         "end_time_s": run.end_time,
         "samples_required": run.samples_required,
         "samples_taken": run.samples_taken,
@@ -770,15 +785,13 @@ def failure_replicate(child, params: MissionParams) -> dict:
         "samples_by_deadline": run.samples_by(dl) if dl > 0 else -1,
         "complete_by_deadline": int(run.complete and run.completion_time <= dl) if dl > 0 else -1,
         "replans": run.replans,
-        "n_failed": sum(r.cause != "none" for r in run.robots),
-    }
+    })
     for c in CAUSES:
         if c != "none":
             rec[f"n_{c}"] = sum(r.cause == c for r in run.robots)
     failures = [r.stop_time for r in run.robots if r.cause != "none"]
     rec["n_partial"] = sum(math.isfinite(r.partial_time) for r in run.robots)
     rec["first_failure_s"] = float(min(failures)) if failures else math.nan
-    rec["driven_distance_m"] = float(sum(r.driven_distance for r in run.robots))
     rec["nr_complete"] = int(run.baseline_complete)
     rec["nr_completion_time_s"] = run.baseline_completion_time
     rec["nr_end_time_s"] = run.baseline_end_time

@@ -1,0 +1,139 @@
+"""Options of the main job (:func:`rovsim.study.main_job.run_study`), checked when built.
+
+Units: lengths [m], times [s].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rovsim.errors import RovsimError
+
+__all__ = ["DEFAULT_REPLICATES", "DEFAULT_MAP_REPLICATES", "RUN_PLANNERS", "TRAVERSABILITY_SOURCES", "RunError", "RunOptions"]
+
+#: Replicates per team of ``rovsim run`` (the defaults finish in < 5 min on 2 cores: docs/mission-simulator.md).
+DEFAULT_REPLICATES = 100
+DEFAULT_MAP_REPLICATES = 5  #: map-mode replicates per compared team (rovsim.study.map_runs)
+#: Planners the run can simulate (``explicit`` needs ``[[plans]]`` in the mission for every team).
+RUN_PLANNERS = ("makespan", "natural", "explicit")
+#: Where the crossing limits come from: the design's own (Table 3.1) or the pymunk side-view model.
+TRAVERSABILITY_SOURCES = ("analytic", "physics")
+
+
+class RunError(RovsimError):
+    """Bad options for the main job, or an output directory that cannot be used."""
+
+
+# ----------------------------------------------------------------------------
+# Options and statistics
+# ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RunOptions:
+    """Options of :func:`run_study` (checked when built).
+
+    Attributes
+    ----------
+    teams : tuple of int or None
+        Team sizes; None = the mission's ``budget.team_sizes``.
+    replicates : int
+        Mission replicates per team (>= 1).
+    mode : {"thesis", "map"}
+        Executor mode (:mod:`rovsim.sim.mission.executor`).
+    planner : {"makespan", "natural", "explicit"}
+        The plan that is simulated; the natural plan is always reported too.
+    seed : int
+        Root seed of the optimizer's starts, the makespan planner and the simulation.
+    starts : int
+        Multistart SLSQP starts per team size.
+    route : {"whole", "legs"}
+        Thesis mode: one traverse per robot route (fast) or one per leg.
+    figures : bool
+        Also make the figures (and their illustration replicates).
+    map_window : float
+        Length of route each robot drives in the map figure [m].
+    traversability : {"analytic", "physics"}
+        Crossing limits the simulation uses: the design's own θ_up, θ_dn, h, L
+        (the thesis's), or :func:`rovsim.physics.limits.physics_traversability`
+        (pymunk side view; the slope limits stay the design's).  Plans and
+        predictions (a), (b) always use the design's analytic ESLV; with
+        physics limits (b) is also given for the ESLV of the limits simulated.
+    map_seconds : float
+        Wall-time budget of the map-figure replicate [s]; it runs in a child
+        process that is stopped after this long (a design that avoids nearly
+        every rock can take far longer), and the figure is then left out with a note.
+    map_replicates : int
+        Thesis-mode runs: map-mode replicates of the whole mission for each
+        compared team (:mod:`rovsim.study.map_runs`); 0 leaves the
+        comparison out.  Ignored in map mode (the simulation is map mode).
+    map_teams : tuple of int or None
+        Teams of the map-mode comparison; None: the team with the highest
+        CESLV and the simulated best team.
+    """
+
+    teams: tuple | None = None
+    replicates: int = DEFAULT_REPLICATES
+    mode: str = "thesis"
+    planner: str = "makespan"
+    seed: int = 0
+    starts: int = 16
+    route: str = "whole"
+    figures: bool = True
+    map_window: float = 2.0
+    traversability: str = "analytic"
+    map_seconds: float = 30.0
+    map_replicates: int = DEFAULT_MAP_REPLICATES
+    map_teams: tuple | None = None
+
+    def __post_init__(self):
+        from rovsim.sim.mission.executor import MODES, ROUTES
+
+        problems = []
+
+        def count(name, lo):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
+                problems.append(f"{name}={v!r} is not allowed: it must be an integer >= {lo}")
+
+        count("replicates", 1)
+        count("starts", 1)
+        count("seed", 0)
+        count("map_replicates", 0)
+
+        def team_sizes(name):  # None, or a non-empty set of team sizes (stored sorted)
+            v = getattr(self, name)
+            if v is None:
+                return
+            sizes = tuple(v)
+            if not sizes or any(isinstance(t, bool) or not isinstance(t, (int, np.integer)) or t < 1 for t in sizes):
+                problems.append(f"{name}={v!r} is not allowed: team sizes are integers >= 1")
+            else:
+                object.__setattr__(self, name, tuple(sorted({int(t) for t in sizes})))
+
+        team_sizes("teams")
+        team_sizes("map_teams")
+        if self.mode not in MODES:
+            problems.append(f"mode={self.mode!r} is not allowed; allowed: {', '.join(MODES)}")
+        if self.route not in ROUTES:
+            problems.append(f"route={self.route!r} is not allowed; allowed: {', '.join(ROUTES)}")
+        if self.planner not in RUN_PLANNERS:
+            problems.append(f"planner={self.planner!r} is not allowed; allowed: {', '.join(RUN_PLANNERS)}")
+        w = self.map_window
+        if isinstance(w, bool) or not (isinstance(w, (int, float)) and math.isfinite(w) and w > 0):
+            problems.append(f"map_window={w!r} is not allowed: it must be a finite length > 0 [m]")
+        if self.traversability not in TRAVERSABILITY_SOURCES:
+            problems.append(f"traversability={self.traversability!r} is not allowed; allowed: {', '.join(TRAVERSABILITY_SOURCES)}")
+        w = self.map_seconds
+        if isinstance(w, bool) or not (isinstance(w, (int, float)) and math.isfinite(w) and w > 0):
+            problems.append(f"map_seconds={w!r} is not allowed: it must be a finite time > 0 [s]")
+        if problems:
+            raise RunError("run options: " + "; ".join(problems))
+
+    def to_dict(self) -> dict:
+        return {"teams": None if self.teams is None else list(self.teams), "replicates": self.replicates, "mode": self.mode,
+                "planner": self.planner, "seed": self.seed, "starts": self.starts, "route": self.route,
+                "figures": self.figures, "map_window_m": self.map_window, "traversability": self.traversability,
+                "map_seconds": self.map_seconds, "map_replicates": self.map_replicates,
+                "map_teams": None if self.map_teams is None else list(self.map_teams)}
