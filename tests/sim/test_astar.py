@@ -1,7 +1,7 @@
 """The planner's focused window search (A*) against a full Dijkstra on the same window.
 
 Truth: the definition of the window's target.  The full multi-source Dijkstra
-(``grid_search.dijkstra``, run until its heap is empty) gives the cost to come
+(``grid_kernels.dijkstra``, run until its heap is empty) gives the cost to come
 of every reachable node; the best target is then the minimum over the targets
 of cost + exit cost, with the exit cost computed here from the geometry (the
 straight time hypot(D - t, d) / v from a far-edge node to B, or twice the
