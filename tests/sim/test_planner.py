@@ -163,7 +163,7 @@ def test_track_audit_on_random_terrain(mission, table43, seed):
     worst, bad = _dense_audit(p, tmap, r.track, A, B)
     assert worst >= -1e-9, worst  # no sample inside a keep-out disc
     assert bad == 0
-    aud = audit_track(p, tmap, r.track, A, B)
+    aud = audit_track(p, tmap, r.track)
     assert aud.keepout_touched == 0 and aud.slope_violations == 0
     assert r.distance >= r.straight_distance - 1e-9
 
@@ -221,6 +221,6 @@ def test_audit_of_a_track_that_never_left_its_start(mission, table43, params):
     # a leg blocked where it starts has a one-point track: it drives nothing, so it touches no disc,
     # crosses no slope cell and breaks no limit (the audit must say so, not fail)
     tmap = TerrainMap.for_design(mission, 5, table43)
-    aud = audit_track(params, tmap, np.array([[3.0, 4.0]]), (3.0, 4.0), (40.0, 4.0))
+    aud = audit_track(params, tmap, np.array([[3.0, 4.0]]))
     assert aud.keepout_touched == 0 and aud.slope_violations == 0 and aud.chords.n == 0
     assert aud.crossed[BUMP].size == 0

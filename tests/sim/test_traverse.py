@@ -156,8 +156,8 @@ def test_map_same_ground_same_obstacles_and_reverse_sees_opposite_slope(mission,
     from rovsim.sim.map.agent import audit_track
 
     p = leg_params(table43, mission, trav)
-    fwd = audit_track(p, shared, np.array([A, B]), A, B)
-    back = audit_track(p, shared, np.array([B, A]), B, A)
+    fwd = audit_track(p, shared, np.array([A, B]))
+    back = audit_track(p, shared, np.array([B, A]))
     for k in fwd.crossed:
         assert sorted(fwd.crossed[k]) == sorted(back.crossed[k])
     np.testing.assert_allclose(np.sort(fwd.pitch), np.sort(-back.pitch), rtol=0, atol=1e-12)

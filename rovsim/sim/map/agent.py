@@ -17,8 +17,15 @@ driven polyline exactly, independently of the planner's bookkeeping:
   down).  Their delay is the detour's extra time (driven - D)/v, split over
   them in proportion to the thesis's own delays (Eqs. 3.3, 3.7): a global
   path cannot charge its detour to single obstacles.
-* the audit counts of the track (keep-out discs touched, chords against a
-  slope limit) are recorded in ``info``; they are zero by construction.
+* the track audit (keep-out discs touched, chords against a slope limit),
+  computed from the map alone, runs on every driven polyline; a violation is
+  a planner bug and raises :class:`AuditError`.
+
+The leg's verdict -- a path, a certified "blocked", or "unresolved" -- comes
+from :func:`rovsim.sim.map.leg_verdict.decide_leg` (certificate, grid
+refinement, corridor widening).  Sites are areas: the path ends where the
+robot stops to sample (within the site radius of B) and the next leg starts
+there; no straight approach is driven or charged.
 
 Time = driven / v + crossing delays (bc, dc) + climbing delay (usc).
 
@@ -39,12 +46,18 @@ from rovsim.sim.map import grid_kernels as gs
 from rovsim.sim.leg_params import (LegParams, TraverseError, check_distance, check_n, check_point, check_traversability,
                         leg_params)
 from rovsim.sim.map.path_cells import cell_chords
-from rovsim.sim.map.path_planner import PlannerOptions, plan_leg
+from rovsim.errors import RovsimError
+from rovsim.sim.map.leg_verdict import decide_leg
+from rovsim.sim.map.path_planner import PlannerOptions
 from rovsim.sim.traverse_results import TraverseBatch, TraverseResult, run_batch
 from rovsim.runtime.seeds import child, replicate_seeds, root_seed_sequence
 from rovsim.sim.map.terrain_map import BUMP, DITCH, TerrainMap
 
-__all__ = ["MapLegInfo", "TrackAudit", "audit_track", "traverse_leg", "map_replicate", "iter_map", "simulate_map"]
+__all__ = ["AuditError", "MapLegInfo", "TrackAudit", "audit_track", "traverse_leg", "map_replicate", "iter_map", "simulate_map"]
+
+
+class AuditError(RovsimError):
+    """A driven track touches a keep-out disc or drives a chord against a slope limit (a planner bug)."""
 
 
 @dataclass(frozen=True)
@@ -53,10 +66,18 @@ class MapLegInfo:
 
     Attributes
     ----------
+    verdict : str
+        "ok", "blocked" (with a certificate) or "unresolved" (:mod:`rovsim.sim.map.leg_verdict`).
+    verdict_words : str
+        What was shown: the grid side and corridor of the path, the certificate, or what was tried.
     resolution_m : float
-        Planner grid side h [m].
+        Grid side h of the deciding search [m].
     corridor_m : float
-        Corridor half-width W [m].
+        Corridor half-width W of the deciding search [m] (the one needed when widened).
+    attempts : list of dict
+        Every search of the leg: corridor_m, resolution_m, status, certificate kind.
+    certificate : dict or None
+        The certificate of a blocked leg (:meth:`rovsim.sim.map.certificate.Certificate.to_dict`).
     vertices : int
         Vertices of the driven polyline.
     windows, widenings, backups, cut_tests : int
@@ -67,8 +88,9 @@ class MapLegInfo:
         Times a site radius was doubled because the site was enclosed.
     max_band_m, max_excursion_m : float
         Widest band searched and largest distance of the path from the line [m].
-    approach_m : float
-        Straight approach to the sites from the path's end points [m] (within the site radius).
+    start_offset_m, goal_offset_m : float
+        Distance of the path's first point from A (0 when the robot stands at A) and of its
+        stopping point from B [m] (within the site radius; a site under a rock moves to free ground).
     keepout_touched, slope_violations : int
         Track audit: keep-out discs the track touches, chords driven against a slope limit (0 by construction).
     blocked_reason : str or None
@@ -81,8 +103,12 @@ class MapLegInfo:
         Side of the slope cells [m].
     """
 
+    verdict: str
+    verdict_words: str
     resolution_m: float
     corridor_m: float
+    attempts: list
+    certificate: dict | None
     vertices: int
     windows: int
     widenings: int
@@ -92,7 +118,8 @@ class MapLegInfo:
     site_growths: int
     max_band_m: float
     max_excursion_m: float
-    approach_m: float
+    start_offset_m: float
+    goal_offset_m: float
     keepout_touched: int
     slope_violations: int
     blocked_reason: str | None
@@ -110,7 +137,7 @@ class TrackAudit:
     crossed : dict
         kind (BUMP, DITCH) -> diameters [m] of the crossable discs touched (each once).
     keepout_touched : int
-        Keep-out discs the swept footprint touches (excluding those covering A or B).
+        Keep-out discs the swept footprint touches.
     chords : CellChords
         The track cut into slope-cell chords.
     slope : ndarray (n, 2)
@@ -165,19 +192,17 @@ def _chord_slopes(g, ch):
     return g[:, 0] * ux + g[:, 1] * uy, np.abs(g[:, 0] * uy - g[:, 1] * ux)
 
 
-def audit_track(p: LegParams, tmap: TerrainMap, points, A, B) -> TrackAudit:
+def audit_track(p: LegParams, tmap: TerrainMap, points) -> TrackAudit:
     """Check a driven polyline against the map: discs touched and slope limits per chord.
 
     Independent of the planner: it uses only the map, the design's limits and
-    the polyline (``points`` (N, 2), world frame [m]).  Rocks and ditches whose
-    keep-out disc covers A or B are not counted as touched (the robot stands there).
+    the polyline (``points`` (N, 2), world frame [m]).  Every rock and ditch
+    counts, those under the leg's sites too (the robot stops on free ground).
     """
     pts = np.asarray(points, float).reshape(-1, 2)
     w = p.width
     obs = _obstacles_along(tmap, pts, 0.5 * w + max(tmap.reach(BUMP), tmap.reach(DITCH)))
     R = 0.5 * (obs["diameter"] + w)
-    A = np.asarray(A, float)
-    B = np.asarray(B, float)
     crossed = {BUMP: np.zeros(0), DITCH: np.zeros(0)}
     touched = 0
     if pts.shape[0] >= 2 and obs["x"].size:
@@ -186,10 +211,9 @@ def audit_track(p: LegParams, tmap: TerrainMap, points, A, B) -> TrackAudit:
         # classify only the discs touched (in map order)
         x, y, diam, kind, Rh = obs["x"][hit], obs["y"][hit], obs["diameter"][hit], obs["kind"][hit], R[hit]
         keep_out = diam > np.where(kind == BUMP, p.bump_limit, p.ditch_limit)
-        at_ends = (np.hypot(x - A[0], y - A[1]) < Rh) | (np.hypot(x - B[0], y - B[1]) < Rh)
-        touched = int(np.sum(keep_out & ~at_ends))
+        touched = int(np.sum(keep_out))
         for k in (BUMP, DITCH):
-            crossed[k] = diam[~keep_out & ~at_ends & (kind == k)]
+            crossed[k] = diam[~keep_out & (kind == k)]
     ch = cell_chords(pts, tmap.slope_cell)
     g = tmap.slope_vectors(ch.ix, ch.iy)
     if ch.n:
@@ -230,7 +254,7 @@ def _straight_line_meets(p: LegParams, tmap: TerrainMap, A, B):
 
 def _account(p: LegParams, tmap: TerrainMap, pts, A, B, D):
     """Counts and delays per class, driven distance and audit of a finished leg."""
-    aud = audit_track(p, tmap, pts, A, B)
+    aud = audit_track(p, tmap, pts)
     counts = dict.fromkeys(CLASSES, 0)
     delays = dict.fromkeys(CLASSES, 0.0)
     for kind, c, ts, lim in ((BUMP, "bc", p.t_star_bump, p.bump_limit), (DITCH, "dc", p.t_star_ditch, p.ditch_limit)):
@@ -251,7 +275,8 @@ def _account(p: LegParams, tmap: TerrainMap, pts, A, B, D):
 
 
 def traverse_leg(design, mission, start_xy, end_xy, terrain_map: TerrainMap, traversability=None,
-                 record_track: bool = False, *, planner: PlannerOptions | None = None) -> TraverseResult:
+                 record_track: bool = False, *, planner: PlannerOptions | None = None,
+                 fixed_start: bool = False) -> TraverseResult:
     """Drive one leg A -> B across a :class:`TerrainMap` (map mode).
 
     Parameters
@@ -269,11 +294,21 @@ def traverse_leg(design, mission, start_xy, end_xy, terrain_map: TerrainMap, tra
         Also return the driven track (N, 2) [m].
     planner : PlannerOptions or None
         Corridor, resolution and the other planner options (None: defaults).
+    fixed_start : bool
+        The robot stands at ``start_xy`` (a later leg of a route: it starts
+        where the previous leg stopped); otherwise it starts at the best free
+        point within the site radius (the first leg).
 
     Returns
     -------
     TraverseResult
-        ``mode="map"``; ``status`` "ok" or "blocked" (``info["blocked_reason"]``).
+        ``mode="map"``; ``status`` "ok", "blocked" (``info["certificate"]``) or
+        "unresolved" (``info["attempts"]``).
+
+    Raises
+    ------
+    AuditError
+        When the driven track touches a keep-out disc or drives against a slope limit.
     """
     trav = check_traversability(traversability, design)
     p = leg_params(design, mission, trav)
@@ -286,12 +321,16 @@ def traverse_leg(design, mission, start_xy, end_xy, terrain_map: TerrainMap, tra
     B = check_point(end_xy, "end_xy")
     terrain_map.bind_slope_cell(design)
     D = float(np.hypot(*(B - A)))
-    plan = plan_leg(p, terrain_map, A, B, opts)
+    verdict = decide_leg(p, terrain_map, A, B, opts, fixed_start=fixed_start)
+    plan = verdict.plan
     pts = plan.points
-    approach = float(np.hypot(*(pts[0] - A)) + np.hypot(*(pts[-1] - B))) if plan.status == "ok" else 0.0
     counts, delays, driven, aud = _account(p, terrain_map, pts, A, B, D)
-    if plan.status == "ok":
-        driven += approach
+    if aud.keepout_touched or aud.slope_violations:
+        raise AuditError(f"map-mode track audit failed on the leg {tuple(A)} -> {tuple(B)}: {aud.keepout_touched} keep-out "
+                         f"disc(s) touched, {aud.slope_violations} chord(s) against a slope limit (a planner bug)")
+    start_offset = float(np.hypot(*(pts[0] - A)))
+    goal_offset = float(np.hypot(*(pts[-1] - B))) if verdict.status == "ok" else math.nan
+    if verdict.status == "ok":
         met, weight = _straight_line_meets(p, terrain_map, A, B)
         for c in ("usm", "dsm", "bm", "dm"):
             counts[c] = met[c]
@@ -305,17 +344,20 @@ def traverse_leg(design, mission, start_xy, end_xy, terrain_map: TerrainMap, tra
         time = math.inf
     st = plan.stats
     info = MapLegInfo(
-        resolution_m=float(plan.resolution), corridor_m=float(opts.corridor), vertices=int(pts.shape[0]),
+        verdict=verdict.status, verdict_words=verdict.words, resolution_m=float(verdict.resolution),
+        corridor_m=float(verdict.corridor), attempts=[a.to_dict() for a in verdict.attempts],
+        certificate=None if verdict.certificate is None else verdict.certificate.to_dict(), vertices=int(pts.shape[0]),
         windows=st.windows, widenings=st.widenings, backups=st.backups, cut_tests=st.cut_tests, nodes=st.nodes,
         site_growths=st.site_growths,
-        max_band_m=float(st.max_band), max_excursion_m=float(st.max_excursion), approach_m=approach,
+        max_band_m=float(st.max_band), max_excursion_m=float(st.max_excursion),
+        start_offset_m=start_offset, goal_offset_m=goal_offset,
         keepout_touched=aud.keepout_touched, slope_violations=aud.slope_violations,
         blocked_reason=None if plan.blocked is None else plan.blocked.reason,
         blocked_at=None if plan.blocked is None else (plan.blocked.x, plan.blocked.y),
         end_xy=(float(pts[-1, 0]), float(pts[-1, 1])), slope_cell_m=float(terrain_map.slope_cell),
     )
     track = pts.copy() if record_track else None
-    return TraverseResult(time, driven, D, counts, delays, p.v, "map", plan.status, asdict(info), track)
+    return TraverseResult(time, driven, D, counts, delays, p.v, "map", verdict.status, asdict(info), track)
 
 
 def map_replicate(design, mission, distance, seed, traversability=None, *, heading=None, record_track=False,

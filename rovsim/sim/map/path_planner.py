@@ -91,11 +91,16 @@ class PlannerOptions:
     back : float
         Length searched behind the robot's position [m].
     site_radius : float
-        A site (A or B) is reached anywhere within this distance [m]: rocks
-        often ring a point at this density, and a robot sent to sample a site
-        stops where it can.  The straight approach from the stopping point to
-        the site is charged as driven (its length / v), so an empty map still
-        gives D / v exactly.
+        A site is an area: the goal B is reached at any free point within this
+        distance [m] of it (rocks often ring a point at this density, and a
+        robot sent to sample a site stops where it can), and the robot samples
+        where it stops.  The search charges the offset twice its driving time,
+        so the site itself is chosen whenever it can be reached, and an empty
+        map gives D / v exactly.  No straight approach is driven: the planned
+        path ends at the stopping point, and the next leg starts there
+        (``fixed_start``).  The first leg of a robot starts at any free point
+        within this distance of the mission's start (the robot is deployed
+        there), so a start under a rock moves to free ground.
     site_radius_max : float
         When the site is enclosed (no path reaches any point within the site
         radius) the radius is doubled up to this value [m] before the leg is
@@ -109,6 +114,15 @@ class PlannerOptions:
         :mod:`rovsim.sim.map.agent`).
     max_look : int
         String pulling tries shortcuts over at most this many grid vertices.
+    on_blocked : {"widen", "fail"}
+        What :func:`rovsim.sim.map.leg_verdict.decide_leg` does when no path
+        is found within ``corridor``: "widen" doubles the corridor half-width
+        up to ``max_corridor`` before the leg counts as blocked, "fail" keeps it.
+    max_corridor : float
+        The widest half-width tried with ``on_blocked = "widen"`` [m].
+    min_resolution : float or None
+        The finest grid side tried when no path is found and no certificate
+        proves that none exists [m]; None: a quarter of the initial grid side.
     """
 
     corridor: float = 25.0
@@ -121,18 +135,25 @@ class PlannerOptions:
     site_radius_max: float = 8.0
     sensing_radius: float | None = None
     max_look: int = 160
+    on_blocked: str = "widen"
+    max_corridor: float = 100.0
+    min_resolution: float | None = None
 
     def validated(self) -> "PlannerOptions":
-        for name in ("corridor", "window", "lookahead", "band", "back", "site_radius", "site_radius_max"):
+        for name in ("corridor", "window", "lookahead", "band", "back", "site_radius", "site_radius_max", "max_corridor"):
             val = getattr(self, name)
             if not (isinstance(val, (int, float)) and np.isfinite(val) and val > 0):
                 raise TraverseError(f"planner option {name} = {val!r} must be a finite length > 0 [m]")
-        for name in ("resolution", "sensing_radius"):
+        for name in ("resolution", "sensing_radius", "min_resolution"):
             val = getattr(self, name)
             if val is not None and not (isinstance(val, (int, float)) and np.isfinite(val) and val > 0):
                 raise TraverseError(f"planner option {name} = {val!r} must be a finite length > 0 [m] or None")
         if not (isinstance(self.max_look, int) and self.max_look >= 2):
             raise TraverseError(f"planner option max_look = {self.max_look!r} must be an integer >= 2")
+        if self.on_blocked not in ("widen", "fail"):
+            raise TraverseError(f"planner option on_blocked = {self.on_blocked!r} is not allowed; allowed: 'widen', 'fail'")
+        if self.max_corridor < self.corridor:
+            raise TraverseError(f"planner option max_corridor = {self.max_corridor!r} m must be >= corridor = {self.corridor!r} m")
         return self
 
 
@@ -230,8 +251,9 @@ class LegFrame:
 class MapSource:
     """Obstacles and slopes of a :class:`TerrainMap` as seen by one design, leg frame.
 
-    Rocks and ditches whose keep-out disc covers A or B are dropped: the robot
-    stands at A at the start and at B at the end, so nothing lies under it there.
+    Every rock and ditch is kept, those whose disc covers A or B too: the
+    start and goal sites are areas (``PlannerOptions.site_radius``), and the
+    robot stops on free ground within them.
 
     Each obstacle tile of the map is read once: its rocks and ditches are
     transformed to the leg frame and classified (keep-out or crossable,
@@ -259,15 +281,13 @@ class MapSource:
         """Read obstacle ``tiles`` (pairs (I, J)) from the map into the cache, leg frame.
 
         A tile is held as (f (4, n): t, d, R [m], Eq. (3.2) delay [s]; keep-out flags; ids) of its
-        rocks and ditches in map order, without those whose disc covers A or B.
+        rocks and ditches in map order.
         """
         f = self.frame
         obs, counts = self.map.obstacles_by_tile(tiles)
         t, d = f.to_leg(obs["x"], obs["y"])
         diam = obs["diameter"]
         R = 0.5 * (diam + self.p.width)
-        R2 = R * R
-        at_ends = (t * t + d * d < R2) | ((t - f.D) ** 2 + d * d < R2)
         bump = obs["kind"] == BUMP
         limit = np.where(bump, self.p.bump_limit, self.p.ditch_limit)
         keep_out = diam > limit
@@ -275,10 +295,6 @@ class MapSource:
         delay = tstar * diam / limit  # Eq. (3.2)
         cols = np.stack([t, d, R, delay])
         ids = obs["id"]
-        stay = ~at_ends
-        if not stay.all():
-            counts = np.bincount(np.repeat(np.arange(len(tiles)), counts)[stay], minlength=len(tiles))
-            cols, keep_out, ids = cols[:, stay], keep_out[stay], ids[stay]
         cuts = np.cumsum(counts)[:-1].tolist()
         for key, c, k, i in zip(tiles, np.split(cols, cuts, axis=1), np.split(keep_out, cuts), np.split(ids, cuts)):
             self._tiles[key] = (c, k, i)
@@ -536,7 +552,13 @@ class _FullKnowledge:
                 return None
             return p._result(w.pts_i, w.pts_j, "blocked", p._blocked(reason, win, cc))
         if len(self.marks) <= 1:
+            if i_lo > p.i_min:  # the way on may start behind A: search further back (up to the corridor's end)
+                w.bk *= 2
+                w.need_hi = max(w.need_hi, i_hi)
+                p.stats.backups += 1
+                return None
             if p._grow_site(0):
+                w.bk = w.bk0
                 return None
             return p._result(w.pts_i, w.pts_j, "blocked", p._blocked("start", win, cost))
         # back up the committed path and search again from further back
@@ -546,7 +568,9 @@ class _FullKnowledge:
         del self.marks[len(self.marks) - k:]
         del w.pts_i[cut + 1:]
         del w.pts_j[cut + 1:]
-        w.need_hi = i_hi + self.la
+        # the next windows must reach past the dead end, by a lookahead that doubles with every back-up
+        # (a dead end deeper than one lookahead is then passed in O(log depth) back-ups, not one per lookahead)
+        w.need_hi = max(w.need_hi, i_hi) + self.la * self.backs
         self.backs *= 2
         return None
 
@@ -564,6 +588,7 @@ class _FullKnowledge:
         if w.pts_i[-1] >= w.need_hi:
             w.need_hi = 0
             self.backs = 1
+            w.bk = w.bk0
         return final
 
 
@@ -642,15 +667,17 @@ class _Sensing:
 class LegPlanner:
     """Plans one leg on ``source``: with full knowledge, or with ``opts.sensing_radius`` on what has been seen."""
 
-    def __init__(self, p: LegParams, source, frame: LegFrame, opts: PlannerOptions):
+    def __init__(self, p: LegParams, source, frame: LegFrame, opts: PlannerOptions, *, fixed_start: bool = False):
         self.p = p
+        self.fixed_start = bool(fixed_start)
         self.source = source
         self.frame = frame
         self.opts = opts
         self.a = source.a
         self.h, self.iB = self.grid(p, frame, opts)
         self.J = int(math.floor(opts.corridor / self.h))  # |j| <= J
-        self.i_min = -int(math.ceil(p.width / self.h))
+        # the corridor: |d| <= W, and t from W behind A to W beyond B (a path may need to reach back)
+        self.i_min = -max(int(math.ceil(opts.corridor / self.h)), int(math.ceil(p.width / self.h)))
         self.i_max = self.iB - self.i_min
         ang = np.arctan2(gs.DIRS[:, 1], gs.DIRS[:, 0]) + frame.heading
         self.ux, self.uy = np.cos(ang), np.sin(ang)
@@ -728,8 +755,13 @@ class LegPlanner:
             full = j_lo == -self.J and j_hi == self.J
             win = self.window(i_lo, i_hi, j_lo, j_hi)
             self.stats.max_band = max(self.stats.max_band, 0.5 * (j_hi - j_lo) * h)
-            if policy.at_start():  # the start site: any free node within the site radius
+            if policy.at_start() and not self.fixed_start:  # the start site: any free node within the site radius
                 seeds, scost = self._site_nodes(win, 0)
+            elif policy.at_start():  # the robot stands at A
+                if win.clr[win.node(0, 0) // win.nj, win.node(0, 0) % win.nj] <= 0.0:
+                    raise TraverseError(f"the robot's start {tuple(self.frame.A)} lies inside a keep-out disc "
+                                        "(a leg with fixed_start must start where the robot stands, on free ground)")
+                seeds, scost = np.array([win.node(0, 0)], np.int64), np.zeros(1)
             else:
                 seeds, scost = np.array([win.node(iP, jP)], np.int64), np.zeros(1)
             goal = policy.aims_at_goal(final, i_hi)
@@ -827,13 +859,19 @@ class LegPlanner:
         return (li[ok] * win.nj + lj[ok]).astype(np.int64), 2.0 * dist[ok] / self.p.v
 
 
-def plan_leg(p: LegParams, tmap: TerrainMap, A, B, opts: PlannerOptions | None = None) -> LegPlan:
-    """Minimum-time path A -> B on ``tmap`` with full knowledge (see the module docstring)."""
+def plan_leg(p: LegParams, tmap: TerrainMap, A, B, opts: PlannerOptions | None = None, *, fixed_start: bool = False) -> LegPlan:
+    """Minimum-time path A -> B on ``tmap`` on one grid and in one corridor (see the module docstring).
+
+    ``fixed_start``: the robot stands at A (the path starts there exactly);
+    otherwise it starts at the best free point of the start site.  A leg
+    that finds no path here is not yet proved blocked:
+    :func:`rovsim.sim.map.leg_verdict.decide_leg` certifies, refines and widens.
+    """
     opts = (opts or PlannerOptions()).validated()
     frame = LegFrame(A, B)
     if frame.D == 0.0:
         return LegPlan(np.array([frame.A, frame.B]), "ok", None, float("nan"))
-    return LegPlanner(p, MapSource(p, tmap, frame), frame, opts).plan()
+    return LegPlanner(p, MapSource(p, tmap, frame), frame, opts, fixed_start=fixed_start).plan()
 
 
 class DiscSource:

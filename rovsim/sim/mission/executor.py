@@ -455,12 +455,12 @@ def _leg_by_leg(params: MissionParams, j: int, legs, child, tmap, record_tracks:
     counts, delays = _zero_counts()
     t = travel = sampling = planned = driven = 0.0
     status, segments, tracks, n = "ok", [], [], 0
-    pos = None  # map mode: where the robot stands (a site is reached anywhere within the planner's site radius)
+    pos = None  # map mode: where the robot stopped last (a site is reached anywhere within the planner's site radius)
     for k, leg in enumerate(legs):
         if params.mode == "map":
             start = (leg.x0, leg.y0) if pos is None else pos
             r = traverse_leg(params.design, params.mission, start, (leg.x1, leg.y1), tmap, params.traversability,
-                             record_tracks, planner=params.planner)
+                             record_tracks, planner=params.planner, fixed_start=pos is not None)
             if r.status == "ok":
                 pos = tuple(r.info["end_xy"])
             if record_tracks and r.track is not None:

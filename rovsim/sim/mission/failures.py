@@ -236,6 +236,7 @@ class _Robot:
     def __init__(self, j, start, life, gen):
         self.j = j
         self.start = start
+        self.map_pos = None  # map mode: where the robot stopped last (the next leg starts there); None before its first leg
         self.life = life
         self.gen = gen
         self.acts: list = []
@@ -528,8 +529,11 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
         for k, leg in enumerate(near):
             seed = seeds(k)
             if params.mode == "map":
-                r = traverse_leg(params.design, params.mission, (leg.x0, leg.y0), (leg.x1, leg.y1), tmap,
-                                 params.traversability, seed)
+                start = (leg.x0, leg.y0) if robot.map_pos is None else robot.map_pos
+                r = traverse_leg(params.design, params.mission, start, (leg.x1, leg.y1), tmap, params.traversability,
+                                 planner=params.planner, fixed_start=robot.map_pos is not None)
+                if r.status == "ok":
+                    robot.map_pos = tuple(r.info["end_xy"])
             elif leg.length > 0.0:
                 r = thesis_replicate(params.design, params.mission, leg.length, seed, params.traversability,
                                      max_extra_factor=params.max_extra_factor)

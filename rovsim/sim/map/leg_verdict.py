@@ -1,0 +1,214 @@
+"""The verdict on one map-mode leg: a path, a proof that none exists, or "unresolved".
+
+A grid search that finds no path proves only that there is no path on that
+grid and in that corridor.  :func:`decide_leg` turns the search into a
+verdict that does not depend on either:
+
+1. Plan on the initial grid (side h0, ``PlannerOptions.resolution`` or
+   w / 10) in the corridor of half-width W = ``PlannerOptions.corridor``.
+2. When no path is found, look for a certificate
+   (:func:`rovsim.sim.map.certificate.separation_certificate`): a chain of
+   overlapping keep-out discs and slope cells that no heading may cross, in
+   exact geometry, that separates the robot from the goal site inside the
+   corridor (from wall to wall), or a ring that encloses the start or the goal.
+3. A ring is a verdict for every corridor: the leg is **blocked**.
+   Otherwise, with ``on_blocked = "widen"``, the corridor is doubled (up to
+   ``max_corridor``) and the leg planned again on the initial grid; with
+   "fail" it stays.  A chain from wall to wall in the last corridor makes the
+   leg "blocked within W".
+4. When the last corridor has no certificate, the grid may be too coarse (a
+   gap narrower than the footprint plus about h/2 is missed by the
+   conservative edge test): h is halved, down to ``min_resolution`` (default
+   h0 / 4), and the leg planned again.  Still no path and no certificate at
+   the floor: the leg is **unresolved**, with the finest h tried.  It is never
+   reported blocked.
+
+Sites are areas (``PlannerOptions.site_radius``, grown up to
+``site_radius_max``): the robot may stop anywhere on free ground within
+``site_radius_max`` of the goal.  The certificate must therefore separate
+the start from every such point.  It is computed without the obstacles that
+reach into the goal's site disc (and into the start's, when the robot does
+not yet stand at a fixed point): then the whole site disc is free and lies
+with the goal, so a separation of start and goal separates the start from
+every point of the site; putting the left-out obstacles back only removes
+free space, so the proof holds for the real ground.  Leaving obstacles out
+can only lose proofs, never make a false one.
+
+The corridor of a plan is the planner's search region: |d| <= W and t from
+W behind A to W beyond B (leg frame), the rectangle of the certificate.
+
+Units: lengths [m], times [s].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from rovsim.sim.leg_params import LegParams
+from rovsim.sim.map.certificate import Certificate, SlopeCells, separation_certificate
+from rovsim.sim.map.path_planner import LegFrame, LegPlan, LegPlanner, MapSource, PlannerOptions
+from rovsim.sim.map.terrain_map import TerrainMap
+
+__all__ = ["VERDICTS", "Attempt", "LegVerdict", "decide_leg", "leg_certificate"]
+
+#: The verdicts of a leg.
+VERDICTS = ("ok", "blocked", "unresolved")
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One search of a leg: corridor half-width W [m], grid side h [m], its outcome and the certificate found."""
+
+    corridor: float
+    resolution: float
+    status: str  # "ok" or "no path"
+    certificate: str  # "" (none looked for), "none", or the certificate's kind
+
+    def to_dict(self) -> dict:
+        return {"corridor_m": self.corridor, "resolution_m": self.resolution, "status": self.status,
+                "certificate": self.certificate}
+
+
+@dataclass(frozen=True)
+class LegVerdict:
+    """The outcome of :func:`decide_leg`.
+
+    Attributes
+    ----------
+    status : {"ok", "blocked", "unresolved"}
+    plan : LegPlan
+        The plan of the last attempt (its points are the path when "ok",
+        the committed part when not).
+    corridor : float
+        Half-width W of the corridor that decided [m]: the one the path was
+        found in, the one the certificate holds in, or the widest tried.
+    resolution : float
+        Grid side of the deciding attempt [m] (the finest tried when unresolved).
+    certificate : Certificate or None
+        The proof of a "blocked" leg (None otherwise).
+    attempts : tuple of Attempt
+        Every search, in order.
+    """
+
+    status: str
+    plan: LegPlan
+    corridor: float
+    resolution: float
+    certificate: Certificate | None
+    attempts: tuple
+
+    @property
+    def words(self) -> str:
+        """What was shown, in words (never more than the verdict backs)."""
+        if self.status == "ok":
+            return f"path found on a {100 * self.resolution:.2f} cm grid within W = {self.corridor:g} m"
+        if self.status == "blocked":
+            return self.certificate.verdict
+        return (f"unresolved: no path found on grids down to {100 * self.resolution:.2f} cm within W = "
+                f"{self.corridor:g} m, and no certificate that none exists")
+
+
+def _site_clear(c, R, site, r):
+    """Discs (centres c (n, 2), radii R) that do not reach into the disc of radius r round ``site``."""
+    if r <= 0.0 or R.size == 0:
+        return np.ones(R.size, bool)
+    return np.hypot(c[:, 0] - site[0], c[:, 1] - site[1]) >= R + r
+
+
+def _cells_clear(cells: SlopeCells, site, r):
+    """Cells whose square does not reach into the disc of radius r round ``site``."""
+    if r <= 0.0 or cells.ij.shape[0] == 0:
+        return np.ones(cells.ij.shape[0], bool)
+    a = cells.side
+    lo = cells.ij * a
+    near = np.clip(np.asarray(site, float)[None, :], lo, lo + a)
+    return np.hypot(near[:, 0] - site[0], near[:, 1] - site[1]) >= r
+
+
+def leg_certificate(planner: LegPlanner, source: MapSource) -> Certificate | None:
+    """A certificate that ``planner``'s leg has no path in its corridor, or None.
+
+    The corridor is the planner's search region (t in [i_min h, i_max h],
+    |d| <= J h); the obstacles are every keep-out disc that can reach it and
+    the slope cells over it, less those that reach into a site disc (module
+    docstring).
+    """
+    f = planner.frame
+    h = planner.h
+    t_lo, t_hi, W = planner.i_min * h, planner.i_max * h, planner.J * h
+    scene = source.load(t_lo, t_hi, -W, W, 0.0)
+    cx, cy = f.to_world(scene.kt, scene.kd)
+    centres = np.stack([np.atleast_1d(cx), np.atleast_1d(cy)], axis=1).reshape(-1, 2)
+    R = np.asarray(scene.kR, float)
+    p = planner.p
+    cells = SlopeCells.from_grid(scene.gvec, scene.cx0, scene.cy0, planner.a, p.theta_up, p.theta_dn, p.theta_cs)
+    r_goal = float(planner.opts.site_radius_max)
+    r_start = 0.0 if planner.fixed_start else float(planner.opts.site_radius_max)
+    keep = _site_clear(centres, R, f.B, r_goal) & _site_clear(centres, R, f.A, r_start)
+    ckeep = _cells_clear(cells, f.B, r_goal) & _cells_clear(cells, f.A, r_start)
+    sel = cells.impassable() & ckeep
+    cells = SlopeCells(cells.side, cells.ij[sel], cells.g[sel], p.theta_up, p.theta_dn, p.theta_cs)
+    return separation_certificate(f.A, f.B, (t_lo, t_hi, W), centres[keep], R[keep], cells)
+
+
+def decide_leg(p: LegParams, tmap: TerrainMap, A, B, opts: PlannerOptions | None = None, *,
+               fixed_start: bool = False) -> LegVerdict:
+    """Plan A -> B and decide the leg: ok, blocked (with a certificate) or unresolved (module docstring).
+
+    Parameters
+    ----------
+    p : LegParams
+    tmap : TerrainMap
+    A, B : (float, float)
+        Start and goal site, world frame [m].
+    opts : PlannerOptions or None
+        ``corridor``, ``resolution``, ``on_blocked``, ``max_corridor`` and
+        ``min_resolution`` decide the attempts.
+    fixed_start : bool
+        The robot stands at A (it is not a site to be chosen within).
+    """
+    opts = (opts or PlannerOptions()).validated()
+    frame = LegFrame(A, B)
+    if frame.D == 0.0:
+        plan = LegPlan(np.array([frame.A, frame.B]), "ok", None, float("nan"))
+        return LegVerdict("ok", plan, float(opts.corridor), float("nan"), None, ())
+    source = MapSource(p, tmap, frame)
+    h0 = opts.resolution if opts.resolution is not None else p.width / 10.0
+    h_floor = opts.min_resolution if opts.min_resolution is not None else 0.25 * h0
+    attempts = []
+
+    def attempt(W, h):
+        planner = LegPlanner(p, source, frame, replace(opts, corridor=W, resolution=h), fixed_start=fixed_start)
+        plan = planner.plan()
+        if plan.status == "ok":
+            attempts.append(Attempt(W, planner.h, "ok", ""))
+            return planner, plan, None
+        cert = leg_certificate(planner, source)
+        attempts.append(Attempt(W, planner.h, "no path", "none" if cert is None else cert.kind))
+        return planner, plan, cert
+
+    # widen on the initial grid: a path, a ring (blocked in every corridor), or the widest corridor
+    W = float(opts.corridor)
+    while True:
+        planner, plan, cert = attempt(W, h0)
+        if plan.status == "ok":
+            return LegVerdict("ok", plan, W, planner.h, None, tuple(attempts))
+        if cert is not None and not cert.uses_walls:
+            return LegVerdict("blocked", plan, W, planner.h, cert, tuple(attempts))
+        if opts.on_blocked == "widen" and W < opts.max_corridor:
+            W = min(2.0 * W, float(opts.max_corridor))
+            continue
+        break
+    # no certificate in the widest corridor: the grid may be too coarse; refine down to the floor
+    h = h0
+    while cert is None and 0.5 * h >= h_floor * (1.0 - 1e-9):
+        h *= 0.5
+        planner, plan, cert = attempt(W, h)
+        if plan.status == "ok":
+            return LegVerdict("ok", plan, W, planner.h, None, tuple(attempts))
+    if cert is not None:
+        return LegVerdict("blocked", plan, W, planner.h, cert, tuple(attempts))
+    return LegVerdict("unresolved", plan, W, planner.h, None, tuple(attempts))
