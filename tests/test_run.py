@@ -644,3 +644,18 @@ def test_cli_map_mode_defaults_to_the_map_replicate_count(tmp_path):
     assert doc["run"]["options"]["mode"] == "map" and doc["run"]["options"]["replicates"] == DEFAULT_MAP_REPLICATES
     assert _entry(doc, 1)["simulation"]["replicates"] == DEFAULT_MAP_REPLICATES
     assert doc["map_comparison_teams"] == {}  # the simulation is map mode already: no second map-mode run
+
+
+def test_run_json_and_the_returned_result_agree(study):
+    # the report's own wall time is in both: run.json is written again once it is known
+    import dataclasses
+
+    from rovsim.io.jsonout import dumps
+
+    res, out, doc = study
+    assert "report" in res.seconds and doc["run"]["seconds"] == pytest.approx(res.seconds, rel=0, abs=0)
+    assert json.loads(dumps(res.to_dict(), indent=1)) == doc
+    assert dataclasses.is_dataclass(res)
+    # the map figure's data comes with the result (computed by the study), and is what map_team_XX.json holds
+    if res.map_window is not None:
+        assert json.loads((out / f"map_team_{res.best_team:02d}.json").read_text()) == json.loads(dumps(res.map_window))

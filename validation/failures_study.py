@@ -101,7 +101,7 @@ def _simulate(mission, design, plan, cfg, seed, ex):
     """TeamReliability of one case, through the executor with failures (with every rate zero it gives the
     executor's own missions, tests/test_failures.py) so that factor 0 has sample times too."""
     from rovsim.runtime.parallel import run_replicates
-    from rovsim.report.reliability import team_reliability
+    from rovsim.analysis.reliability import team_reliability
     from rovsim.study.run import team_seed
     from rovsim.sim.mission.executor import MissionParams
     from rovsim.sim.mission.failures import failure_replicate
@@ -130,7 +130,7 @@ def study(cfg, seed=0, executor="process", progress=True) -> dict:
     from rovsim.model.evaluation import evaluate
     from rovsim.io.mission import MISSIONS_DIR, load_mission
     from rovsim.runtime.parallel import ExecutorOptions
-    from rovsim.report.reliability import best_teams
+    from rovsim.analysis.best_team import best_teams
     from rovsim.study.run import optimise, plan_team
 
     t0 = time.perf_counter()
@@ -248,8 +248,8 @@ def write_outputs(doc: dict, outdir: Path) -> None:
 
     import numpy as np
 
-    from rovsim.report.reliability import OBJECTIVES
-    from rovsim.report.reliability import new_figure
+    from rovsim.analysis.best_team import OBJECTIVES
+    from rovsim.report.figure import new_figure
 
     outdir.mkdir(parents=True, exist_ok=True)
     (outdir / "failures_study.json").write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n", encoding="utf-8")
@@ -311,7 +311,7 @@ def write_outputs(doc: dict, outdir: Path) -> None:
 
 def summary_lines(doc: dict) -> list:
     """summary.md: every sentence from the numbers of ``doc``."""
-    from rovsim.report.reliability import OBJECTIVES
+    from rovsim.analysis.best_team import OBJECTIVES
 
     rows = doc["rows"]
     cfg = doc["config"]

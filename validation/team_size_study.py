@@ -82,7 +82,7 @@ def study(cfg, seed=0, executor="process", workers=None, progress=True) -> dict:
     from rovsim.io.mission import MISSIONS_DIR, load_mission
     from rovsim.runtime.parallel import ExecutorOptions
     from rovsim.planning.predict import predict
-    from rovsim.study.run import CompletionStats, optimise, plan_team, simulate_plan, status_names, team_seed
+    from rovsim.study.run import CompletionStats, optimise, plan_team, simulate_plan, team_seed
 
     mission = load_mission(MISSIONS_DIR / "mars_viking1.toml")
     ex = ExecutorOptions(executor=executor, workers=workers, progress=progress)
@@ -100,7 +100,7 @@ def study(cfg, seed=0, executor="process", workers=None, progress=True) -> dict:
                     print(f"sampling {T:g} min, {planner} plan, team {r}", file=sys.stderr, flush=True)
                 times, recs = simulate_plan(m, td.design, plan, replicates=cfg["replicates"], seed=team_seed(seed, r),
                                             executor=ex, progress=progress)
-                s = CompletionStats.from_times(times, status_names([rec["status_code"] for rec in recs]))
+                s = CompletionStats.from_records(recs)
                 p = predict(plan, td.eslv)
                 stats[(T, planner, r)] = s
                 rows.append({
