@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from rovsim.io import units as u
-from rovsim.io.errors import MissionError
+from rovsim.io.mission_error import MissionError
 from rovsim.io.fields import FIELD_SPECS, TOP_KEYS, FieldSpec, check_range, parse_team_sizes, unit_suffix_key
 from rovsim.io.overrides import apply_overrides, parse_override
 from rovsim.io.plans import check_plan_data, plans_to_raw, read_plans

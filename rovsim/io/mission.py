@@ -16,7 +16,7 @@ and what is allowed.
 This module gathers the public names of the modules that implement it, one
 topic each:
 
-* :mod:`rovsim.io.errors`: :class:`MissionError`;
+* :mod:`rovsim.io.mission_error`: :class:`MissionError`;
 * :mod:`rovsim.io.sections`: the section dataclasses and :class:`FieldChange`;
 * :mod:`rovsim.io.fields`: what every field accepts (:data:`FIELD_SPECS`),
   :func:`parse_team_sizes`;
@@ -30,7 +30,7 @@ topic each:
 
 from __future__ import annotations
 
-from rovsim.io.errors import MissionError
+from rovsim.io.mission_error import MissionError
 from rovsim.io.fields import FIELD_SPECS, check_range, parse_team_sizes
 from rovsim.io.loader import MISSIONS_DIR, Mission, duplicate_keys, load_mission, mission_from_dict
 from rovsim.io.overrides import parse_override

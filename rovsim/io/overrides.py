@@ -11,7 +11,7 @@ import copy
 import tomllib
 from typing import Any
 
-from rovsim.io.errors import MissionError
+from rovsim.io.mission_error import MissionError
 from rovsim.io.fields import FIELD_SPECS, TOP_KEYS, unit_suffix_key
 
 __all__ = ["parse_override", "apply_overrides"]
