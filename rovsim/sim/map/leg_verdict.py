@@ -24,9 +24,9 @@ verdict that does not depend on either:
    reported blocked.
 
 Sites are areas (``PlannerOptions.site_radius``, grown up to
-``site_radius_max``): the robot may stop anywhere on free ground within
-``site_radius_max`` of the goal.  The certificate must therefore separate
-the start from every such point.  It is computed without the obstacles that
+``site_radius_max`` when a site is enclosed): the robot may stop anywhere on
+free ground within the site radius r of the goal that the search used.  The
+certificate must therefore separate the start from every such point.  It is computed without the obstacles that
 reach into the goal's site disc (and into the start's, when the robot does
 not yet stand at a fixed point): then the whole site disc is free and lies
 with the goal, so a separation of start and goal separates the start from
@@ -49,10 +49,10 @@ import numpy as np
 
 from rovsim.sim.leg_params import LegParams
 from rovsim.sim.map.certificate import Certificate, SlopeCells, separation_certificate
-from rovsim.sim.map.path_planner import LegFrame, LegPlan, LegPlanner, MapSource, PlannerOptions
+from rovsim.sim.map.path_planner import DiscSource, LegFrame, LegPlan, LegPlanner, MapSource, PlannerOptions
 from rovsim.sim.map.terrain_map import TerrainMap
 
-__all__ = ["VERDICTS", "Attempt", "LegVerdict", "decide_leg", "leg_certificate"]
+__all__ = ["VERDICTS", "Attempt", "LegVerdict", "decide_leg", "decide_on_discs", "leg_certificate"]
 
 #: The verdicts of a leg.
 VERDICTS = ("ok", "blocked", "unresolved")
@@ -128,13 +128,13 @@ def _cells_clear(cells: SlopeCells, site, r):
     return np.hypot(near[:, 0] - site[0], near[:, 1] - site[1]) >= r
 
 
-def leg_certificate(planner: LegPlanner, source: MapSource) -> Certificate | None:
+def leg_certificate(planner: LegPlanner, source) -> Certificate | None:
     """A certificate that ``planner``'s leg has no path in its corridor, or None.
 
     The corridor is the planner's search region (t in [i_min h, i_max h],
     |d| <= J h); the obstacles are every keep-out disc that can reach it and
-    the slope cells over it, less those that reach into a site disc (module
-    docstring).
+    the slope cells over it, less those that reach into a site disc of the
+    radius the search used (module docstring).
     """
     f = planner.frame
     h = planner.h
@@ -145,8 +145,8 @@ def leg_certificate(planner: LegPlanner, source: MapSource) -> Certificate | Non
     R = np.asarray(scene.kR, float)
     p = planner.p
     cells = SlopeCells.from_grid(scene.gvec, scene.cx0, scene.cy0, planner.a, p.theta_up, p.theta_dn, p.theta_cs)
-    r_goal = float(planner.opts.site_radius_max)
-    r_start = 0.0 if planner.fixed_start else float(planner.opts.site_radius_max)
+    r_goal = float(planner.site_r[1])  # the site radii the search used (grown when a site was enclosed)
+    r_start = 0.0 if planner.fixed_start else float(planner.site_r[0])
     keep = _site_clear(centres, R, f.B, r_goal) & _site_clear(centres, R, f.A, r_start)
     ckeep = _cells_clear(cells, f.B, r_goal) & _cells_clear(cells, f.A, r_start)
     sel = cells.impassable() & ckeep
@@ -172,10 +172,21 @@ def decide_leg(p: LegParams, tmap: TerrainMap, A, B, opts: PlannerOptions | None
     """
     opts = (opts or PlannerOptions()).validated()
     frame = LegFrame(A, B)
+    return _decide(p, MapSource(p, tmap, frame) if frame.D > 0 else None, frame, opts, fixed_start)
+
+
+def decide_on_discs(p: LegParams, A, B, centers, radii, opts: PlannerOptions | None = None, *,
+                    fixed_start: bool = False) -> LegVerdict:
+    """:func:`decide_leg` among keep-out discs on flat ground (constructed scenes; centres world [m], keep-out radii [m])."""
+    opts = (opts or PlannerOptions()).validated()
+    frame = LegFrame(A, B)
+    return _decide(p, DiscSource(frame, centers, radii), frame, opts, fixed_start)
+
+
+def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_start: bool) -> LegVerdict:
     if frame.D == 0.0:
         plan = LegPlan(np.array([frame.A, frame.B]), "ok", None, float("nan"))
         return LegVerdict("ok", plan, float(opts.corridor), float("nan"), None, ())
-    source = MapSource(p, tmap, frame)
     h0 = opts.resolution if opts.resolution is not None else p.width / 10.0
     h_floor = opts.min_resolution if opts.min_resolution is not None else 0.25 * h0
     attempts = []

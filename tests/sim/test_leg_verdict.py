@@ -1,0 +1,199 @@
+"""Certified leg verdicts (rovsim.sim.map.leg_verdict): constructed scenes whose answer is known by hand.
+
+Every scene is built from keep-out discs on flat ground (the robot's centre must stay R from each
+centre), so its truth is geometry: a wall of overlapping discs from corridor wall to corridor wall
+separates A from B (two discs overlap when their centres are closer than the sum of their radii),
+a gap between two discs is free when their centres are farther apart than the sum.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rovsim.sim.leg_params import check_traversability, leg_params
+from rovsim.sim.map import agent
+from rovsim.sim.map.agent import AuditError, audit_track
+from rovsim.sim.map.certificate import separation_certificate
+from rovsim.sim.map.leg_verdict import decide_on_discs
+from rovsim.sim.map.path_planner import LegPlan, PlannerOptions
+from rovsim.sim.map.terrain_map import BUMP, TerrainMap
+
+
+@pytest.fixture(scope="module")
+def params(mission, table43):
+    return leg_params(table43, mission, check_traversability(None, table43))
+
+
+def _wall(x, lo, hi, R=0.3):
+    """Discs of radius R centred on t = x from d = lo to d = hi, neighbours 1.5 R apart (they overlap)."""
+    d = np.arange(lo, hi + 1e-9, 1.5 * R)
+    return np.stack([np.full(d.size, x), d], 1), np.full(d.size, R)
+
+
+def test_wall_across_the_corridor_is_blocked_with_a_certificate_that_verifies(params):
+    cen, R = _wall(5.0, -40.0, 40.0)
+    opts = PlannerOptions(corridor=3.0, on_blocked="fail")
+    v = decide_on_discs(params, (0.0, 0.0), (10.0, 0.0), cen, R, opts)
+    assert v.status == "blocked" and v.certificate is not None
+    assert v.certificate.kind == "separates" and v.certificate.uses_walls
+    # the corridor proved is the grid's: |d| <= J h with J = floor(W / h), t from ceil(W / h) h behind A
+    h = v.resolution
+    J = math.floor(3.0 / h)
+    assert v.certificate.W == pytest.approx(J * h) and f"within W = {J * h:g} m" in v.words
+    # the certificate re-checks against the scene, independently of the search
+    rect = (-math.ceil(3.0 / h) * h, 10.0 + math.ceil(3.0 / h) * h, J * h)
+    assert v.certificate.verify((0.0, 0.0), (10.0, 0.0), rect, cen, R)
+    # one attempt only: a certificate needs no finer grid, and "fail" does not widen
+    assert [a.corridor for a in v.attempts] == [3.0]
+
+
+def test_widening_doubles_the_corridor_up_to_max_and_says_which_w_was_needed(params):
+    # the wall ends at |d| = 5 m: blocked within 3 m (the wall reaches both corridor walls), free at 6 m
+    cen, R = _wall(5.0, -5.0, 5.0)
+    v = decide_on_discs(params, (0.0, 0.0), (10.0, 0.0), cen, R, PlannerOptions(corridor=3.0, max_corridor=12.0))
+    assert v.status == "ok" and v.corridor == 6.0
+    assert [(a.corridor, a.status) for a in v.attempts] == [(3.0, "no path"), (6.0, "ok")]
+    assert v.attempts[0].certificate == "separates"
+    # a wall wider than the widest corridor stays blocked, within the widest corridor
+    cen, R = _wall(5.0, -40.0, 40.0)
+    v = decide_on_discs(params, (0.0, 0.0), (10.0, 0.0), cen, R, PlannerOptions(corridor=3.0, max_corridor=12.0))
+    assert v.status == "blocked" and v.corridor == 12.0
+    assert [a.corridor for a in v.attempts] == [3.0, 6.0, 12.0]
+
+
+def test_a_ring_round_the_goal_is_blocked_for_every_corridor_without_widening(params):
+    # 24 discs of R = 0.5 m on a circle of radius 2.5 m round B: neighbours 0.65 m apart (< 2R), the ring is closed,
+    # and its outside reaches nowhere near the goal site's 8 m disc? It does: the site disc holds the ring, so the
+    # certificate must use no obstacle reaching into it -- the ring is made of radius 10 m instead (outside the site).
+    n, rad, R = 120, 10.0, 0.5
+    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    B = np.array([40.0, 0.0])
+    cen = B + rad * np.stack([np.cos(a), np.sin(a)], 1)
+    v = decide_on_discs(params, (0.0, 0.0), B, cen, np.full(n, R), PlannerOptions(corridor=15.0, max_corridor=60.0))
+    assert v.status == "blocked"
+    assert v.certificate.kind == "encloses_B" and not v.certificate.uses_walls
+    assert [a.corridor for a in v.attempts] == [15.0]
+
+
+def test_a_path_that_exists_only_behind_a_is_found(params):
+    # A in a cup open to the back: a front wall at t = 1 (|d| <= 3) and side walls at d = +-3 from t = -6 to 1.
+    # The only way out leads back past t = -6 (more than the 2 m the windows search behind the robot).
+    front, Rf = _wall(1.0, -3.0, 3.0)
+    t = np.arange(-6.0, 1.0 + 1e-9, 0.45)
+    sides = np.concatenate([np.stack([t, np.full(t.size, 3.0)], 1), np.stack([t, np.full(t.size, -3.0)], 1)])
+    cen = np.concatenate([front, sides])
+    R = np.full(cen.shape[0], 0.3)
+    v = decide_on_discs(params, (0.0, 0.0), (20.0, 0.0), cen, R, PlannerOptions(corridor=10.0), fixed_start=True)
+    assert v.status == "ok"
+    assert v.plan.points[:, 0].min() < -6.0  # it drove back out of the cup
+    assert np.allclose(v.plan.points[0], (0.0, 0.0)) and np.allclose(v.plan.points[-1], (20.0, 0.0))
+
+
+def test_a_gap_outside_the_initial_band_is_found(params):
+    # a wall across with one free gap of 1 m (centre space) at d = 7 m: farther off the line than the 4 m band
+    gap_d, gap = 7.0, 1.0
+    lo, Rl = _wall(5.0, -40.0, gap_d - gap / 2 - 0.3)
+    hi = np.stack([np.full(200, 5.0), gap_d + gap / 2 + 0.3 + 0.45 * np.arange(200)], 1)
+    cen = np.concatenate([lo, hi])
+    R = np.full(cen.shape[0], 0.3)
+    v = decide_on_discs(params, (0.0, 0.0), (10.0, 0.0), cen, R, PlannerOptions(corridor=25.0), fixed_start=True)
+    assert v.status == "ok" and v.corridor == 25.0
+    assert v.plan.points[:, 1].max() > 4.0  # beyond the initial band
+    _assert_clear(v.plan.points, cen, R)
+
+
+def _assert_clear(points, cen, R):
+    """Every segment of the path keeps at least R from every centre (exact point-segment distance)."""
+    P, Q = points[:-1], points[1:]
+    d = Q - P
+    L2 = np.maximum((d * d).sum(1), 1e-300)
+    s = np.clip(((cen[None, :, :] - P[:, None, :]) * d[:, None, :]).sum(2) / L2[:, None], 0, 1)
+    near = P[:, None, :] + s[..., None] * d[:, None, :]
+    assert np.all(np.hypot(*(near - cen[None]).transpose(2, 0, 1)) >= R[None, :] - 1e-9)
+
+
+@pytest.mark.parametrize("rock_gap, refined", [(1.05, None), (1.01, True)])
+def test_a_gap_just_wider_than_the_footprint_is_found(params, rock_gap, refined):
+    # two walls' end discs leave a rock gap of 1.05 w (free centre-space gap 0.05 w ~ h0 / 2, h0 = w / 10: found on the
+    # initial grid) or 1.01 w (0.01 w ~ h0 / 10: the initial grid's conservative edge test misses it, a finer one finds it)
+    w = params.width
+    R = 0.3 + w / 2  # keep-out radius of a rock of radius 0.3 m
+    free = (rock_gap - 1.0) * w
+    c = 1.234  # the gap's centre, off the grid's rows and off the straight line
+    lo = np.stack([np.full(60, 5.0), c - free / 2 - R - 1.2 * R * np.arange(60)], 1)
+    hi = np.stack([np.full(60, 5.0), c + free / 2 + R + 1.2 * R * np.arange(60)], 1)
+    cen = np.concatenate([lo, hi])
+    Rs = np.full(cen.shape[0], R)
+    opts = PlannerOptions(corridor=4.0, on_blocked="fail", min_resolution=w / 80)
+    v = decide_on_discs(params, (0.0, 0.0), (10.0, 0.0), cen, Rs, opts, fixed_start=True)
+    assert v.status == "ok"
+    if refined:
+        assert v.resolution < v.attempts[0].resolution  # found on a refined grid
+    assert all(a.certificate == "none" for a in v.attempts[:-1])  # never a certificate where a gap is free
+    _assert_clear(v.plan.points, cen, Rs)
+    # the path goes through the gap: within the free strip at t = 5
+    pts = v.plan.points
+    k = np.searchsorted(pts[:, 0], 5.0)
+    f = (5.0 - pts[k - 1, 0]) / (pts[k, 0] - pts[k - 1, 0])
+    d5 = pts[k - 1, 1] + f * (pts[k, 1] - pts[k - 1, 1])
+    assert abs(d5 - c) < free / 2
+
+
+def test_a_certificate_is_never_claimed_where_the_exact_oracle_finds_a_path(params):
+    # the same gap scene: the certificate, computed directly, finds no separation (the gap is free by 0.05 w)
+    w = params.width
+    R = 0.3 + w / 2
+    free = 0.05 * w
+    cen = np.array([[5.0, -free / 2 - R], [5.0, free / 2 + R]])
+    assert separation_certificate((0.0, 0.0), (10.0, 0.0), (-1.0, 11.0, (free / 2 + 2 * R) * 0.999), cen, np.full(2, R)) is None
+
+
+# ----------------------------------------------------------------------------
+# The track audit
+# ----------------------------------------------------------------------------
+def test_audit_catches_a_track_planted_through_a_keepout_disc(mission, table43, params):
+    tmap = TerrainMap.for_design(mission, 7, table43)
+    obs = tmap.obstacles_in_tiles(np.array([[i, j] for i in range(-2, 3) for j in range(-2, 3)]))
+    big = np.nonzero((obs["kind"] == BUMP) & (obs["diameter"] > params.bump_limit))[0]
+    assert big.size, "the map must hold a rock the design cannot cross"
+    x, y = obs["x"][big[0]], obs["y"][big[0]]
+    aud = audit_track(params, tmap, np.array([[x - 3.0, y], [x + 3.0, y]]))  # straight through its centre
+    assert aud.keepout_touched >= 1
+
+
+def test_audit_catches_a_track_planted_up_a_too_steep_cell(table43):
+    import rovsim
+
+    steep = rovsim.load_mission("missions/mars_viking1.toml", overrides=[("terrain.slope_sigma", "30 deg")])
+    p = leg_params(table43, steep, check_traversability(None, table43))
+    tmap = TerrainMap.for_design(steep, 3, table43)
+    a = tmap.slope_cell
+    ix, iy = np.meshgrid(np.arange(-20, 20), np.arange(-20, 20), indexing="ij")
+    g = tmap.slope_vectors(ix.ravel(), iy.ravel())
+    k = int(np.argmax(np.hypot(g[:, 0], g[:, 1])))
+    assert np.hypot(*g[k]) > p.theta_up, "the steep map must hold a cell steeper than the design climbs"
+    c = (np.array([ix.ravel()[k], iy.ravel()[k]]) + 0.5) * a
+    u = g[k] / np.hypot(*g[k])  # straight up its slope: pitch |g| > theta_up
+    aud = audit_track(p, tmap, np.array([c - 0.3 * a * u, c + 0.3 * a * u]))
+    assert aud.slope_violations >= 1
+
+
+def test_traverse_leg_fails_loudly_when_the_audit_finds_a_violation(mission, table43, params, monkeypatch):
+    tmap = TerrainMap.for_design(mission, 7, table43)
+    obs = tmap.obstacles_in_tiles(np.array([[i, j] for i in range(-2, 3) for j in range(-2, 3)]))
+    big = np.nonzero((obs["kind"] == BUMP) & (obs["diameter"] > params.bump_limit))[0]
+    x, y = float(obs["x"][big[0]]), float(obs["y"][big[0]])
+    A, B = (x - 3.0, y), (x + 3.0, y)
+    real = agent.decide_leg
+
+    def planted(p, tm, A_, B_, opts, fixed_start=False):
+        v = real(p, tm, A_, B_, opts, fixed_start=fixed_start)
+        bad = LegPlan(np.array([A_, B_], float), "ok", None, v.plan.resolution, v.plan.stats)
+        return type(v)("ok", bad, v.corridor, v.resolution, None, v.attempts)
+
+    monkeypatch.setattr(agent, "decide_leg", planted)
+    with pytest.raises(AuditError, match="keep-out"):
+        agent.traverse_leg(table43, mission, A, B, tmap)
