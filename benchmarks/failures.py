@@ -72,7 +72,7 @@ def main(argv=None) -> int:
         for r in feasible:
             _, recs = simulate_plan(mission, ts.teams[r].design, plans[r], replicates=reps, seed=team_seed(0, r),
                                     executor=ex, progress=False)
-            driven += sum(x["driven_distance_m"] for x in recs)
+            driven += sum(x.driven_distance for x in recs)
         return time.perf_counter() - t, driven
 
     for mission in (base, fail):  # warm-up, untimed: imports and first-call costs would otherwise land on round 1

@@ -31,17 +31,6 @@ from __future__ import annotations
 HELP = "the main job: tradespace -> plans -> simulated missions -> predictions vs simulation (summary, JSON, CSV, figures)"
 
 
-def _teams(text: str):
-    import argparse
-
-    from rovsim.io.mission import parse_team_sizes
-
-    try:
-        return parse_team_sizes(text)
-    except (ValueError, TypeError) as exc:
-        raise argparse.ArgumentTypeError(f"{text!r}: {exc}; write team sizes like '8,11,12,16' or '1-20'") from None
-
-
 def _positive(text: str) -> int:
     from rovsim.cli._common import int_at_least
 
@@ -57,10 +46,10 @@ def _count(text: str) -> int:
 def add_arguments(p) -> None:
     from rovsim.cli._common import add_executor_arguments
     from rovsim.study.run import DEFAULT_MAP_REPLICATES, DEFAULT_REPLICATES, RUN_PLANNERS, TRAVERSABILITY_SOURCES
-    from rovsim.cli._common import add_mission_arguments, add_seed_argument, length_type
+    from rovsim.cli._common import add_mission_arguments, add_seed_argument, length_type, team_sizes_type
 
     add_mission_arguments(p)
-    p.add_argument("--teams", type=_teams, default=None, metavar="SIZES",
+    p.add_argument("--teams", type=team_sizes_type, default=None, metavar="SIZES",
                    help="team sizes, e.g. 8,11,12,16 or 1-20 (default: the mission's budget.team_sizes)")
     p.add_argument("--replicates", type=_positive, default=None, metavar="N",
                    help=f"simulated missions per team (default {DEFAULT_REPLICATES} in thesis mode, "
@@ -86,7 +75,7 @@ def add_arguments(p) -> None:
     p.add_argument("--map-replicates", type=_count, default=DEFAULT_MAP_REPLICATES, metavar="N",
                    help=f"thesis-mode runs: map-mode replicates of the whole mission for the compared teams "
                         f"(default {DEFAULT_MAP_REPLICATES}; 0 leaves the map-mode comparison out)")
-    p.add_argument("--map-teams", type=_teams, default=None, metavar="SIZES",
+    p.add_argument("--map-teams", type=team_sizes_type, default=None, metavar="SIZES",
                    help="teams of the map-mode comparison (default: the highest-CESLV team and the simulated best team)")
     p.add_argument("--no-figures", action="store_true", help="tables and JSON/CSV only")
     p.add_argument("--json", action="store_true", help="print run.json on standard output instead of the table")

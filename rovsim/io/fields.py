@@ -241,15 +241,22 @@ def parse_team_sizes(text) -> tuple[int, ...]:
     else:
         raise ValueError(f"cannot read team sizes from {text!r}")
     out: list[int] = []
+
+    def whole(part: str, item: str) -> int:
+        try:
+            return int(part)
+        except ValueError:
+            raise ValueError(f"{item!r} is not a whole number or a range of them") from None
+
     for item in items:
         if "-" in item:
             a, b = item.split("-", 1)
-            lo, hi = int(a), int(b)
+            lo, hi = whole(a, item), whole(b, item)
             if hi < lo:
                 raise ValueError(f"empty range {item!r}")
             out.extend(range(lo, hi + 1))
         else:
-            out.append(int(item))
+            out.append(whole(item, item))
     if not out or min(out) < 1:
         raise ValueError(f"team sizes must be integers >= 1, got {text!r}")
     return tuple(sorted(set(out)))

@@ -76,7 +76,7 @@ from rovsim.runtime.backends import (
     run_chunk,
     run_part_chunk,
 )
-from rovsim.runtime.seeds import SeedError, as_seed_sequence, replicate_seed
+from rovsim.runtime.seeds import SeedError, as_seed_sequence, replicate_seed, seed_state
 from rovsim.runtime.store import ResultsStore, describe_inputs, normalise_record
 
 __all__ = [
@@ -246,10 +246,9 @@ def executor_session(options: ExecutorOptions):
 def _root(seed) -> tuple:
     """(entropy, spawn_key, pool_size) of the root SeedSequence (what a task carries to its worker)."""
     try:
-        ss = as_seed_sequence(seed)
+        return seed_state(as_seed_sequence(seed))
     except SeedError as exc:
         raise ParallelError(str(exc)) from None
-    return (ss.entropy, tuple(ss.spawn_key), ss.pool_size)
 
 
 def auto_chunk_size(seconds_per_replicate: float, n_replicates: int, workers: int, target_seconds: float) -> int:
