@@ -139,6 +139,23 @@ class PlannerOptions:
     max_corridor: float = 100.0
     min_resolution: float | None = None
 
+    @classmethod
+    def from_mission(cls, mission, **overrides) -> "PlannerOptions":
+        """The options of ``mission``'s ``[planner]`` section (:class:`rovsim.io.sections.Planner`), validated.
+
+        ``overrides`` replace any field by name (``corridor=50.0``, ``sensing_radius=3.0``, SI); the
+        fields the section does not hold keep their defaults.  A mission without the section gives
+        ``PlannerOptions()``.
+        """
+        sec = mission.planner
+        vals = {name: getattr(sec, name) for name in ("corridor", "max_corridor", "on_blocked", "resolution",
+                                                      "min_resolution", "site_radius", "site_radius_max")}
+        names = tuple(cls.__dataclass_fields__)
+        unknown = sorted(set(overrides) - set(names))
+        if unknown:
+            raise TraverseError(f"unknown planner option(s) {', '.join(unknown)}; allowed: {', '.join(names)}")
+        return cls(**{**vals, **overrides}).validated()
+
     def validated(self) -> "PlannerOptions":
         for name in ("corridor", "window", "lookahead", "band", "back", "site_radius", "site_radius_max", "max_corridor"):
             val = getattr(self, name)
@@ -575,11 +592,17 @@ class _FullKnowledge:
         return None
 
     def advance(self, win: Window, ti, tj, goal: bool, final: bool, iP: int) -> bool:
-        """Commit the window's path (local ti, tj) up to ``window`` past row iP; True when the leg is finished."""
+        """Commit the window's path (local ti, tj) up to ``window`` past row iP; True when the leg is finished.
+
+        A window stretched past a dead end (``need_hi``) commits its path up to a lookahead before its far
+        edge: that stretch was searched with the dead end in view, and searching it again window by
+        window would repeat the long search once per window.
+        """
         p, w = self.planner, self.walk
         if not final:
             gi = ti + win.i_lo
-            stop = int(np.argmax(gi > iP + self.wi)) if np.any(gi > iP + self.wi) else ti.size
+            reach = max(iP + self.wi, w.need_hi - self.la)
+            stop = int(np.argmax(gi > reach)) if np.any(gi > reach) else ti.size
             ti, tj = ti[:max(stop, 2)], tj[:max(stop, 2)]
         if len(w.pts_i) == 1:  # the robot starts at the best point of the start site
             w.pts_i[0], w.pts_j[0] = int(ti[0] + win.i_lo), int(tj[0] + win.j_lo)
