@@ -16,11 +16,16 @@ Statuses (:data:`STATUSES`)
 ``diverged``
     Thesis mode: a robot's detour cascade diverged (K_m >= 1).
 ``blocked``
-    Map mode: a robot found no path through its corridor.  A record may carry
-    a certificate reference (``certificate``, an integer id); none do yet.
+    Map mode: a robot's leg is certified blocked (a chain of keep-out discs
+    and slope cells from wall to wall of the corridor W, or a ring round a
+    site).  The record carries the certificate's reference (``certificate``:
+    ``robot * 2**20 + leg``, :func:`rovsim.sim.mission.executor.certificate_id`)
+    and its summary (:class:`CertificateSummary`); the full certificate is
+    computed again from the replicate's stream
+    (:func:`rovsim.study.map_runs.stored_leg_verdict`).
 ``unresolved``
-    The planner could not decide between a path and a proof that none
-    exists.  Representable; not produced yet.
+    Map mode: no path on grids down to the finest side tried and no
+    certificate that none exists (:class:`UnresolvedLeg`); never reported as blocked.
 ``failed``
     With failures: every robot stopped for a cause before the samples were taken.
 ``incomplete``
@@ -28,6 +33,12 @@ Statuses (:data:`STATUSES`)
 
 A replicate that did not finish has no completion time: ``completion_time``
 is None (``mission_time_s`` is NaN in the row).
+
+Verdict columns
+---------------
+Rows written since certificates are recorded hold
+:data:`rovsim.sim.mission.executor.VERDICT_COLUMNS` after ``ROW_HEAD``; rows
+without them load with ``summary`` and ``unresolved`` None.
 
 Old stores
 ----------
@@ -47,10 +58,10 @@ import math
 from dataclasses import dataclass, field
 
 from rovsim.errors import RovsimError
-from rovsim.sim.mission.executor import NO_CERTIFICATE, ROW_HEAD, STATUS_CODES
+from rovsim.sim.mission.executor import CERTIFICATE_KINDS, NO_CERTIFICATE, ROW_HEAD, STATUS_CODES, VERDICT_COLUMNS
 
-__all__ = ["STATUSES", "STATUS_CODES", "ROW_HEAD", "FORMATS", "RecordFormatError", "ReplicateRecord", "row_format",
-           "records_from_rows", "check_resumable"]
+__all__ = ["STATUSES", "STATUS_CODES", "ROW_HEAD", "VERDICT_COLUMNS", "CERTIFICATE_KINDS", "FORMATS", "RecordFormatError",
+           "CertificateSummary", "UnresolvedLeg", "ReplicateRecord", "row_format", "records_from_rows", "check_resumable"]
 
 #: The status vocabulary, in code order.
 STATUSES = tuple(sorted(STATUS_CODES, key=STATUS_CODES.get))
@@ -61,8 +72,118 @@ _OLD_NO_FAILURES = ("completion_time_s", "status_code", "n_failed_robots", "driv
 _OLD_FAILURES = ("completion_time_s", "complete", "n_failed", "driven_distance_m")
 
 
+_KIND_NAMES = {v: k for k, v in CERTIFICATE_KINDS.items()}
+
+
 class RecordFormatError(RovsimError):
     """A replicate row, or a results directory, that is not in a format the analysis layer reads."""
+
+
+@dataclass(frozen=True)
+class CertificateSummary:
+    """What a blocked replicate's row says of its certificate.
+
+    Attributes
+    ----------
+    kind : str
+        "separates" (a chain from wall to wall), "encloses_A" / "encloses_B"
+        (a ring round a site), "start_covered" / "goal_covered".
+    members : int
+        Obstacles in the chain (keep-out discs and slope cells) [-].
+    cells : int
+        Of which slope cells [-].
+    x, y : float
+        World position of the centre of the chain's members [m].
+    t_lo, t_hi : float
+        Leg-frame t-range of the chain [m].
+    corridor : float
+        Half-width W of the corridor the certificate holds in [m].
+    uses_walls : bool
+        The chain runs from wall to wall: "blocked within W" only (a ring holds for every W).
+    """
+
+    kind: str
+    members: int
+    cells: int
+    x: float
+    y: float
+    t_lo: float
+    t_hi: float
+    corridor: float
+    uses_walls: bool
+
+    def __post_init__(self):
+        if self.kind not in CERTIFICATE_KINDS:
+            raise RecordFormatError(f"certificate summary: kind={self.kind!r} is not allowed; allowed: {', '.join(CERTIFICATE_KINDS)}")
+
+    @property
+    def words(self) -> str:
+        """The verdict in words the certificate backs."""
+        if self.kind in ("start_covered", "goal_covered"):
+            return (f"blocked: the {'start' if self.kind == 'start_covered' else 'goal'} lies inside an obstacle "
+                    f"(certificate: {self.members} member)")
+        if self.uses_walls:
+            return f"blocked within W = {self.corridor:g} m (certificate: chain of {self.what} from wall to wall)"
+        return (f"blocked in any corridor (certificate: ring of {self.what} round the "
+                f"{'start' if self.kind == 'encloses_A' else 'goal'})")
+
+    @property
+    def what(self) -> str:
+        """``"12 discs"``, ``"10 discs and 2 slope cells"``: the chain's members."""
+        n = self.members - self.cells
+        discs = f"{n} disc{'s' if n != 1 else ''}"
+        if self.cells <= 0:
+            return discs
+        cells = f"{self.cells} slope cell{'s' if self.cells != 1 else ''}"
+        return f"{discs} and {cells}" if n > 0 else cells
+
+    def to_columns(self) -> dict:
+        return {"cert_kind": CERTIFICATE_KINDS[self.kind], "cert_members": int(self.members),
+                "cert_cells": int(self.cells), "cert_x_m": float(self.x),
+                "cert_y_m": float(self.y), "cert_t_lo_m": float(self.t_lo), "cert_t_hi_m": float(self.t_hi),
+                "cert_corridor_m": float(self.corridor), "cert_uses_walls": int(bool(self.uses_walls))}
+
+
+@dataclass(frozen=True)
+class UnresolvedLeg:
+    """What an unresolved replicate's row says: the finest grid side tried and the corridor W [m]."""
+
+    resolution: float
+    corridor: float
+
+    @property
+    def words(self) -> str:
+        return (f"unresolved (no path on grids down to {100 * self.resolution:.2f} cm within W = {self.corridor:g} m, "
+                "no certificate)")
+
+    def to_columns(self) -> dict:
+        return {"unresolved_resolution_m": float(self.resolution), "unresolved_corridor_m": float(self.corridor)}
+
+
+def _empty_verdict_columns() -> dict:
+    return {"cert_kind": -1, "cert_members": -1, "cert_cells": -1, "cert_x_m": math.nan, "cert_y_m": math.nan, "cert_t_lo_m": math.nan,
+            "cert_t_hi_m": math.nan, "cert_corridor_m": math.nan, "cert_uses_walls": -1,
+            "unresolved_resolution_m": math.nan, "unresolved_corridor_m": math.nan}
+
+
+def _verdicts_from_row(row: dict) -> tuple:
+    """(CertificateSummary or None, UnresolvedLeg or None) of a row's :data:`VERDICT_COLUMNS` (None when absent)."""
+    if not set(VERDICT_COLUMNS) <= set(row):
+        return None, None
+    summary = unresolved = None
+    code = int(float(row["cert_kind"]))
+    if code >= 0:
+        if code not in _KIND_NAMES:
+            raise RecordFormatError(f"replicate row: cert_kind={code!r} is not allowed; allowed: -1 (none), "
+                                    + ", ".join(f"{v} ({k})" for k, v in CERTIFICATE_KINDS.items()))
+        summary = CertificateSummary(_KIND_NAMES[code], int(float(row["cert_members"])),
+                                     int(float(row["cert_cells"])), float(row["cert_x_m"]),
+                                     float(row["cert_y_m"]), float(row["cert_t_lo_m"]), float(row["cert_t_hi_m"]),
+                                     float(row["cert_corridor_m"]), int(float(row["cert_uses_walls"])) > 0)
+    h = float(row["unresolved_resolution_m"])
+    if math.isfinite(h):
+        unresolved = UnresolvedLeg(h, float(row["unresolved_corridor_m"]))
+    return summary, unresolved
 
 
 def row_format(columns) -> str:
@@ -99,17 +220,23 @@ class ReplicateRecord:
     driven_distance : float
         Distance driven by the whole team, detours included [m].
     certificate : int or None
-        ``blocked`` only: the id of the proof that no path exists (None: no certificate).
+        ``blocked`` only: the reference of the proof that no path exists,
+        ``robot * 2**20 + leg`` (:func:`rovsim.sim.mission.executor.certificate_leg`; None: no certificate).
     details : dict
         The executor's other scalars, by column name (obstacle delays and
         counts, per-robot times, samples, failure causes, ...).  Read only.
+    summary : CertificateSummary or None
+        ``blocked`` only: the certificate's kind, members, place, W and walls.
+    unresolved : UnresolvedLeg or None
+        ``unresolved`` only: the finest grid side tried and W.
 
     Raises
     ------
     RecordFormatError
         A status outside the vocabulary, a completion time on a replicate that
-        did not finish (or none on one that did), a certificate on a replicate
-        that is not blocked, or a detail that is not a scalar.
+        did not finish (or none on one that did), a certificate (or its
+        summary) on a replicate that is not blocked, an unresolved leg on one
+        that is not unresolved, or details that repeat the record's columns.
     """
 
     status: str
@@ -118,6 +245,8 @@ class ReplicateRecord:
     driven_distance: float = math.nan
     certificate: int | None = None
     details: dict = field(default_factory=dict, compare=True, repr=False)
+    summary: CertificateSummary | None = None
+    unresolved: UnresolvedLeg | None = None
 
     def __post_init__(self):
         problems = []
@@ -132,7 +261,11 @@ class ReplicateRecord:
                             "finish has no completion time (None)")
         if self.certificate is not None and self.status != "blocked":
             problems.append(f"certificate={self.certificate!r} is not allowed for status {self.status!r}: only 'blocked' has one")
-        bad = [k for k in ROW_HEAD if k in self.details]
+        if self.summary is not None and self.status != "blocked":
+            problems.append(f"a certificate summary is not allowed for status {self.status!r}: only 'blocked' has one")
+        if self.unresolved is not None and self.status != "unresolved":
+            problems.append(f"an unresolved leg is not allowed for status {self.status!r}")
+        bad = [k for k in ROW_HEAD + VERDICT_COLUMNS if k in self.details]
         if bad:
             problems.append(f"details must not repeat the record's own columns {bad}")
         if problems:
@@ -150,15 +283,29 @@ class ReplicateRecord:
         """The completion time [s], NaN when the replicate did not finish (for arrays)."""
         return math.nan if self.completion_time is None else self.completion_time
 
+    @property
+    def verdict_words(self) -> str:
+        """Why it did not finish, in words its record backs ('' when ``ok``)."""
+        if self.status == "blocked":
+            return self.summary.words if self.summary is not None else "blocked (no certificate recorded)"
+        if self.status == "unresolved":
+            return self.unresolved.words if self.unresolved is not None else "unresolved (no certificate)"
+        return "" if self.status == "ok" else self.status
+
     def detail(self, name: str, default=None):
         """The executor scalar ``name`` (``default`` when this record has none)."""
         return self.details.get(name, default)
 
     def to_row(self) -> dict:
-        """The flat row of scalars the results store holds (:data:`ROW_HEAD` first, then ``details``)."""
+        """The flat row of scalars the results store holds (:data:`ROW_HEAD`, :data:`VERDICT_COLUMNS`, then ``details``)."""
         row = {"status_code": STATUS_CODES[self.status], "mission_time_s": self.time_or_nan,
                "n_failed_robots": int(self.n_failed_robots), "driven_distance_m": float(self.driven_distance),
                "certificate": NO_CERTIFICATE if self.certificate is None else int(self.certificate)}
+        row.update(_empty_verdict_columns())
+        if self.summary is not None:
+            row.update(self.summary.to_columns())
+        if self.unresolved is not None:
+            row.update(self.unresolved.to_columns())
         row.update(self.details)
         return row
 
@@ -179,8 +326,10 @@ class ReplicateRecord:
                                         + ", ".join(f"{v} ({k})" for k, v in STATUS_CODES.items()))
             status, cert = _NAMES[code], int(row["certificate"])
             t = float(row["mission_time_s"])
+            summary, unresolved = _verdicts_from_row(row)
             return cls(status, t if status == "ok" else None, int(row["n_failed_robots"]), float(row["driven_distance_m"]),
-                       None if cert == NO_CERTIFICATE else cert, {k: v for k, v in row.items() if k not in ROW_HEAD})
+                       None if cert == NO_CERTIFICATE else cert,
+                       {k: v for k, v in row.items() if k not in ROW_HEAD and k not in VERDICT_COLUMNS}, summary, unresolved)
         if fmt == "old-no-failures":
             code = int(row["status_code"])
             status = _NAMES.get(code)
@@ -228,6 +377,12 @@ def check_resumable(directory, n_replicates: int) -> None:
     if not stored.columns:
         return
     fmt = row_format(stored.columns)
+    if fmt == "record" and not set(VERDICT_COLUMNS) <= set(stored.columns) and stored.missing(n_replicates):
+        raise RecordFormatError(
+            f"results directory {d} holds {len(stored.records)} replicate(s) written before rows carried their "
+            f"certificate summary ({', '.join(VERDICT_COLUMNS)}), and --resume would have to add "
+            f"{len(stored.missing(n_replicates))} more with them; the two cannot share a table. "
+            f"Rerun into a new --out directory (or remove {d}) to simulate this run again")
     if fmt != "record" and stored.missing(n_replicates):
         raise RecordFormatError(
             f"results directory {d} holds {len(stored.records)} replicate(s) in an old row format ({fmt}: "

@@ -661,7 +661,15 @@ def plot_gantt(run, path, title: str = "", plan=None):
 
 
 def plot_map(data: dict, path, title: str = ""):
-    """Plan view of :func:`map_window_data`: rocks/ditches, steep slope cells, planned legs and driven tracks [m]."""
+    """Plan view of :func:`map_window_data`: rocks/ditches, steep slope cells, planned legs and driven tracks [m].
+
+    With a ``certificate`` in the data (a blocked robot) it also draws the
+    chain: each keep-out disc of the chain outlined at its keep-out radius
+    (rock radius + half the footprint: what stops the robot's centre; one
+    :class:`matplotlib.patches.Circle` each, ``gid="certificate-disc"``), its
+    slope cells outlined, the chain's curve, the corridor edges |d| = W round
+    the blocked leg, and the certificate's own words as the title.
+    """
     from matplotlib import colormaps
     from matplotlib.collections import PatchCollection
     from matplotlib.lines import Line2D
@@ -689,6 +697,21 @@ def plot_map(data: dict, path, title: str = ""):
             s = np.asarray(seg, float).reshape(-1, 2)
             if s.size:
                 ax.plot(s[:, 0], s[:, 1], lw=1.4, color=cmap(tr["robot"] % 20))
+    cert = data.get("certificate")
+    if cert is not None:
+        cd = cert["discs"]
+        for x, y, r in zip(cd["x_m"], cd["y_m"], cd["keepout_radius_m"]):
+            ax.add_patch(Circle((x, y), r, fill=False, edgecolor="crimson", lw=1.0, gid="certificate-disc"))
+        ca = cert["cell_side_m"]
+        for i, j in zip(cert["cells"]["ix"], cert["cells"]["iy"]):
+            ax.add_patch(Rectangle((i * ca, j * ca), ca, ca, fill=False, edgecolor="crimson", lw=1.0, gid="certificate-cell"))
+        curve = np.array([[np.nan, np.nan] if p is None else p for p in cert["curve_m"]], float).reshape(-1, 2)
+        if curve.size:
+            ax.plot(curve[:, 0], curve[:, 1], color="crimson", lw=1.2, gid="certificate-curve")
+        for k, (p, q) in enumerate(cert["corridor_edges_m"]):
+            ax.plot([p[0], q[0]], [p[1], q[1]], color="purple", ls=":", lw=1.2, gid="corridor-edge")
+        ax.plot(*cert["start_m"], marker="o", color="k", ms=4)
+        ax.plot(*cert["goal_m"], marker="*", color="k", ms=7)
     box = data["box_m"]
     ax.set_xlim(box[0], box[1])
     ax.set_ylim(box[2], box[3])
@@ -699,8 +722,17 @@ def plot_map(data: dict, path, title: str = ""):
     handles += [Patch(color="khaki", label="slope cell steeper than min(θ_up, θ_dn) in its fall line"),
                 Line2D([], [], ls="--", color="k", alpha=0.5, label="planned straight legs"),
                 Line2D([], [], color=cmap(0), lw=1.4, label="driven tracks (one colour per robot)")]
+    if cert is not None:
+        handles += [Line2D([], [], color="crimson", marker="o", mfc="none", ls="none",
+                           label="certificate: keep-out discs of the chain (rock radius + half the footprint)"),
+                    Line2D([], [], color="crimson", lw=1.2, label="certificate: the chain's curve"),
+                    Line2D([], [], color="purple", ls=":", lw=1.2,
+                           label=f"corridor edges |d| = W = {cert['corridor_m']:g} m of robot {cert['robot']}'s leg {cert['leg']}")]
     ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.9)
-    ax.set_title(title or "Map-mode replicate", fontsize=10)
+    head = title or "Map-mode replicate"
+    if cert is not None:
+        head = f"{head}\nrobot {cert['robot']}, leg {cert['leg']}: {cert['headline']}\n({cert['words']})"
+    ax.set_title(head, fontsize=9 if cert is not None else 10)
     fig.tight_layout()
     fig.savefig(path)
     return Path(path)

@@ -85,6 +85,13 @@ __all__ = [
     "STATUS_CODES",
     "ROW_HEAD",
     "NO_CERTIFICATE",
+    "CERTIFICATE_LEG_BITS",
+    "CERTIFICATE_KINDS",
+    "VERDICT_COLUMNS",
+    "certificate_id",
+    "certificate_leg",
+    "certificate_centre",
+    "verdict_columns",
     "row_head",
     "ExecutorError",
     "MissionParams",
@@ -101,6 +108,7 @@ __all__ = [
     "mission_combine",
     "mission_part_order",
     "record_columns",
+    "blocked_leg_verdict",
 ]
 
 #: Simulation modes (see the module docstring).
@@ -111,16 +119,89 @@ ROUTES = ("whole", "legs")
 #: :class:`rovsim.analysis.record.ReplicateRecord`, shared by both executors.
 #: ``ok``: every robot finished (the only status with a completion time);
 #: ``diverged``: a thesis-mode detour cascade diverged (K_m >= 1); ``blocked``:
-#: a map-mode leg found no path (later with a certificate); ``unresolved``: the
-#: planner could not decide (representable, not produced yet); ``failed``: with
-#: failures, every robot failed before the samples were taken; ``incomplete``:
-#: with failures, samples are missing at the end.  A robot's status is one of
-#: the first three.
+#: a map-mode leg is certified blocked (:mod:`rovsim.sim.map.leg_verdict`: a chain
+#: of keep-out discs and slope cells from wall to wall of the corridor W, or a
+#: ring round a site); ``unresolved``: a map-mode leg with no path on grids down
+#: to the finest side tried and no certificate; ``failed``: with failures, every
+#: robot failed before the samples were taken; ``incomplete``: with failures,
+#: samples are missing at the end.  A robot's status is one of the first four.
 STATUS_CODES = {"ok": 0, "diverged": 1, "blocked": 2, "unresolved": 3, "failed": 4, "incomplete": 5}
 #: The first columns of every replicate row, in order (both executors).
 ROW_HEAD = ("status_code", "mission_time_s", "n_failed_robots", "driven_distance_m", "certificate")
 #: ``certificate`` value of a row without one.
 NO_CERTIFICATE = -1
+#: Certificate references: ``certificate = robot * 2**CERTIFICATE_LEG_BITS + leg``, with ``leg`` the index of
+#: the blocked leg among the legs the robot drove (its route's legs in order; with failures, the legs appended
+#: by re-planning follow its own).  :func:`certificate_leg` reads it back.
+CERTIFICATE_LEG_BITS = 20
+#: Certificate kind codes in rows (``cert_kind``; -1: no certificate).
+CERTIFICATE_KINDS = {"separates": 0, "encloses_A": 1, "encloses_B": 2, "start_covered": 3, "goal_covered": 4}
+#: The verdict columns of every replicate row (both executors), right after :data:`ROW_HEAD`:
+#: a blocked replicate's certificate summary (``cert_kind`` (:data:`CERTIFICATE_KINDS`), ``cert_members`` (chain
+#: members), ``cert_cells`` (of which slope cells; the others are keep-out discs),
+#: ``cert_x_m``/``cert_y_m`` (world centre of the chain's members), ``cert_t_lo_m``/``cert_t_hi_m`` (leg-frame
+#: t-range of the chain), ``cert_corridor_m`` (the corridor half-width W it holds in), ``cert_uses_walls``
+#: (0/1: a chain from wall to wall, "blocked within W"; 0: a ring, blocked for every W)), and an unresolved
+#: replicate's ``unresolved_resolution_m`` (finest grid side tried) and ``unresolved_corridor_m`` (W).  Unused
+#: columns hold -1 (integers) or NaN.
+VERDICT_COLUMNS = ("cert_kind", "cert_members", "cert_cells", "cert_x_m", "cert_y_m", "cert_t_lo_m", "cert_t_hi_m", "cert_corridor_m",
+                   "cert_uses_walls", "unresolved_resolution_m", "unresolved_corridor_m")
+
+
+def certificate_id(robot: int, leg: int) -> int:
+    """The certificate reference of robot ``robot``'s blocked leg ``leg`` (:data:`CERTIFICATE_LEG_BITS`)."""
+    if not (0 <= int(leg) < 2 ** CERTIFICATE_LEG_BITS and int(robot) >= 0):
+        raise ExecutorError(f"certificate reference: robot {robot!r} must be >= 0 and leg {leg!r} in [0, 2**{CERTIFICATE_LEG_BITS})")
+    return int(robot) * 2 ** CERTIFICATE_LEG_BITS + int(leg)
+
+
+def certificate_leg(ref: int) -> tuple:
+    """``(robot, leg)`` of a certificate reference (:func:`certificate_id`)."""
+    if int(ref) < 0:
+        raise ExecutorError(f"certificate reference {ref!r} names no certificate (-1: none)")
+    return divmod(int(ref), 2 ** CERTIFICATE_LEG_BITS)
+
+
+def certificate_centre(cert: dict, cell_side: float) -> tuple:
+    """World (x, y) [m] of the centre of a certificate's members (mean of disc centres and cell centres)."""
+    pts = [np.asarray(cert.get("disc_centres", []), float).reshape(-1, 2)]
+    ij = np.asarray(cert.get("cell_ij", []), float).reshape(-1, 2)
+    if ij.size:
+        pts.append((ij + 0.5) * float(cell_side))
+    p = np.concatenate(pts)
+    return (float(p[:, 0].mean()), float(p[:, 1].mean())) if p.size else (math.nan, math.nan)
+
+
+def verdict_columns(status: str, leg_verdict: dict | None) -> dict:
+    """The :data:`VERDICT_COLUMNS` of a replicate of ``status`` whose deciding robot stopped on ``leg_verdict``.
+
+    ``leg_verdict`` is a :attr:`RobotRun.leg_verdict` (None: nothing to record).
+    """
+    out = {"cert_kind": -1, "cert_members": -1, "cert_cells": -1, "cert_x_m": math.nan, "cert_y_m": math.nan, "cert_t_lo_m": math.nan,
+           "cert_t_hi_m": math.nan, "cert_corridor_m": math.nan, "cert_uses_walls": -1,
+           "unresolved_resolution_m": math.nan, "unresolved_corridor_m": math.nan}
+    if leg_verdict is None:
+        return out
+    cert = leg_verdict.get("certificate")
+    if status == "blocked" and cert is not None:
+        x, y = certificate_centre(cert, leg_verdict.get("slope_cell_m", math.nan))
+        out.update(cert_kind=CERTIFICATE_KINDS.get(cert["kind"], -1), cert_members=len(cert["disc_index"]) + len(cert["cell_index"]),
+                   cert_cells=len(cert["cell_index"]), cert_x_m=x, cert_y_m=y,
+                   cert_t_lo_m=float(cert["t_range"][0]), cert_t_hi_m=float(cert["t_range"][1]),
+                   cert_corridor_m=float(leg_verdict["corridor_m"]), cert_uses_walls=int(bool(cert["uses_walls"])))
+    elif status == "unresolved":
+        out.update(unresolved_resolution_m=float(leg_verdict["resolution_m"]),
+                   unresolved_corridor_m=float(leg_verdict["corridor_m"]))
+    return out
+
+
+def leg_verdict_of(result, leg: int, start, goal) -> dict:
+    """What a map-mode leg's :class:`rovsim.sim.traverse_results.TraverseResult` decided (a :attr:`RobotRun.leg_verdict`)."""
+    info = result.info
+    return {"leg": int(leg), "start_m": [float(start[0]), float(start[1])], "goal_m": [float(goal[0]), float(goal[1])],
+            "verdict": info["verdict"], "words": info["verdict_words"], "corridor_m": float(info["corridor_m"]),
+            "resolution_m": float(info["resolution_m"]), "attempts": list(info["attempts"]),
+            "slope_cell_m": float(info["slope_cell_m"]), "certificate": info["certificate"]}
 
 
 class ExecutorError(RovsimError):
@@ -258,8 +339,11 @@ class RobotRun:
     ----------
     robot : int
     status : str
-        ``"ok"``, ``"diverged"`` (thesis mode, K_m >= 1) or ``"blocked"`` (map
-        mode: no detour found); the robot stops at the first failed leg.
+        ``"ok"``, ``"diverged"`` (thesis mode, K_m >= 1), ``"blocked"`` (map
+        mode: a certificate proves the leg has no path within the corridor W,
+        or none at all for a ring) or ``"unresolved"`` (map mode: no path on
+        the grids tried and no certificate); the robot stops at the first
+        leg that is not ``"ok"``.
     finish_time : float
         Time of its last sample [s] (``inf`` unless ``status == "ok"``; 0 for an idle robot).
     travel_time : float
@@ -280,6 +364,13 @@ class RobotRun:
         The timeline (leg-by-leg routes only; empty for ``route="whole"``).
     tracks : tuple of ndarray
         Map mode with ``record_tracks``: each leg's driven track (N, 2) [m].
+    leg_verdict : dict or None
+        Map mode, a robot stopped by a leg that is not "ok": ``leg`` (its index),
+        ``start_m``/``goal_m`` (A and B of the leg, world [m]), ``verdict``,
+        ``words`` (what was shown), ``corridor_m`` (W that decided), ``resolution_m``
+        (grid side; the finest tried when unresolved), ``attempts``, ``slope_cell_m``
+        and ``certificate`` (the full
+        :meth:`rovsim.sim.map.certificate.Certificate.to_dict` of a blocked leg, else None).
     """
 
     robot: int
@@ -294,6 +385,19 @@ class RobotRun:
     delays: dict
     segments: tuple = ()
     tracks: tuple = field(default=(), repr=False)
+    leg_verdict: dict | None = field(default=None, repr=False)
+
+    @property
+    def certificate(self) -> dict | None:
+        """The full certificate (dict) of the leg that blocked this robot (None unless ``status == "blocked"``)."""
+        return None if self.leg_verdict is None else self.leg_verdict.get("certificate")
+
+    @property
+    def certificate_id(self) -> int:
+        """The reference of that certificate (:func:`certificate_id`; :data:`NO_CERTIFICATE` when none)."""
+        if self.status != "blocked" or self.certificate is None:
+            return NO_CERTIFICATE
+        return certificate_id(self.robot, self.leg_verdict["leg"])
 
     def to_dict(self, tracks: bool = False) -> dict:
         d = {"robot": self.robot, "status": self.status, "finish_time_s": self.finish_time, "travel_time_s": self.travel_time,
@@ -303,6 +407,8 @@ class RobotRun:
              "segments": [s.to_dict() for s in self.segments]}
         if tracks:
             d["tracks_m"] = [np.asarray(t).tolist() for t in self.tracks]
+        if self.leg_verdict is not None:
+            d["leg_verdict"] = self.leg_verdict
         return d
 
 
@@ -319,7 +425,9 @@ class MissionRun:
     last_robot : int
         The robot that finishes last (lowest number on ties; -1 if every robot is idle).
     status : str
-        ``"ok"`` or the first failed robot's status.
+        ``"ok"``; ``"blocked"`` when a robot is blocked (the first such robot's
+        certificate is the replicate's); else the first failed robot's status
+        (``"unresolved"`` is never reported as blocked).
     robots : tuple of RobotRun
     nominal_velocity : float
         v of the design [m/s].
@@ -342,14 +450,24 @@ class MissionRun:
         """Finish time of every robot [s]."""
         return np.array([r.finish_time for r in self.robots], float)
 
+    @property
+    def deciding_robot(self):
+        """The :class:`RobotRun` whose status is the replicate's (the first such robot), or None when ``ok``."""
+        return next((r for r in self.robots if r.status == self.status), None) if self.status != "ok" else None
+
     def to_record(self) -> dict:
         """The replicate's flat row (the :func:`mission_replicate` record; keys: :func:`record_columns`).
 
         :meth:`rovsim.analysis.record.ReplicateRecord.from_row` reads it:
-        ``mission_time_s`` is NaN unless every robot finished.
+        ``mission_time_s`` is NaN unless every robot finished; a blocked
+        replicate carries its certificate's reference and summary
+        (:data:`VERDICT_COLUMNS`), an unresolved one its finest grid and W.
         """
+        who = self.deciding_robot
         rec = row_head(self.status, self.completion_time, sum(r.status != "ok" for r in self.robots),
-                       float(sum(r.driven_distance for r in self.robots)))
+                       float(sum(r.driven_distance for r in self.robots)),
+                       who.certificate_id if who is not None else NO_CERTIFICATE)
+        rec.update(verdict_columns(self.status, None if who is None else who.leg_verdict))
         rec["last_robot"] = self.last_robot
         rec["ok"] = self.status == "ok"
         rec["travel_time_s"] = float(sum(r.travel_time for r in self.robots))
@@ -389,13 +507,14 @@ def record_columns(team: int) -> tuple:
 
     :data:`ROW_HEAD` (``status_code`` (:data:`STATUS_CODES`), ``mission_time_s``
     [s] (NaN unless ``ok``), ``n_failed_robots``, ``driven_distance_m``
-    (summed over robots) [m], ``certificate``), then ``last_robot``, ``ok``
+    (summed over robots) [m], ``certificate`` (:func:`certificate_id`)), then
+    :data:`VERDICT_COLUMNS`, then ``last_robot``, ``ok``
     (0/1), ``travel_time_s`` (summed over robots) [s], ``delay_s.<class>``
     (summed over robots) [s], ``count.<class>`` (summed) [-], then per robot
     j ``finish_s.r<j>`` and ``travel_s.r<j>`` [s] (``finish_s`` is ``inf``
     for a robot that did not finish).
     """
-    head = ROW_HEAD + ("last_robot", "ok", "travel_time_s")
+    head = ROW_HEAD + VERDICT_COLUMNS + ("last_robot", "ok", "travel_time_s")
     return (head + tuple(f"delay_s.{c}" for c in CLASSES) + tuple(f"count.{c}" for c in CLASSES)
             + tuple(f"finish_s.r{j}" for j in range(team)) + tuple(f"travel_s.r{j}" for j in range(team)))
 
@@ -455,6 +574,7 @@ def _leg_by_leg(params: MissionParams, j: int, legs, child, tmap, record_tracks:
     counts, delays = _zero_counts()
     t = travel = sampling = planned = driven = 0.0
     status, segments, tracks, n = "ok", [], [], 0
+    verdict = None
     pos = None  # map mode: where the robot stopped last (a site is reached anywhere within the planner's site radius)
     for k, leg in enumerate(legs):
         if params.mode == "map":
@@ -463,6 +583,8 @@ def _leg_by_leg(params: MissionParams, j: int, legs, child, tmap, record_tracks:
                              record_tracks, planner=params.planner, fixed_start=pos is not None)
             if r.status == "ok":
                 pos = tuple(r.info["end_xy"])
+            else:
+                verdict = leg_verdict_of(r, k, start, (leg.x1, leg.y1))
             if record_tracks and r.track is not None:
                 tracks.append(np.asarray(r.track))
         elif leg.length > 0.0:
@@ -491,7 +613,8 @@ def _leg_by_leg(params: MissionParams, j: int, legs, child, tmap, record_tracks:
             t += s
             sampling += s
     finish = t if status == "ok" else math.inf
-    return RobotRun(j, status, finish, travel, sampling, planned, driven, n, counts, delays, tuple(segments), tuple(tracks))
+    return RobotRun(j, status, finish, travel, sampling, planned, driven, n, counts, delays, tuple(segments), tuple(tracks),
+                    verdict)
 
 
 def _as_seed_sequence(child) -> np.random.SeedSequence:
@@ -552,7 +675,8 @@ def _assemble(params: MissionParams, robots) -> MissionRun:
     busy = [r for r in robots if r.n_legs > 0]
     last = int(np.argmax(fin)) if busy else -1
     completion = float(fin.max()) if robots else 0.0
-    return MissionRun(params.mode, "legs" if leg_by_leg else "whole", completion, last, failed[0] if failed else "ok",
+    status = "blocked" if "blocked" in failed else (failed[0] if failed else "ok")
+    return MissionRun(params.mode, "legs" if leg_by_leg else "whole", completion, last, status,
                       tuple(robots), params.nominal_velocity)
 
 
@@ -604,3 +728,30 @@ def mission_split():
     mission_replicate(child, p)`` for every ``child`` and ``p``.
     """
     return Split(mission_parts, mission_part, mission_combine, mission_part_order)
+
+
+def blocked_leg_verdict(child, params: MissionParams, certificate: int) -> dict:
+    """The full verdict of a stored blocked replicate's leg, computed again from its stream (no failures).
+
+    A replicate is a pure function of its ``child`` and ``params``, so the
+    blocked robot (``certificate_leg(certificate)``) is driven again alone
+    (:func:`mission_part`) and its :attr:`RobotRun.leg_verdict` returned: the
+    certificate (``["certificate"]``, with its discs, cells and radii), the
+    words, W and the leg.  For figures and users; replicates with failures:
+    :func:`rovsim.sim.mission.failures.failure_leg_verdict`.
+
+    Raises
+    ------
+    ExecutorError
+        When the robot is not blocked on that leg (another stream or params).
+    """
+    j, k = certificate_leg(certificate)
+    if params.mode != "map" or not 0 <= j < len(params.plan.robots):
+        raise ExecutorError(f"certificate {certificate}: robot {j} of a map-mode plan is needed "
+                            f"(mode {params.mode!r}, {len(params.plan.robots)} robots)")
+    run = mission_part(child, params, j)
+    if run.status != "blocked" or run.certificate_id != int(certificate):
+        raise ExecutorError(f"certificate {certificate}: robot {j} is {run.status!r} when driven again"
+                            + (f" (stopped on leg {run.leg_verdict['leg']})" if run.leg_verdict else "")
+                            + f", not blocked on leg {k}: this is not the replicate's stream or params")
+    return run.leg_verdict

@@ -60,12 +60,14 @@ import numpy as np
 from rovsim.planning.tasks import Leg, PlanError, RobotPlan, Stop
 from rovsim.planning.replan import Survivor, replan_orphans
 from rovsim.runtime.seeds import as_seed_sequence, child as child_key
-from rovsim.sim.mission.executor import ROW_HEAD, ExecutorError, MissionParams, replicate_map, route_legs, row_head
+from rovsim.sim.mission.executor import (NO_CERTIFICATE, ROW_HEAD, VERDICT_COLUMNS, ExecutorError, MissionParams,
+                                         certificate_id, certificate_leg, leg_verdict_of, replicate_map, route_legs, row_head,
+                                         verdict_columns)
 from rovsim.sim.mission.failure_model import CrossingHazard, crossing_hazard, first_immobilisation, sample_lifetimes
 from rovsim.sim.traverse import analytic_reference, thesis_replicate, traverse_leg
 
 __all__ = ["CAUSES", "RobotOutcome", "FailureRun", "run_mission_failures", "failure_replicate", "failure_record_columns",
-           "failure_status"]
+           "failure_status", "failure_leg_verdict"]
 
 #: Why a robot stopped early, and the code in records (0: it did not).
 CAUSES = {"none": 0, "component_time": 1, "component_distance": 2, "immobilised": 3, "stuck": 4}
@@ -99,6 +101,11 @@ class RobotOutcome:
         Distance driven [m].
     x, y : float
         Where it stopped [m].
+    leg_verdict : dict or None
+        Map mode, a robot stopped ("stuck") by a leg that is blocked or
+        unresolved: what that leg's verdict showed
+        (:attr:`rovsim.sim.mission.executor.RobotRun.leg_verdict`; ``leg``
+        counts the legs it drove, those appended by re-planning after its own).
     """
 
     robot: int
@@ -112,12 +119,33 @@ class RobotOutcome:
     driven_distance: float
     x: float
     y: float
+    leg_verdict: dict | None = field(default=None, repr=False)
+
+    @property
+    def verdict(self) -> str:
+        """"blocked" or "unresolved" when a map-mode leg stopped it, else ""."""
+        return "" if self.leg_verdict is None else self.leg_verdict["verdict"]
+
+    @property
+    def certificate(self) -> dict | None:
+        """The full certificate (dict) of the leg that blocked it (None unless blocked)."""
+        return None if self.leg_verdict is None else self.leg_verdict.get("certificate")
+
+    @property
+    def certificate_id(self) -> int:
+        """The reference of that certificate (:func:`rovsim.sim.mission.executor.certificate_id`; -1: none)."""
+        if self.verdict != "blocked" or self.certificate is None:
+            return NO_CERTIFICATE
+        return certificate_id(self.robot, self.leg_verdict["leg"])
 
     def to_dict(self) -> dict:
-        return {"robot": self.robot, "cause": self.cause, "stop_time_s": self.stop_time, "partial_time_s": self.partial_time,
-                "samples": self.samples, "samples_own_route": self.samples_own, "own_route_cause": self.own_cause,
-                "own_route_stop_time_s": self.own_stop_time, "driven_distance_m": self.driven_distance, "x_m": self.x,
-                "y_m": self.y}
+        d = {"robot": self.robot, "cause": self.cause, "stop_time_s": self.stop_time, "partial_time_s": self.partial_time,
+             "samples": self.samples, "samples_own_route": self.samples_own, "own_route_cause": self.own_cause,
+             "own_route_stop_time_s": self.own_stop_time, "driven_distance_m": self.driven_distance, "x_m": self.x,
+             "y_m": self.y}
+        if self.leg_verdict is not None:
+            d["leg_verdict"] = self.leg_verdict
+        return d
 
 
 @dataclass(frozen=True)
@@ -181,12 +209,19 @@ class FailureRun:
 def failure_status(run: "FailureRun") -> str:
     """The replicate status of ``run`` (:data:`rovsim.sim.mission.executor.STATUS_CODES`).
 
-    ``"ok"`` when every sample was taken; otherwise ``"failed"`` when every
-    robot stopped for a cause (none survived to finish its work) and
+    ``"ok"`` when every sample was taken; otherwise ``"blocked"`` when a
+    robot was stopped by a certified blocked map-mode leg (the replicate
+    carries the first such robot's certificate), ``"unresolved"`` when one
+    was stopped by an unresolved leg (and none blocked), ``"failed"`` when
+    every robot stopped for a cause (none survived to finish its work) and
     ``"incomplete"`` when some survived but samples are missing.
     """
     if run.complete:
         return "ok"
+    verdicts = [r.verdict for r in run.robots if r.cause == "stuck"]
+    for v in ("blocked", "unresolved"):
+        if v in verdicts:
+            return v
     return "failed" if run.robots and all(r.cause != "none" for r in run.robots) else "incomplete"
 
 
@@ -196,7 +231,8 @@ def failure_record_columns(team: int) -> tuple:
     :data:`rovsim.sim.mission.executor.ROW_HEAD` (``status_code``
     (:func:`failure_status`), ``mission_time_s`` [s] (NaN unless ``ok``),
     ``n_failed_robots`` (robots stopped by a cause), ``driven_distance_m``,
-    ``certificate``), then ``end_time_s`` [s], ``samples_required``,
+    ``certificate`` (:func:`rovsim.sim.mission.executor.certificate_id`)), then
+    :data:`rovsim.sim.mission.executor.VERDICT_COLUMNS`, then ``end_time_s`` [s], ``samples_required``,
     ``samples_taken``, ``samples_missing``, ``samples_by_deadline`` (``-1``
     when the mission sets no deadline), ``complete_by_deadline`` (0/1, ``-1``
     without deadline), ``replans``, ``n_<cause>`` for every cause,
@@ -206,7 +242,7 @@ def failure_record_columns(team: int) -> tuple:
     ``nr_complete_by_deadline``; per robot ``cause.r<j>`` (:data:`CAUSES`)
     and ``stop_s.r<j>`` [s].
     """
-    head = ROW_HEAD + ("end_time_s", "samples_required", "samples_taken", "samples_missing",
+    head = ROW_HEAD + VERDICT_COLUMNS + ("end_time_s", "samples_required", "samples_taken", "samples_missing",
                        "samples_by_deadline", "complete_by_deadline", "replans")
     causes = tuple(f"n_{c}" for c in CAUSES if c != "none")
     tail = ("n_partial", "first_failure_s", "nr_complete", "nr_completion_time_s", "nr_end_time_s",
@@ -245,6 +281,8 @@ class _Robot:
         self.slow_from = math.inf  # operating time of the partial failure (applied) [s]
         self.failed = None  # (cause, clock, op) once failed
         self.cut = False  # True once legs beyond its reach were appended unsampled (see _reach)
+        self.n_map_legs = 0  # map mode: legs driven so far (own, then appended), the index of a certificate's leg
+        self.stuck_verdict = None  # map mode: the leg verdict of the leg that stopped it (RobotRun.leg_verdict)
 
     # -- building ------------------------------------------------------------
     def end_xy(self):
@@ -534,6 +572,9 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
                                  planner=params.planner, fixed_start=robot.map_pos is not None)
                 if r.status == "ok":
                     robot.map_pos = tuple(r.info["end_xy"])
+                elif robot.stuck_verdict is None:
+                    robot.stuck_verdict = leg_verdict_of(r, robot.n_map_legs, start, (leg.x1, leg.y1))
+                robot.n_map_legs += 1
             elif leg.length > 0.0:
                 r = thesis_replicate(params.design, params.mission, leg.length, seed, params.traversability,
                                      max_extra_factor=params.max_extra_factor)
@@ -753,7 +794,8 @@ def _outcome(robots, own, need: dict, events: int) -> FailureRun:
                 driven += a.dist * (1.0 if a.op0 + a.dur <= op else max(op - a.op0, 0.0) / a.dur if a.dur > 0 else 0.0)
         n_own = sum(1 for _ in rb.samples_until(op, own_only=True))
         outs.append(RobotOutcome(rb.j, cause, float(clock), float(rb.where(rb.slow_from)[0]) if math.isfinite(rb.slow_from)
-                                 else math.nan, len(taken), n_own, own_cause, float(own_clock), float(driven), float(x), float(y)))
+                                 else math.nan, len(taken), n_own, own_cause, float(own_clock), float(driven), float(x), float(y),
+                                 rb.stuck_verdict if cause == "stuck" else None))
         stops.append(float(clock))
     got = {}
     for k in keys:
@@ -779,8 +821,11 @@ def failure_replicate(child, params: MissionParams) -> dict:
     """The work unit of :func:`rovsim.runtime.parallel.run_replicates` for missions with failures (keys: :func:`failure_record_columns`)."""
     run = run_mission_failures(params, child)
     dl = params.mission.reliability.deadline
-    rec = row_head(failure_status(run), run.completion_time, sum(r.cause != "none" for r in run.robots),
-                   float(sum(r.driven_distance for r in run.robots)))
+    status = failure_status(run)
+    who = next((r for r in run.robots if r.cause == "stuck" and r.verdict == status), None)
+    rec = row_head(status, run.completion_time, sum(r.cause != "none" for r in run.robots),
+                   float(sum(r.driven_distance for r in run.robots)), NO_CERTIFICATE if who is None else who.certificate_id)
+    rec.update(verdict_columns(status, None if who is None else who.leg_verdict))
     rec.update({
         "end_time_s": run.end_time,
         "samples_required": run.samples_required,
@@ -807,3 +852,24 @@ def failure_replicate(child, params: MissionParams) -> dict:
     for r in run.robots:
         rec[f"stop_s.r{r.robot}"] = r.stop_time
     return rec
+
+
+def failure_leg_verdict(child, params: MissionParams, certificate: int) -> dict:
+    """The full verdict of a stored blocked replicate's leg (with failures), computed again from its stream.
+
+    With failures the robots are coupled by re-planning, so the whole
+    replicate is run again (:func:`run_mission_failures`) and the blocked
+    robot's :attr:`RobotOutcome.leg_verdict` returned (its ``certificate``
+    holds the discs, cells and radii).
+
+    Raises
+    ------
+    ExecutorError
+        When that robot is not blocked on that leg (another stream or params).
+    """
+    j, k = certificate_leg(certificate)
+    run = run_mission_failures(params, child)
+    if not 0 <= j < len(run.robots) or run.robots[j].certificate_id != int(certificate):
+        raise ExecutorError(f"certificate {certificate}: robot {j} is not blocked on leg {k} when the replicate is run "
+                            "again: this is not the replicate's stream or params")
+    return run.robots[j].leg_verdict
