@@ -258,3 +258,31 @@ def test_figure_data_holds_the_chain_and_plot_map_draws_it(setup, table43, monke
     assert len([ln for ln in ax.lines if ln.get_gid() == "corridor-edge"]) == 2
     assert len([ln for ln in ax.lines if ln.get_gid() == "certificate-curve"]) == 1
     assert "blocked within W" in ax.get_title() and "keep-out discs" in ax.get_title()
+
+
+def test_reasons_say_only_what_the_records_back(setup, table43, monkeypatch):
+    from rovsim.analysis.completion import CompletionStats
+    from rovsim.runtime.seeds import map_team_seed
+    from rovsim.study.map_runs import stored_leg_verdict
+
+    m, plan, p = setup
+    rows = []
+    monkeypatch.setattr(ex, "traverse_leg", StandIn(table43, m, 0))
+    rows.append(ex.run_mission(p, 1).to_record())
+    monkeypatch.setattr(ex, "traverse_leg", StandIn(table43, m, 0, "unresolved"))
+    rows.append(ex.run_mission(p, 2).to_record())
+    recs = [ReplicateRecord.from_row(r) for r in rows]
+    text = CompletionStats.from_records(recs).reasons_text()
+    n = recs[0].summary.members
+    assert f"1 blocked within W = {recs[0].summary.corridor:g} m (certificate: chain of {n} discs)" in text
+    assert "1 unresolved (no path on grids down to 1.25 cm within W = 12 m, no certificate)" in text
+    assert "cannot" not in text and "no connected" not in text
+    # the stored certificate from the team's root stream and the row's index
+    root = map_team_seed(7, 2)
+    from rovsim.runtime.parallel import replicate_seed
+
+    monkeypatch.setattr(ex, "traverse_leg", StandIn(table43, m, 0))
+    row = ex.mission_replicate(replicate_seed(root, 4), p)
+    monkeypatch.setattr(ex, "traverse_leg", StandIn(table43, m, 0))
+    lv = stored_leg_verdict(p, root, 4, row["certificate"])
+    assert lv["verdict"] == "blocked" and len(lv["certificate"]["disc_index"]) == row["cert_members"]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import math
 
 import numpy as np
@@ -199,7 +200,10 @@ def test_map_comparison_of_a_team_that_cannot_get_through(tmp_path):
     ct = _entry(doc, 1)["map_simulation"]["completion_time_s"]
     assert ct["mean"] is None and ct["n_unfinished"] == 2 and ct["unfinished_reasons"] == {"blocked": 2}
     text = (tmp_path / "o" / "summary.md").read_text()
-    assert "no map-mode replicate finished (2 blocked)" in text
+    # the words are the certificates': where they hold (within W, or any corridor for a ring) and what they are
+    line = next(ln for ln in text.splitlines() if "no map-mode replicate finished" in ln)
+    assert re.search(r"no map-mode replicate finished \(2 blocked (\(|within W = |in any corridor)", line), line
+    assert "certificate" in line and "cannot" not in line
     assert "inf" not in text.split("## Map mode")[1].split("##")[0]
 
 
@@ -616,7 +620,7 @@ def test_cli_says_so_and_exits_3_when_nothing_finished(capsys, tmp_path, monkeyp
     text = capsys.readouterr().out
     assert "no replicate of any team finished: every simulated completion time is undefined" in text
     row = next(line for line in text.splitlines() if line.strip().startswith("1 "))
-    assert "undefined" in row and "0/3 (3 blocked)" in row
+    assert "undefined" in row and "0/3 (3 blocked with no certificate recorded)" in row
     doc = json.loads((out / "run.json").read_text())
     assert doc["best_team_simulated"] is None and doc["best_team_ceslv"] in (1, 2)
     assert doc["unfinished_teams"]["1"] == {"n_unfinished": 3, "n": 3, "reasons": {"blocked": 3}}

@@ -18,7 +18,7 @@ import numpy as np
 
 from rovsim.errors import RovsimError
 
-__all__ = ["StatsError", "CompletionStats", "status_names"]
+__all__ = ["StatsError", "CompletionStats", "status_names", "verdict_words"]
 
 
 class StatsError(RovsimError):
@@ -51,6 +51,11 @@ class CompletionStats:
         Percentiles (linear interpolation) and extremes of the finished replicates [s].
     reasons : dict
         Why replicates did not finish: {status: count} (``"diverged"``, ``"blocked"``, ...).
+    reason_words : dict
+        {status: words its records back} for ``blocked`` and ``unresolved`` (from
+        :meth:`from_records`): "blocked within W = 100 m (certificate: chain of 12
+        discs)", "unresolved (no path on grids down to 1.25 cm within W = 100 m,
+        no certificate)"; :meth:`reasons_text` uses them.
     """
 
     n: int
@@ -65,6 +70,7 @@ class CompletionStats:
     minimum: float
     maximum: float
     reasons: dict = field(default_factory=dict)
+    reason_words: dict = field(default_factory=dict, compare=False)
 
     @property
     def n_finished(self) -> int:
@@ -81,15 +87,19 @@ class CompletionStats:
         return self.n_failed < self.n
 
     def reasons_text(self) -> str:
-        """``"3 blocked, 1 diverged"`` ('' when every replicate finished)."""
-        return ", ".join(f"{v} {k}" for k, v in sorted(self.reasons.items(), key=lambda kv: (-kv[1], kv[0])))
+        """``"3 blocked within W = 100 m (certificates: chains of 9-14 discs), 1 diverged"`` ('' when every replicate finished)."""
+        return ", ".join(f"{v} {self.reason_words.get(k, k)}"
+                         for k, v in sorted(self.reasons.items(), key=lambda kv: (-kv[1], kv[0])))
 
     @classmethod
     def from_records(cls, records) -> "CompletionStats":
         """Statistics of typed replicate records (:class:`rovsim.analysis.record.ReplicateRecord`): the
         finished ones give the times, the others are counted by status."""
+        from dataclasses import replace
+
         recs = list(records)
-        return cls.from_times([r.time_or_nan for r in recs], [r.status for r in recs])
+        st = cls.from_times([r.time_or_nan for r in recs], [r.status for r in recs])
+        return replace(st, reason_words=verdict_words(recs))
 
     @classmethod
     def from_times(cls, times, statuses=None) -> "CompletionStats":
@@ -137,6 +147,45 @@ class CompletionStats:
                 "std": self.std, "se": self.se, "min": self.minimum, "max": self.maximum, "n": self.n,
                 "n_finished": self.n_finished, "n_failed": self.n_failed, "n_unfinished": self.n_failed,
                 "unfinished_reasons": dict(self.reasons)}
+
+
+def _span(values, unit="") -> str:
+    lo, hi = min(values), max(values)
+    return f"{lo:g}{unit}" if lo == hi else f"{lo:g}-{hi:g}{unit}"
+
+
+def verdict_words(records) -> dict:
+    """{status: words} for the blocked and unresolved records, saying no more than their certificates back."""
+    out = {}
+    blocked = [r for r in records if r.status == "blocked"]
+    if blocked:
+        parts = []
+        walls = [r.summary for r in blocked if r.summary is not None and r.summary.uses_walls]
+        rings = [r.summary for r in blocked if r.summary is not None and r.summary.kind in ("encloses_A", "encloses_B")]
+        covered = [r.summary for r in blocked if r.summary is not None and r.summary.kind in ("start_covered", "goal_covered")]
+        none = [r for r in blocked if r.summary is None]
+        if walls:
+            pl = "s" if len(walls) > 1 else ""
+            what = "discs and cells" if any(w.cells for w in walls) else "discs"
+            parts.append(f"within W = {_span([w.corridor for w in walls], ' m')} (certificate{pl}: chain{pl} of "
+                         f"{_span([w.members for w in walls])} {what})")
+        if rings:
+            parts.append(f"in any corridor (certificate{'s' if len(rings) > 1 else ''}: ring{'s' if len(rings) > 1 else ''} "
+                         f"of {_span([s.members for s in rings])} discs and cells round a site)")
+        if covered:
+            parts.append("at a site inside an obstacle (certificate: the covering obstacle)")
+        if none:
+            parts.append("with no certificate recorded")
+        out["blocked"] = "blocked " + "; ".join(parts) if len(parts) == 1 else "blocked (" + "; ".join(parts) + ")"
+    unres = [r for r in records if r.status == "unresolved"]
+    if unres:
+        known = [r.unresolved for r in unres if r.unresolved is not None]
+        if known:
+            out["unresolved"] = (f"unresolved (no path on grids down to {100 * min(u.resolution for u in known):.2f} cm within "
+                                 f"W = {_span([u.corridor for u in known], ' m')}, no certificate)")
+        else:
+            out["unresolved"] = "unresolved (no path found, no certificate)"
+    return out
 
 
 def status_names(codes) -> list:

@@ -34,8 +34,8 @@ def _finding(r, c, tr) -> str:
     """One computed sentence per compared team."""
     s = c.stats
     if not s.defined:
-        return (f"- Team {r} ({' and '.join(c.why)}): no map-mode replicate finished ({s.reasons_text()}): on sampled "
-                "ground this plan cannot complete the mission in those replicates, whatever (a) and (b) predict.")
+        return (f"- Team {r} ({' and '.join(c.why)}): no map-mode replicate finished ({s.reasons_text()}): so on their "
+                "sampled ground these replicates give no completion time, whatever (a) and (b) predict.")
     pa, pb = tr.predictions.ceslv_paths.time, tr.predictions.plan.time
     words = []
     for name, pred in (("(a)", pa), ("(b)", pb)):

@@ -27,7 +27,7 @@ from rovsim.analysis.completion import CompletionStats
 from rovsim.runtime.seeds import MAP_STREAM, map_team_seed
 from rovsim.study.simulate import simulate_plan
 
-__all__ = ["MapComparison", "map_comparison_teams", "run_map_comparison"]
+__all__ = ["MapComparison", "map_comparison_teams", "run_map_comparison", "stored_leg_verdict"]
 
 
 @dataclass(frozen=True)
@@ -41,8 +41,10 @@ class MapComparison:
         Why this team was compared: ``"ceslv-best"``, ``"simulated-best"`` or ``"asked"``.
     stats : rovsim.analysis.completion.CompletionStats
         Completion time over the replicates that finished; the others are
-        counted with their reason ("blocked": a robot met ground it could not
-        get through; its mission cannot complete).
+        counted with their reason in words their records back ("blocked within
+        W = 100 m (certificate: chain of 12 discs)": a certified chain of
+        keep-out discs from wall to wall of the corridor; "unresolved": no path
+        on the grids tried and no certificate).
     completion_times : ndarray
         Every replicate's completion time [s] (NaN: did not finish; its status is in ``stats``).
     driven_m : ndarray
@@ -132,3 +134,29 @@ def run_map_comparison(mission, team_result, why, *, replicates: int, seed: int,
     blocked = np.array([rec.n_failed_robots for rec in records], int)
     return MapComparison(r, tuple(why), stats, np.asarray(times, float), driven, float(team_result.plan.total_distance),
                          blocked, seconds, None if store is None else str(store))
+
+
+def stored_leg_verdict(params, root, replicate: int, certificate: int, *, failures: bool = False) -> dict:
+    """The full certificate of a stored blocked replicate, computed again from its stream.
+
+    ``root`` is the team's root stream (``map_team_seed(seed, r)`` for the map
+    comparison's ``sim_map/team_XX``, ``team_seed(seed, r)`` for ``sim/team_XX``),
+    ``replicate`` the row's index and ``certificate`` its ``certificate``
+    reference (``robot * 2**20 + leg``).  The replicate is a pure function of
+    its child stream and ``params`` (a :class:`rovsim.sim.mission.executor.MissionParams`
+    as simulated), so the blocked robot is driven again
+    (:func:`rovsim.sim.mission.executor.blocked_leg_verdict`; with failures the
+    whole replicate, :func:`rovsim.sim.mission.failures.failure_leg_verdict`).
+    Returns the leg verdict: ``certificate`` (discs, keep-out radii, cells,
+    chain), ``words``, ``corridor_m``, ``start_m``/``goal_m``, ``leg``.
+    """
+    from rovsim.runtime.parallel import replicate_seed
+
+    child = replicate_seed(root, int(replicate))
+    if failures:
+        from rovsim.sim.mission.failures import failure_leg_verdict
+
+        return failure_leg_verdict(child, params, certificate)
+    from rovsim.sim.mission.executor import blocked_leg_verdict
+
+    return blocked_leg_verdict(child, params, certificate)
