@@ -77,6 +77,9 @@ def add_arguments(p) -> None:
                         f"(default {DEFAULT_MAP_REPLICATES}; 0 leaves the map-mode comparison out)")
     p.add_argument("--map-teams", type=team_sizes_type, default=None, metavar="SIZES",
                    help="teams of the map-mode comparison (default: the highest-CESLV team and the simulated best team)")
+    from rovsim.cli.traverse import add_planner_arguments
+
+    add_planner_arguments(p)  # --corridor, --max-corridor, --on-blocked: every map-mode drive of the run
     p.add_argument("--no-figures", action="store_true", help="tables and JSON/CSV only")
     p.add_argument("--json", action="store_true", help="print run.json on standard output instead of the table")
     add_executor_arguments(p)
@@ -99,28 +102,49 @@ def _h(stats, value, digits=3) -> str:
     return f"{value / 3600:.{digits}f}" if stats.defined and math.isfinite(value) else "undefined"
 
 
+def run_setup(args) -> tuple:
+    """The mission and the :class:`~rovsim.study.options.RunOptions` of ``rovsim run``, checked.
+
+    --corridor, --max-corridor and --on-blocked become RunOptions fields and act through the mission's
+    ``[planner]`` section (:meth:`RunOptions.planner_mission`): the returned mission is the one to simulate.
+    A bad option raises :class:`~rovsim.study.options.RunError` naming it.
+    """
+    import math
+
+    from rovsim.cli._common import load_mission_from_args
+    from rovsim.study.run import DEFAULT_MAP_REPLICATES, DEFAULT_REPLICATES, RunError, RunOptions
+
+    mission = load_mission_from_args(args)
+    if not (math.isfinite(args.map_window) and args.map_window > 0):
+        raise RunError(f"--map-window {args.map_window!r} is not allowed: it must be a finite length > 0 [m]")
+    if not (math.isfinite(args.map_seconds) and args.map_seconds > 0):
+        raise RunError(f"--map-seconds {args.map_seconds!r} is not allowed: it must be a finite time > 0 [s]")
+    replicates = args.replicates or (DEFAULT_MAP_REPLICATES if args.mode == "map" else DEFAULT_REPLICATES)
+    try:
+        options = RunOptions(teams=args.teams, replicates=replicates, mode=args.mode, planner=args.planner, seed=args.seed,
+                             starts=args.starts, route=args.route, figures=not args.no_figures, map_window=args.map_window,
+                             traversability=args.traversability, map_seconds=args.map_seconds,
+                             map_replicates=args.map_replicates, map_teams=args.map_teams, corridor=args.corridor,
+                             max_corridor=args.max_corridor, on_blocked=args.on_blocked)
+        # the planner options act through the mission's [planner] section (every map-mode drive of the run reads it)
+        return options.planner_mission(mission), options
+    except RunError as exc:  # name the command-line options, not the RunOptions fields
+        text = str(exc)
+        for name in ("max_corridor", "corridor", "on_blocked"):
+            text = text.replace(f" {name}=", f" --{name.replace('_', '-')} ")
+        raise RunError(text) from None
+
+
 def run(args) -> int:
     import math
     import sys
     from pathlib import Path
 
     from rovsim.cli._common import executor_options_from_args
-    from rovsim.study.run import RunError, RunOptions, run_study
-    from rovsim.cli._common import load_mission_from_args
+    from rovsim.study.run import run_study
 
-    mission = load_mission_from_args(args)
+    mission, options = run_setup(args)
     opts = executor_options_from_args(args)
-    if not (math.isfinite(args.map_window) and args.map_window > 0):
-        raise RunError(f"--map-window {args.map_window!r} is not allowed: it must be a finite length > 0 [m]")
-    if not (math.isfinite(args.map_seconds) and args.map_seconds > 0):
-        raise RunError(f"--map-seconds {args.map_seconds!r} is not allowed: it must be a finite time > 0 [s]")
-    from rovsim.study.run import DEFAULT_MAP_REPLICATES, DEFAULT_REPLICATES
-
-    replicates = args.replicates or (DEFAULT_MAP_REPLICATES if args.mode == "map" else DEFAULT_REPLICATES)
-    options = RunOptions(teams=args.teams, replicates=replicates, mode=args.mode, planner=args.planner, seed=args.seed,
-                         starts=args.starts, route=args.route, figures=not args.no_figures, map_window=args.map_window,
-                         traversability=args.traversability, map_seconds=args.map_seconds,
-                         map_replicates=args.map_replicates, map_teams=args.map_teams)
     out = Path(args.out) if args.out else Path(f"run_{mission.name}")
     _map_warning(mission, options)
     result = run_study(mission, options, out=out, executor=opts, progress=not (args.quiet or args.json))

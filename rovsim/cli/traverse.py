@@ -41,8 +41,7 @@ def add_arguments(p) -> None:
     p.add_argument("--traversability", choices=("analytic", "physics"), default="analytic",
                    help="cross/avoid limits: the design's own h, L (analytic, default) or the pymunk side-view limits (physics)")
     p.add_argument("--cache", default=None, metavar="DIR", help="on-disk cache for the physics limits")
-    p.add_argument("--corridor", type=length_type(), default=None, metavar="LENGTH",
-                   help="map mode: half-width W of the corridor round each leg's line, with unit (default 25m)")
+    add_planner_arguments(p)
     p.add_argument("--knowledge", choices=("full", "sensing"), default="full",
                    help="map mode: the robot knows the whole map (full) or only what came within --sensing-radius (sensing)")
     p.add_argument("--sensing-radius", type=length_type(), default=None, metavar="LENGTH",
@@ -50,6 +49,53 @@ def add_arguments(p) -> None:
     add_seed_argument(p, "root seed; replicate i uses SeedSequence(seed).spawn child i (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+
+
+def add_planner_arguments(p) -> None:
+    """--corridor, --max-corridor, --on-blocked: the map-mode leg planner's options over the mission's ``[planner]``
+    (also used by ``rovsim run``)."""
+    from rovsim.cli._common import length_type
+
+    p.add_argument("--corridor", type=length_type(), default=None, metavar="LENGTH",
+                   help="map mode: half-width W of the corridor round each leg's line, with unit (default: the "
+                        "mission's planner.corridor, 25m)")
+    p.add_argument("--max-corridor", type=length_type(), default=None, metavar="LENGTH",
+                   help="map mode: widest corridor half-width tried with --on-blocked widen, with unit (default: the "
+                        "mission's planner.max_corridor, 100m)")
+    p.add_argument("--on-blocked", choices=("widen", "fail"), default=None,
+                   help="map mode: when no path is found within the corridor, widen it (doubling, up to --max-corridor) "
+                        "or keep it (default: the mission's planner.on_blocked, widen)")
+
+
+def planner_overrides(args) -> dict:
+    """The planner options given on the command line, as ``PlannerOptions`` keyword arguments (SI)."""
+    vals = {"corridor": args.corridor, "max_corridor": args.max_corridor, "on_blocked": args.on_blocked}
+    return {k: v for k, v in vals.items() if v is not None}
+
+
+def planner_options_from_args(args, mission):
+    """The map-mode ``PlannerOptions`` of ``rovsim traverse``: the mission's ``[planner]`` section, overridden
+    by --corridor, --max-corridor, --on-blocked and --knowledge/--sensing-radius.
+
+    Raises
+    ------
+    rovsim.errors.RovsimError
+        Naming the options when they do not fit together or with the mission (a corridor wider than the
+        widest one).
+    """
+    from rovsim.errors import RovsimError
+    from rovsim.sim.leg_params import TraverseError
+    from rovsim.sim.map.path_planner import DEFAULT_SENSING_RADIUS, PlannerOptions
+
+    opts = planner_overrides(args)
+    if args.knowledge == "sensing":
+        opts["sensing_radius"] = args.sensing_radius or DEFAULT_SENSING_RADIUS
+    try:
+        return PlannerOptions.from_mission(mission, **opts)
+    except TraverseError as exc:
+        given = " ".join(f"--{k.replace('_', '-')} {v!r}" for k, v in planner_overrides(args).items())
+        where = f" ({given}, over mission {mission.name}'s [planner] section)" if given else ""
+        raise RovsimError(f"rovsim traverse: {exc}{where}") from None
 
 
 def _finite(x):
@@ -131,14 +177,8 @@ def run(args) -> int:
         trav = physics_traversability(design, mission, cache_dir=args.cache)
     else:
         trav = Traversability.analytic(design)
-    kw = {}
-    if args.mode == "map":
-        from rovsim.sim.map.path_planner import DEFAULT_SENSING_RADIUS, PlannerOptions
-
-        opts = {} if args.corridor is None else {"corridor": args.corridor}
-        if args.knowledge == "sensing":
-            opts["sensing_radius"] = args.sensing_radius or DEFAULT_SENSING_RADIUS
-        kw["planner"] = PlannerOptions(**opts)
+    planner = planner_options_from_args(args, mission)  # checked in either mode; thesis mode plans no legs
+    kw = {"planner": planner} if args.mode == "map" else {}
     sim = tv.simulate_thesis if args.mode == "thesis" else tv.simulate_map
     # rovsim's own bar (a sensible width when the terminal reports none), fed replicate by replicate
     with progress_bar(args.replicates, desc=f"{args.mode} traverse", quiet=args.quiet or args.json) as bar:

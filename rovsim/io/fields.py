@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from rovsim.io import units as u
-from rovsim.io.sections import Budget, Constants, Delays, ModelOptions, Reliability, Soil, Tasks, Terrain
+from rovsim.io.sections import Budget, Constants, Delays, ModelOptions, Planner, Reliability, Soil, Tasks, Terrain
 
 __all__ = ["FieldSpec", "Q", "NUM", "INT", "CHOICE", "BOOL", "FIELD_SPECS", "TOP_KEYS", "parse_team_sizes", "check_range",
            "unit_suffix_key"]
@@ -30,8 +30,9 @@ class FieldSpec:
     SI), ``"num"``, ``"int"``, ``"bool"``, ``"choice"`` (one of ``choices``) or
     ``"teams"`` (:func:`parse_team_sizes`); ``lo``/``hi`` bound the SI value
     (open bounds when ``lo_open``/``hi_open``); a field with a ``default`` may
-    be left out.  Build one with :func:`Q`, :func:`NUM`, :func:`INT`,
-    :func:`CHOICE` or :func:`BOOL`.
+    be left out, and so may an ``optional`` one, which then holds None (its
+    meaning, ``unset``, is said in the messages).  Build one with :func:`Q`,
+    :func:`NUM`, :func:`INT`, :func:`CHOICE` or :func:`BOOL`.
     """
 
     kind: str  # "q" (quantity), "num", "int", "bool", "choice", "str", "teams", "qlist"
@@ -43,6 +44,13 @@ class FieldSpec:
     choices: tuple = ()
     default: Any = None  # if not None the field is optional
     doc: str = ""
+    optional: bool = False  # may be left out without a default: the section then holds None
+    unset: str = ""  # what None means, in words ("the footprint width / 10")
+
+    @property
+    def required(self) -> bool:
+        """True when the field must be given (it has neither a default nor is optional)."""
+        return self.default is None and not self.optional
 
     def allowed(self, dim=None) -> str:
         """What the field accepts, in words; ``dim`` is the resolved dimension of a quantity whose unit depends
@@ -62,7 +70,8 @@ class FieldSpec:
         if self.kind == "q":
             d = dim if dim is not None else (None if callable(self.dim) else self.dim)
             what = u.describe(d) if d is not None else "a quantity whose unit depends on soil.n (docs: README, Mission files)"
-            return f"{what}, finite and {rng} in SI units" if parts else f"{what}, finite"
+            text = f"{what}, finite and {rng} in SI units" if parts else f"{what}, finite"
+            return text + (f", or left out ({self.unset})" if self.optional and self.unset else "")
         if self.kind == "int":
             return f"an integer {rng}"
         return f"a finite number {rng}"
@@ -71,8 +80,8 @@ class FieldSpec:
         return "see docs" if callable(self.dim) else str(self.dim)
 
 
-def Q(dim, *, lo=None, hi=None, lo_open=False, hi_open=False, default=None, doc=""):
-    return FieldSpec("q", dim, lo, hi, lo_open, hi_open, default=default, doc=doc)
+def Q(dim, *, lo=None, hi=None, lo_open=False, hi_open=False, default=None, doc="", optional=False, unset=""):
+    return FieldSpec("q", dim, lo, hi, lo_open, hi_open, default=default, doc=doc, optional=optional, unset=unset)
 
 
 def NUM(lo=None, hi=None, lo_open=False, hi_open=False, default=None, doc=""):
@@ -224,6 +233,19 @@ FIELD_SPECS: dict[str, tuple[type, dict[str, FieldSpec]]] = {
             "physics_obstacle_friction_range": NUM(lo=0, default=0.0),
             "physics_samples": INT(lo=1, hi=10000, default=16),
             "physics_seed": INT(lo=0, default=0),
+        },
+    ),
+    "planner": (
+        Planner,
+        {
+            "corridor": Q(u.LENGTH, lo=0, lo_open=True, default="25 m"),
+            "max_corridor": Q(u.LENGTH, lo=0, lo_open=True, default="100 m"),
+            "on_blocked": CHOICE("widen", "fail", default="widen"),
+            "resolution": Q(u.LENGTH, lo=0, lo_open=True, optional=True, unset="default: the footprint width / 10"),
+            "min_resolution": Q(u.LENGTH, lo=0, lo_open=True, optional=True,
+                                unset="default: a quarter of the initial grid side"),
+            "site_radius": Q(u.LENGTH, lo=0, lo_open=True, default="2 m"),
+            "site_radius_max": Q(u.LENGTH, lo=0, lo_open=True, default="8 m"),
         },
     ),
 }

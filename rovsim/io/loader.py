@@ -33,13 +33,14 @@ from rovsim.io.sections import (
     Delays,
     FieldChange,
     ModelOptions,
+    Planner,
     Reliability,
     Soil,
     Tasks,
     Terrain,
     same_value,
 )
-from rovsim.io.store_compat import omit_unset_reliability_for_store_hash
+from rovsim.io.store_compat import omit_default_planner_for_store_hash, omit_unset_reliability_for_store_hash
 
 __all__ = ["MISSIONS_DIR", "Mission", "mission_from_dict", "load_mission", "duplicate_keys"]
 
@@ -72,6 +73,8 @@ class Mission:
     #: :func:`rovsim.planning.explicit.explicit_plans` builds the plan objects; docs/planning.md)
     plans: tuple = ()
     reliability: Reliability = field(default_factory=Reliability)  #: ``[reliability]`` (default: robots never fail)
+    #: ``[planner]``: the map-mode leg planner's corridor, grid and site options (default: PlannerOptions' defaults)
+    planner: Planner = field(default_factory=Planner)
     #: every value changed after the file was read (:class:`FieldChange`: field, old -> new, origin), oldest first;
     #: provenance only, so it takes no part in equality
     changes: tuple = field(default=(), compare=False)
@@ -170,10 +173,13 @@ class Mission:
 
         ``[reliability]`` values left at their defaults are not written
         (:func:`rovsim.io.store_compat.omit_unset_reliability_for_store_hash`,
-        which keeps the results store's hash of older missions); each plan is
-        written as a ``{"team", "robots", "name"}`` table.
+        which keeps the results store's hash of older missions), nor is a
+        ``[planner]`` section at its defaults
+        (:func:`~rovsim.io.store_compat.omit_default_planner_for_store_hash`);
+        each plan is written as a ``{"team", "robots", "name"}`` table.
         """
         d = omit_unset_reliability_for_store_hash(asdict(self), self.reliability)
+        d = omit_default_planner_for_store_hash(d, self.planner)
         # each plan as the table it was written as (the plain tuple's fields named)
         d["plans"] = [{"team": team, "robots": robots, "name": name} for team, name, robots in self.plans]
         d["budget"]["team_sizes"] = list(self.budget.team_sizes)
@@ -213,7 +219,7 @@ def _read_section(sec: str, raw: Any, problems: list, si: bool = False) -> dict 
     cls, specs = FIELD_SPECS[sec]
     if raw is None:
         raw = {}
-        if any(s.default is None for s in specs.values()):
+        if any(s.required for s in specs.values()):
             problems.append((sec, "missing section [" + sec + "]"))
             return None
     if not isinstance(raw, dict):
@@ -242,12 +248,18 @@ def _read_section(sec: str, raw: Any, problems: list, si: bool = False) -> dict 
         spec = specs[name]
         fname = f"{sec}.{name}"
         if name not in vals:
+            if spec.optional:
+                out[name] = None  # left out: the section holds None (spec.unset says what that means)
+                continue
             if spec.default is None:
                 problems.append((fname, f"missing; must be {spec.allowed()}"))
                 continue
             value = spec.default
         else:
             value = _plain(vals[name]) if si else vals[name]
+        if value is None and si and spec.optional:  # Mission.replace passes the section's None back
+            out[name] = None
+            continue
         if spec.kind == "q":
             if callable(spec.dim) and "n" not in out:
                 continue  # unit depends on n, which is itself invalid (reported)
@@ -343,6 +355,7 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=(), si: bo
     if c and c["max_sinkage_ratio"] >= 1:
         problems.append(("constants.max_sinkage_ratio", "must be < 1"))
     _physics_bounds(sections.get("reliability"), sections.get("soil"), c, problems)
+    _planner_bounds(sections.get("planner"), problems)
     plans = read_plans(raw.get("plans"), sections.get("tasks"), problems)
     if problems:
         raise MissionError(source, problems)
@@ -355,6 +368,19 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=(), si: bo
         plans=plans,
         **built,
     )
+
+
+def _planner_bounds(pl, problems: list) -> None:
+    """The widest corridor tried is at least the initial one; the finest grid, when both are given, at most the initial one."""
+    if not pl:
+        return
+    if pl["max_corridor"] < pl["corridor"]:
+        problems.append(("planner.max_corridor", f"{pl['max_corridor']:g} m is less than planner.corridor = "
+                         f"{pl['corridor']:g} m; the widest corridor tried must be >= the initial one"))
+    h0, h_min = pl["resolution"], pl["min_resolution"]
+    if h0 is not None and h_min is not None and h_min > h0:
+        problems.append(("planner.min_resolution", f"{h_min:g} m is coarser than planner.resolution = {h0:g} m; "
+                         "the finest grid side of the refinement must be <= the initial one"))
 
 
 def _physics_bounds(rel, soil, constants, problems: list) -> None:

@@ -3,8 +3,9 @@
 A mission file (``missions/*.toml``) holds the soil (Table 4.1), the terrain
 statistics (Table 4.2), the design constants (Table E.1), the mass budget, the
 two delay parameters the thesis never gives (k and t*), the model readings
-(``[model]``), the robots' reliability (``[reliability]``), the mission's tasks
-and, optionally, explicit team plans (``[[plans]]``).  Every dimensional value
+(``[model]``), the robots' reliability (``[reliability]``), the map-mode leg
+planner's options (``[planner]``), the mission's tasks and, optionally,
+explicit team plans (``[[plans]]``).  Every dimensional value
 carries its unit, either as a string (``cohesion = "0.3 psi"``) or under a
 unit-suffixed key (``cohesion_psi = 0.3``).  The loader converts to SI once and
 reports *every* problem in one :class:`MissionError` naming file, field, value
@@ -34,7 +35,7 @@ from rovsim.io.mission_error import MissionError
 from rovsim.io.fields import FIELD_SPECS, check_range, parse_team_sizes
 from rovsim.io.loader import MISSIONS_DIR, Mission, duplicate_keys, load_mission, mission_from_dict
 from rovsim.io.overrides import parse_override
-from rovsim.io.sections import Budget, Constants, Delays, FieldChange, ModelOptions, Reliability, Soil, Tasks, Terrain
+from rovsim.io.sections import Budget, Constants, Delays, FieldChange, ModelOptions, Planner, Reliability, Soil, Tasks, Terrain
 
 __all__ = [
     "Soil",
@@ -45,6 +46,7 @@ __all__ = [
     "ModelOptions",
     "Tasks",
     "Reliability",
+    "Planner",
     "Mission",
     "FieldChange",
     "MissionError",

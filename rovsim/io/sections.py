@@ -1,7 +1,8 @@
 """The frozen sections of a :class:`~rovsim.io.mission.Mission`, all values SI.
 
 One dataclass per TOML table (``[soil]``, ``[terrain]``, ``[constants]``,
-``[budget]``, ``[delays]``, ``[model]``, ``[tasks]``, ``[reliability]``), and
+``[budget]``, ``[delays]``, ``[model]``, ``[tasks]``, ``[reliability]``,
+``[planner]``), and
 :class:`FieldChange`, the record of one value changed after the file was read.
 The fields each table accepts, with units and ranges, are in
 :mod:`rovsim.io.fields`.
@@ -15,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Soil", "Terrain", "Constants", "Budget", "Delays", "ModelOptions", "Tasks", "Reliability", "FieldChange",
+__all__ = ["Soil", "Terrain", "Constants", "Budget", "Delays", "ModelOptions", "Tasks", "Reliability", "Planner", "FieldChange",
            "same_value"]
 
 
@@ -223,3 +224,23 @@ class Reliability:
         return (self.failure_rate_time > 0.0 or self.failure_rate_distance > 0.0 or self.immobilisation_p_max > 0.0
                 or self.partial_failure_rate > 0.0 or self.immobilisation == "physics")
 
+
+
+@dataclass(frozen=True)
+class Planner:
+    """The map-mode leg planner (``[planner]``; the defaults are those of
+    :class:`rovsim.sim.map.path_planner.PlannerOptions`, which
+    ``PlannerOptions.from_mission`` builds from this section).
+
+    Map mode only: thesis mode plans no legs.  The leg verdict
+    (:func:`rovsim.sim.map.leg_verdict.decide_leg`) widens the corridor up to
+    ``max_corridor`` and refines the grid down to ``min_resolution``.
+    """
+
+    corridor: float = 25.0  #: half-width W of the corridor round each leg's line A -> B [m]
+    max_corridor: float = 100.0  #: widest half-width tried with on_blocked = "widen" [m]
+    on_blocked: str = "widen"  #: "widen": double the corridor up to max_corridor before a leg counts as blocked; "fail": keep it
+    resolution: float | None = None  #: initial grid side h0 [m]; None: the footprint width / 10
+    min_resolution: float | None = None  #: finest grid side of the refinement [m]; None: h0 / 4
+    site_radius: float = 2.0  #: a site is reached anywhere on free ground within this distance of it [m]
+    site_radius_max: float = 8.0  #: an enclosed site's radius is doubled up to this [m]

@@ -7,6 +7,8 @@ its physics-immobilisation fields were added after result stores had been
 written; :func:`omit_unset_reliability_for_store_hash` leaves them out of the
 dictionary while they hold their defaults, so missions without failures (and
 failure missions without the physics model) keep the hash they had before.
+``[planner]`` came later still: :func:`omit_default_planner_for_store_hash`
+leaves it out while it holds its defaults.
 
 This is a property of the store's hash, not of the mission, and belongs in
 :func:`rovsim.runtime.store.mission_content`; it lives here until the store
@@ -15,7 +17,7 @@ applies it itself, at which point ``Mission.to_dict()`` can return every field.
 
 from __future__ import annotations
 
-__all__ = ["RELIABILITY_PHYSICS_FIELDS", "omit_unset_reliability_for_store_hash"]
+__all__ = ["RELIABILITY_PHYSICS_FIELDS", "omit_unset_reliability_for_store_hash", "omit_default_planner_for_store_hash"]
 
 #: The ``[reliability]`` fields of the physics-derived immobilisation, added after the rest of the section.
 RELIABILITY_PHYSICS_FIELDS = ("immobilisation", "physics_cohesion_range", "physics_friction_angle_range",
@@ -46,4 +48,24 @@ def omit_unset_reliability_for_store_hash(d: dict, reliability) -> dict:
         for name in RELIABILITY_PHYSICS_FIELDS:
             if getattr(reliability, name) == getattr(base, name):
                 d["reliability"].pop(name)
+    return d
+
+
+def omit_default_planner_for_store_hash(d: dict, planner) -> dict:
+    """Drop the ``"planner"`` entry from a mission's ``to_dict()`` output when ``[planner]`` is at its defaults, in place.
+
+    Parameters
+    ----------
+    d : dict
+        ``dataclasses.asdict`` of a :class:`~rovsim.io.mission.Mission`.
+    planner : rovsim.io.sections.Planner
+        The mission's ``[planner]`` section.
+
+    Returns
+    -------
+    dict
+        ``d``; a section that differs from the defaults is written whole.
+    """
+    if planner == type(planner)():
+        d.pop("planner", None)
     return d

@@ -11,8 +11,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from rovsim.errors import RovsimError
+from rovsim.io.fields import FIELD_SPECS
 
-__all__ = ["DEFAULT_REPLICATES", "DEFAULT_MAP_REPLICATES", "RUN_PLANNERS", "TRAVERSABILITY_SOURCES", "RunError", "RunOptions"]
+__all__ = ["DEFAULT_REPLICATES", "DEFAULT_MAP_REPLICATES", "RUN_PLANNERS", "TRAVERSABILITY_SOURCES", "PLANNER_ON_BLOCKED",
+           "RunError", "RunOptions"]
 
 #: Replicates per team of ``rovsim run`` (the defaults finish in < 5 min on 2 cores: docs/mission-simulator.md).
 DEFAULT_REPLICATES = 100
@@ -21,6 +23,8 @@ DEFAULT_MAP_REPLICATES = 5  #: map-mode replicates per compared team (rovsim.stu
 RUN_PLANNERS = ("makespan", "natural", "explicit")
 #: Where the crossing limits come from: the design's own (Table 3.1) or the pymunk side-view model.
 TRAVERSABILITY_SOURCES = ("analytic", "physics")
+#: What the map-mode leg verdict may do when no path is found within the corridor (``[planner] on_blocked``).
+PLANNER_ON_BLOCKED = FIELD_SPECS["planner"][1]["on_blocked"].choices
 
 
 class RunError(RovsimError):
@@ -71,6 +75,19 @@ class RunOptions:
     map_teams : tuple of int or None
         Teams of the map-mode comparison; None: the team with the highest
         CESLV and the simulated best team.
+    corridor, max_corridor : float or None
+        Map mode (the simulation, the map-mode comparison and the map figure):
+        the leg planner's initial and widest corridor half-width [m]; None: the
+        mission's ``planner.corridor`` / ``planner.max_corridor``.
+    on_blocked : {"widen", "fail"} or None
+        Map mode: what the leg verdict does when no path is found within the
+        corridor; None: the mission's ``planner.on_blocked``.
+
+    The three planner options act through the mission: :meth:`planner_mission`
+    returns the mission with its ``[planner]`` section so changed (recorded in
+    ``Mission.changes``; the results store's hash of the mission follows),
+    and that is the mission to simulate (``rovsim run`` passes it to
+    :func:`run_study`).
     """
 
     teams: tuple | None = None
@@ -86,6 +103,9 @@ class RunOptions:
     map_seconds: float = 30.0
     map_replicates: int = DEFAULT_MAP_REPLICATES
     map_teams: tuple | None = None
+    corridor: float | None = None
+    max_corridor: float | None = None
+    on_blocked: str | None = None
 
     def __post_init__(self):
         from rovsim.sim.mission.executor import MODES, ROUTES
@@ -128,12 +148,56 @@ class RunOptions:
         w = self.map_seconds
         if isinstance(w, bool) or not (isinstance(w, (int, float)) and math.isfinite(w) and w > 0):
             problems.append(f"map_seconds={w!r} is not allowed: it must be a finite time > 0 [s]")
+        for name in ("corridor", "max_corridor"):
+            w = getattr(self, name)
+            if w is not None and (isinstance(w, bool) or not (isinstance(w, (int, float, np.floating)) and math.isfinite(w) and w > 0)):
+                problems.append(f"{name}={w!r} is not allowed: it must be None (the mission's planner.{name}) "
+                                "or a finite length > 0 [m]")
+        if (isinstance(self.corridor, (int, float)) and isinstance(self.max_corridor, (int, float))
+                and not problems and self.max_corridor < self.corridor):
+            problems.append(f"max_corridor={self.max_corridor!r} is not allowed: it must be >= corridor={self.corridor!r} [m]")
+        if self.on_blocked is not None and self.on_blocked not in PLANNER_ON_BLOCKED:
+            problems.append(f"on_blocked={self.on_blocked!r} is not allowed; allowed: None (the mission's planner.on_blocked), "
+                            f"{', '.join(PLANNER_ON_BLOCKED)}")
         if problems:
             raise RunError("run options: " + "; ".join(problems))
+
+    def planner_changes(self) -> dict:
+        """The ``[planner]`` values these options set, as ``{"planner.FIELD": SI value}`` (empty: the mission's own)."""
+        vals = {"corridor": self.corridor, "max_corridor": self.max_corridor, "on_blocked": self.on_blocked}
+        return {f"planner.{k}": (float(v) if k != "on_blocked" else v) for k, v in vals.items() if v is not None}
+
+    def planner_mission(self, mission):
+        """``mission`` with its ``[planner]`` section changed by :attr:`corridor`, :attr:`max_corridor` and
+        :attr:`on_blocked` (the same object when none is given); the changes are recorded with origin
+        ``"run options"``.
+
+        Raises
+        ------
+        RunError
+            When the result is not a valid section, naming the option (e.g. a corridor wider than the
+            mission's ``planner.max_corridor``).
+        """
+        from rovsim.io.mission_error import MissionError
+
+        changes = self.planner_changes()
+        if not changes:
+            return mission
+        try:
+            return mission.replace(origin="run options", **changes)
+        except MissionError as exc:
+            words = "; ".join(f"{field} {msg}" for field, msg in exc.problems)
+            given = ", ".join(f"{k.split('.', 1)[1]}={v!r}" for k, v in changes.items())
+            raise RunError(f"run options {given} do not fit the [planner] section of mission {mission.name}: {words} "
+                           "(set corridor and max_corridor together: --corridor, --max-corridor)") from None
 
     def to_dict(self) -> dict:
         return {"teams": None if self.teams is None else list(self.teams), "replicates": self.replicates, "mode": self.mode,
                 "planner": self.planner, "seed": self.seed, "starts": self.starts, "route": self.route,
                 "figures": self.figures, "map_window_m": self.map_window, "traversability": self.traversability,
                 "map_seconds": self.map_seconds, "map_replicates": self.map_replicates,
-                "map_teams": None if self.map_teams is None else list(self.map_teams)}
+                "map_teams": None if self.map_teams is None else list(self.map_teams),
+                # the planner options only when given (a run without them writes the options it always did)
+                **({"corridor_m": self.corridor} if self.corridor is not None else {}),
+                **({"max_corridor_m": self.max_corridor} if self.max_corridor is not None else {}),
+                **({"on_blocked": self.on_blocked} if self.on_blocked is not None else {})}

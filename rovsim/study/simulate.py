@@ -36,7 +36,8 @@ def plan_team(mission: Mission, team: int, eslv: float, planner: str = "makespan
 
 
 def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, seed, mode: str = "thesis",
-                  route: str = "whole", traversability=None, store=None, executor=None, progress: bool = True) -> tuple:
+                  route: str = "whole", traversability=None, store=None, executor=None, progress: bool = True,
+                  planner=None) -> tuple:
     """Simulate ``replicates`` missions of ``plan`` and return ``(completion_times, records)``.
 
     Parameters
@@ -56,6 +57,9 @@ def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, 
     executor : rovsim.runtime.parallel.ExecutorOptions or None
         How replicates run (default: the process pool; its ``resume`` applies to ``store``).
     progress : bool
+    planner : PlannerOptions or None
+        Map mode: the leg planner's options; None: the mission's ``[planner]`` section
+        (:attr:`rovsim.sim.mission.executor.MissionParams.planner_options`).
 
     Returns
     -------
@@ -72,7 +76,7 @@ def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, 
     kw["progress"] = bool(kw["progress"] and progress)
     if store is None:
         kw["resume"] = False
-    params = MissionParams(plan, design, mission, mode=mode, traversability=traversability, route=route)
+    params = MissionParams(plan, design, mission, mode=mode, traversability=traversability, route=route, planner=planner)
     work, split = mission_replicate, mission_split()  # map mode: one task per robot (the same records)
     if mission.reliability.active:  # failures on: the executor with failures (rovsim.sim.mission.failures)
         from rovsim.sim.mission.failures import failure_replicate as work  # robots re-planned together: whole replicates

@@ -238,7 +238,9 @@ class MissionParams:
         its distance is stopped as "diverged" (K_m >= 1) [-].
     planner : PlannerOptions or None
         Map mode: corridor half-width, resolution and the other options of the
-        leg planner (:mod:`rovsim.sim.map.path_planner`); None: its defaults.
+        leg planner (:mod:`rovsim.sim.map.path_planner`); None: the mission's
+        ``[planner]`` section (:attr:`planner_options`; without the section,
+        the planner's defaults).
     """
 
     plan: TeamPlan
@@ -285,6 +287,12 @@ class MissionParams:
     def team(self) -> int:
         """Team size r."""
         return self.plan.team
+
+    @property
+    def planner_options(self) -> PlannerOptions:
+        """The leg planner's options map mode drives with: :attr:`planner` when given, else the mission's
+        ``[planner]`` section (:meth:`PlannerOptions.from_mission`)."""
+        return self.planner if self.planner is not None else PlannerOptions.from_mission(self.mission)
 
     @property
     def nominal_velocity(self) -> float:
@@ -580,7 +588,7 @@ def _leg_by_leg(params: MissionParams, j: int, legs, child, tmap, record_tracks:
         if params.mode == "map":
             start = (leg.x0, leg.y0) if pos is None else pos
             r = traverse_leg(params.design, params.mission, start, (leg.x1, leg.y1), tmap, params.traversability,
-                             record_tracks, planner=params.planner, fixed_start=pos is not None)
+                             record_tracks, planner=params.planner_options, fixed_start=pos is not None)
             if r.status == "ok":
                 pos = tuple(r.info["end_xy"])
             else:
