@@ -116,7 +116,9 @@ def _tables(out_dir: Path) -> dict:
     out = {}
     for r in TEAMS:
         res = read_results(out_dir / "sim" / f"team_{r:02d}")
-        out[r] = (res.replicates, res.records)
+        # NaN marks a value a replicate does not have (e.g. a certificate column of a finished one); as a
+        # string it compares equal to itself, so the comparison stays exact and bit for bit (repr round-trips)
+        out[r] = (res.replicates, tuple({k: repr(v) for k, v in rec.items()} for rec in res.records))
     return out
 
 
@@ -208,7 +210,7 @@ def test_killed_run_resumes_without_redoing_and_matches_the_uninterrupted_run(se
         if table.exists():
             stored = read_results(d)
             # nothing stored is wrong: each stored replicate is the uninterrupted run's
-            assert list(stored.records) == [ref[r][1][i] for i in stored.replicates]
+            assert [{k: repr(v) for k, v in rec.items()} for rec in stored.records] == [ref[r][1][i] for i in stored.replicates]
     n_before = {r: len(_lines(d / TABLE_NAME)) for r, d in zip(TEAMS, _team_dirs(out_dir))}
     assert 5 <= n_before[TEAMS[0]] + n_before[TEAMS[1]] < len(TEAMS) * REPLICATES, n_before  # killed part-way
 

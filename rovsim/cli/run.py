@@ -13,7 +13,8 @@ map-mode replicate of the first --map-window of every route) and the tradespace
 figures (fig_4_4_ceslv.png, fig_4_5_wheel_ratio.png, fig_4_6_obstacles.png, masses.png).
 
 Exit status: 0 when replicates finished, 3 when no replicate of any team finished
-(blocked, diverged, ...; the files are still written and say why), 2 for bad input.
+(blocked with a certificate, unresolved, diverged, ...; the files are still written and say why),
+2 for bad input.
 
 By default a thesis-mode run also drives the whole mission in map mode (the leg
 planner on one sampled terrain map per replicate) for the team with the highest

@@ -8,7 +8,8 @@ mean time) with its 95 % confidence interval next to the closed form
 (Eq. 3.15), and per obstacle class (Table 3.3) the simulated encounters per
 metre driven and delay per encounter next to Table 3.4.  ``--json`` prints one
 object (``"schema": "rovsim.traverse_cli/1"``); values are SI.  A replicate that does
-not finish (blocked, or a diverging detour cascade) is counted with its reason and
+not finish (blocked, with the certificate's kind and corridor; unresolved; or a
+diverging detour cascade) is counted with its reason and
 left out of the statistics; when none finishes they are "undefined" and the command
 exits with status 3.
 

@@ -41,7 +41,9 @@ class TraverseResult:
     status : str
         "ok"; "diverged" (thesis mode: the cascade's extra distance passed
         ``max_extra_factor`` x D, as it does when K_m >= 1); "blocked" (map
-        mode: no path exists in the corridor at the planner's resolution).
+        mode: a certificate proves that no path exists within the corridor,
+        ``info["certificate"]``); "unresolved" (map mode: no path found on grids
+        down to the finest tried, and no certificate).
     info : dict
         Mode-specific diagnostics (thesis: cascade ``layers``; map: the
         fields of :class:`rovsim.sim.map.agent.MapLegInfo`).
@@ -164,13 +166,21 @@ class TraverseBatch:
         return float(t.mean()), se
 
     def not_finished(self) -> dict:
-        """Replicates that did not finish: their count per status (and per blocking reason in map mode)."""
+        """Replicates that did not finish: their count per status; in map mode a blocked one by what its
+        certificate shows (``blocked:separates within W=100m``, ``blocked:encloses_B``) and an unresolved one by
+        the corridor and finest grid tried."""
         out = {}
-        reasons = self.info.get("blocked_reason", [None] * self.n)
-        for s, why in zip(self.status.tolist(), reasons):
+        certs = self.info.get("certificate", [None] * self.n)
+        corridors = self.info.get("corridor_m", [None] * self.n)
+        grids = self.info.get("resolution_m", [None] * self.n)
+        for s, cert, W, h in zip(self.status.tolist(), certs, corridors, grids):
             if s == "ok":
                 continue
-            key = s if not why else f"{s}:{why}"
+            key = s
+            if s == "blocked" and cert:
+                key = f"blocked:{cert['kind']}" + (f" within W={cert['W']:g}m" if cert.get("uses_walls") else "")
+            elif s == "unresolved" and W is not None:
+                key = f"unresolved within W={W:g}m, grids down to {100 * h:.2f}cm"
             out[key] = out.get(key, 0) + 1
         return out
 

@@ -99,6 +99,7 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
     executor = ExecutorOptions() if executor is None else executor
     if not isinstance(mission, Mission):
         raise RunError(f"mission must be a rovsim.Mission, not {type(mission).__name__}")
+    mission = options.planner_mission(mission)  # --corridor, --max-corridor, --on-blocked act through [planner]
     show = progress and progress_enabled(not executor.progress)
     out = None if out is None else Path(out)
     if out is not None:

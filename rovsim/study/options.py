@@ -180,7 +180,8 @@ class RunOptions:
         """
         from rovsim.io.mission_error import MissionError
 
-        changes = self.planner_changes()
+        # only what differs from the mission's section (applying the options twice changes nothing more)
+        changes = {k: v for k, v in self.planner_changes().items() if getattr(mission.planner, k.split(".", 1)[1]) != v}
         if not changes:
             return mission
         try:

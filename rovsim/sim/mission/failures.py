@@ -569,7 +569,7 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
             if params.mode == "map":
                 start = (leg.x0, leg.y0) if robot.map_pos is None else robot.map_pos
                 r = traverse_leg(params.design, params.mission, start, (leg.x1, leg.y1), tmap, params.traversability,
-                                 planner=params.planner, fixed_start=robot.map_pos is not None)
+                                 planner=params.planner_options, fixed_start=robot.map_pos is not None)
                 if r.status == "ok":
                     robot.map_pos = tuple(r.info["end_xy"])
                 elif robot.stuck_verdict is None:
