@@ -4,6 +4,8 @@ Usage::
 
     python benchmarks/map_planner.py [--quick] [--distance LENGTH_M] [--sensing-distance LENGTH_M]
                                      [--mission] [--json FILE]
+    python benchmarks/map_planner.py --certified [--certified-legs N] [--certified-length LENGTH_M]
+                                     [--repeats K] [--extra-team R] [--seed S] [--json FILE]
 
 Measures, in one process (one core), at the Viking Lander 1 density
 (L = 5.61 m^-2, s = 12.05 m^-1, σ = 24.98°):
@@ -20,6 +22,21 @@ Measures, in one process (one core), at the Viking Lander 1 density
    same leg and map);
 5. with ``--mission``: one replicate of the whole eight-path mission for a
    12-robot plan (``rovsim.sim.mission.executor.run_mission``, map mode).
+
+``--certified`` (alone; the measurements above are skipped): the cost of the
+certified verdict.  On the same legs (``--certified-legs`` legs of
+``--certified-length`` m, each from the origin at a random heading on its
+own map, streams of :func:`rovsim.runtime.seeds.replicate_seeds` of
+``--seed``) for Table 4.3 and the 12-robot optimum of the tradespace
+(``run_tradespace(mission, [12], starts=16, seed=0)``; ``--extra-team R``
+adds the optimum of R), it times the bare planner
+:func:`rovsim.sim.map.path_planner.plan_leg` (one grid, one corridor: the
+baseline) against :func:`rovsim.sim.map.leg_verdict.decide_leg` (certificate,
+refinement, widening to 100 m), each on a fresh copy of the leg's map,
+alternating which goes first and repeating ``--repeats`` times (median per
+leg).  It prints the ratio of the medians over the legs the bare planner
+finishes (target <= 1.2x) and, separately, the cost on the legs it does
+not finish (what the verdict then costs, and what it decided).
 
 The first call compiles the numba kernels (cached on disk afterwards); a
 warm-up leg runs before any timing.  Speeds vary with machine load; ratios
@@ -59,6 +76,99 @@ def _leg(design, mission, D, seed, planner):
             "audit": [r.info["keepout_touched"], r.info["slope_violations"]]}
 
 
+def _timed(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t0, out
+
+
+def _median(x):
+    import statistics
+
+    return statistics.median(x) if x else None
+
+
+def certified(mission, legs, length, repeats, seed, extra_teams=()) -> dict:
+    """Bare planner (one attempt) against the certified verdict, on the same legs (see the module docstring)."""
+    import math
+
+    import numpy as np
+
+    from rovsim.model.robot import named_design
+    from rovsim.runtime.seeds import child, replicate_seeds
+    from rovsim.sim.leg_params import check_traversability, leg_params
+    from rovsim.sim.map.leg_verdict import decide_leg
+    from rovsim.sim.map.path_planner import PlannerOptions, plan_leg
+    from rovsim.sim.map.terrain_map import TerrainMap
+    from rovsim.tradespace import run_tradespace
+
+    teams = sorted({12, *extra_teams})
+    ts = run_tradespace(mission, teams, starts=16, seed=0, progress=False, strategy_b=False)
+    designs = {"table_4_3": named_design("thesis-table-4.3")}
+    designs.update({f"optimum_{r}": ts.teams[r].design for r in teams if ts.teams[r].feasible})
+    opts = PlannerOptions()  # W = 25 m, widen to 100 m, h0 = w/10, floor h0/4
+    out = {"legs": legs, "length_m": length, "repeats": repeats, "seed": seed,
+           "options": {"corridor": opts.corridor, "on_blocked": opts.on_blocked, "max_corridor": opts.max_corridor},
+           "designs": {}}
+    for name, d in designs.items():
+        p = leg_params(d, mission, check_traversability(None, d))
+        # warm-up (numba kernels) on a short leg
+        w = TerrainMap.for_design(mission, 0, d)
+        plan_leg(p, w, (0.0, 0.0), (10.0, 0.0), opts)
+        decide_leg(p, TerrainMap.for_design(mission, 0, d), (0.0, 0.0), (10.0, 0.0), opts)
+        rows = []
+        for i, ss in enumerate(replicate_seeds(seed, legs)):
+            heading = float(np.random.default_rng(child(ss, 1)).uniform(0.0, 2.0 * math.pi))
+            B = (length * math.cos(heading), length * math.sin(heading))
+            tb, tv = [], []
+            for k in range(repeats):
+                def bare():
+                    return plan_leg(p, TerrainMap.for_design(mission, child(ss, 0), d), (0.0, 0.0), B, opts)
+
+                def verdict():
+                    return decide_leg(p, TerrainMap.for_design(mission, child(ss, 0), d), (0.0, 0.0), B, opts)
+
+                if (i + k) % 2 == 0:  # alternate which goes first
+                    t1, plan = _timed(bare)
+                    t2, v = _timed(verdict)
+                else:
+                    t2, v = _timed(verdict)
+                    t1, plan = _timed(bare)
+                tb.append(t1)
+                tv.append(t2)
+            rows.append({"leg": i, "bare_status": plan.status, "bare_s": _median(tb), "verdict_s": _median(tv),
+                         "verdict": v.status, "corridor_m": v.corridor, "resolution_m": v.resolution,
+                         "attempts": len(v.attempts), "nodes_bare": plan.stats.nodes})
+        fin = [r for r in rows if r["bare_status"] == "ok"]
+        rest = [r for r in rows if r["bare_status"] != "ok"]
+        mb, mv = _median([r["bare_s"] for r in fin]), _median([r["verdict_s"] for r in fin])
+        res = {"rows": rows, "finished": len(fin), "not_finished": len(rest),
+               "finished_median_bare_s": mb, "finished_median_verdict_s": mv,
+               "finished_ratio_of_medians": (mv / mb) if fin else None,
+               "finished_per_leg_ratio_median": _median([r["verdict_s"] / r["bare_s"] for r in fin]),
+               "not_finished_median_bare_s": _median([r["bare_s"] for r in rest]),
+               "not_finished_median_verdict_s": _median([r["verdict_s"] for r in rest]),
+               "not_finished_ratio_of_medians": (_median([r["verdict_s"] for r in rest]) /
+                                                 _median([r["bare_s"] for r in rest])) if rest else None,
+               "not_finished_verdicts": {s: sum(r["verdict"] == s for r in rest) for s in ("ok", "blocked", "unresolved")}}
+        out["designs"][name] = res
+        if fin:
+            print(f"{name:10s} {len(fin)}/{legs} legs of {length:g} m finish at the first attempt: median bare plan_leg "
+                  f"{mb:.3f} s, decide_leg {mv:.3f} s; ratio of medians {res['finished_ratio_of_medians']:.3f} "
+                  f"(target <= 1.2; per-leg ratio median {res['finished_per_leg_ratio_median']:.3f})")
+        else:
+            print(f"{name:10s} no leg finishes at the first attempt")
+        if rest:
+            print(f"{name:10s} {len(rest)} leg(s) do not finish at the first attempt: median bare "
+                  f"{res['not_finished_median_bare_s']:.3f} s, decide_leg {res['not_finished_median_verdict_s']:.3f} s "
+                  f"(ratio {res['not_finished_ratio_of_medians']:.2f}); decided {res['not_finished_verdicts']}; "
+                  + ", ".join(f"leg {r['leg']}: {r['bare_s']:.2f} s -> {r['verdict_s']:.2f} s ({r['verdict']}, W = "
+                              f"{r['corridor_m']:g} m, h = {r['resolution_m']:.4f} m, {r['attempts']} attempts)" for r in rest))
+        else:
+            print(f"{name:10s} every leg finishes at the first attempt (no cost of a leg that does not)")
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
@@ -66,12 +176,25 @@ def main(argv=None) -> int:
     ap.add_argument("--sensing-distance", type=float, default=200.0)
     ap.add_argument("--mission", action="store_true", help="also one replicate of the whole 12-robot mission")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--certified", action="store_true",
+                    help="only: bare plan_leg against decide_leg on the same legs (module docstring)")
+    ap.add_argument("--certified-legs", type=int, default=None, help="legs per design (default 20; 4 with --quick)")
+    ap.add_argument("--certified-length", type=float, default=None, help="leg length [m] (default 400; 100 with --quick)")
+    ap.add_argument("--repeats", type=int, default=3, help="timings per leg and planner (median taken)")
+    ap.add_argument("--extra-team", type=int, action="append", default=[], help="also the optimum of this team size")
+    ap.add_argument("--seed", type=int, default=7, help="root seed of the --certified legs")
     a = ap.parse_args(argv)
     from rovsim.io.mission import load_mission
     from rovsim.sim.map.path_planner import DEFAULT_SENSING_RADIUS, PlannerOptions
 
     here = Path(__file__).resolve().parents[1]
     mission = load_mission(here / "rovsim" / "_missions" / "mars_viking1.toml")
+    if a.certified:
+        out = certified(mission, a.certified_legs or (4 if a.quick else 20),
+                        a.certified_length or (100.0 if a.quick else 400.0), max(1, a.repeats), a.seed, a.extra_team)
+        if a.json:
+            Path(a.json).write_text(json.dumps(out, indent=2, default=float))
+        return 0
     designs = _designs()
     D = a.distance or (1000.0 if a.quick else 12000.0)
     full = PlannerOptions()
