@@ -84,6 +84,8 @@ def p_complete_from_segments(n_not_ok: int, n_sampled: int, n_needed: int) -> Co
         raise MapFidelityStatsError(f"need 0 <= n_not_ok <= n_sampled and n_sampled >= 1 (got {n_not_ok}, {n_sampled})")
     p = n_not_ok / n_sampled
     lo, hi = wilson_interval(int(n_not_ok), int(n_sampled))
+    lo = 0.0 if n_not_ok == 0 else lo  # the Wilson end at k = 0 (k = n) is 0 (1) up to rounding
+    hi = 1.0 if n_not_ok == n_sampled else hi
     n = int(n_needed)
     return CompleteProbability(int(n_not_ok), int(n_sampled), n, p, lo, hi, (1.0 - p) ** n, (1.0 - hi) ** n, (1.0 - lo) ** n)
 

@@ -505,13 +505,18 @@ class ComposedMissions:
 
 def _compose(ground: PlanGround, t_ok, ok, blocked, idx):
     """Robot finishes (M, R), mission times (M,) and statuses of draws ``idx`` (M, G) into a sample."""
-    t = t_ok[idx]
-    robot = t @ ground.weights.T + ground.sampling[None, :]
-    bad = (~ok[idx]).astype(float) @ ground.needs.T.astype(float) > 0.0
+    robot = t_ok[idx] @ ground.weights.T + ground.sampling[None, :]
+    if robot.shape[1] == 0:  # no robots: nothing to do, done at 0
+        z = np.zeros(idx.shape[0])
+        return robot, z, np.ones(idx.shape[0], bool), np.zeros(idx.shape[0], bool)
+    if ok.all():  # every sampled segment finished: so does every composed robot
+        return robot, robot.max(axis=1), np.ones(idx.shape[0], bool), np.zeros(idx.shape[0], bool)
+    needs = ground.needs.T.astype(float)
+    bad = (~ok[idx]).astype(float) @ needs > 0.0
     robot = np.where(bad, np.nan, robot)
     done = ~bad.any(axis=1)
-    times = np.where(done, robot.max(axis=1) if robot.shape[1] else 0.0, np.nan)
-    hit_blocked = (blocked[idx].astype(float) @ ground.needs.T.astype(float) > 0.0).any(axis=1)
+    times = np.where(done, robot.max(axis=1), np.nan)
+    hit_blocked = (blocked[idx].astype(float) @ needs > 0.0).any(axis=1)
     return robot, times, done, hit_blocked
 
 
