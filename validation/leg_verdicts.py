@@ -29,6 +29,11 @@ and the mean of the per-leg ESLVs, the median leg wall time and the
 max / median ratio, with the legs slower than 10x the median of their design
 and policy (and their planner statistics).
 
+``--leg-timeout S`` stops a leg after S seconds (each leg then runs in a
+forked child, one at a time, timed inside the child) and records it as
+"timeout" with wall time S, a lower bound: a verdict that takes that long is
+itself a finding.
+
 Writes OUTDIR/leg_verdicts.json, OUTDIR/leg_verdicts.csv (one row per team,
 policy and leg) and OUTDIR/leg_verdicts.png (stacked bars of the verdicts
 per team, W = 25 m against widening to 100 m).  ``--quick``: teams 12 and 16,
@@ -49,6 +54,7 @@ from pathlib import Path
 TEAMS = (12, 13, 14, 15, 16)
 QUICK_TEAMS = (12, 16)
 POLICIES = ("w25_fail", "widen_100")
+VERDICTS = ("ok", "blocked", "unresolved", "timeout")  # "timeout": stopped by --leg-timeout
 POLICY_LABEL = {"w25_fail": "W = 25 m, no widening", "widen_100": "widen to W = 100 m"}
 SLOW_FACTOR = 10.0
 STATS = ("windows", "widenings", "backups", "cut_tests", "nodes", "site_growths", "max_band_m", "max_excursion_m")
@@ -108,18 +114,60 @@ def run_leg(design, mission, length, ss, policy):
     return rec, r
 
 
+def _leg_child(conn, design, mission, length, ss, policy):
+    try:
+        conn.send(run_leg(design, mission, length, ss, policy))
+    finally:
+        conn.close()
+
+
+def run_leg_limited(design, mission, length, ss, policy, timeout):
+    """:func:`run_leg`, in a forked child stopped after ``timeout`` [s] (None: in this process, no limit).
+
+    A stopped leg is recorded with verdict "timeout" and wall time ``timeout`` (a lower bound); its result is None.
+    """
+    if timeout is None:
+        return run_leg(design, mission, length, ss, policy)
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_leg_child, args=(send, design, mission, length, ss, policy), daemon=True)
+    proc.start()
+    send.close()
+    try:
+        if recv.poll(timeout):
+            out = recv.recv()
+            proc.join()
+            return out
+    except EOFError:
+        pass
+    proc.kill()
+    proc.join()
+    rec = {"policy": policy, "verdict": "timeout", "corridor_m": None, "resolution_m": None, "n_attempts": 0,
+           "attempts": [], "wall_s": float(timeout), "heading_rad": None, "straight_m": length, "time_s": None,
+           "distance_m": None, "eslv_m_s": None, "tortuosity": None, "blocked_reason": None,
+           "verdict_words": f"stopped after {timeout:g} s without a verdict", **{k: None for k in STATS},
+           **certificate_summary(None)}
+    return rec, None
+
+
 def team_summary(recs, results, v):
     """Counts, W needed, ESLV and timing of one team under one policy."""
     from rovsim.sim.traverse_results import TraverseBatch
 
-    counts = {s: sum(r["verdict"] == s for r in recs) for s in ("ok", "blocked", "unresolved")}
-    w_needed = {s: sorted(r["corridor_m"] for r in recs if r["verdict"] == s) for s in counts}
-    w_hist = {s: {f"{w:g}": w_needed[s].count(w) for w in sorted(set(w_needed[s]))} for s in counts}
+    counts = {s: sum(r["verdict"] == s for r in recs) for s in VERDICTS}
+    w_needed = {s: [f"{r['corridor_m']:g}" if r["corridor_m"] is not None else "unknown" for r in recs
+                    if r["verdict"] == s] for s in counts}  # "unknown": stopped before a verdict
+    w_hist = {s: {w: w_needed[s].count(w) for w in sorted(set(w_needed[s]), key=lambda x: (len(x), x))} for s in counts}
     kinds = {}
     for r in recs:
         if r["verdict"] == "blocked":
             kinds[r["cert_kind"]] = kinds.get(r["cert_kind"], 0) + 1
-    est = TraverseBatch.from_results(results, "map", v).eslv()
+    done = [x for x in results if x is not None]
+    est = TraverseBatch.from_results(done, "map", v).eslv() if done else {"eslv": None, "lo": None, "hi": None,
+                                                                            "se": None, "n": 0, "n_not_ok": 0}
+    est["n_not_ok"] += len(results) - len(done)  # stopped legs did not finish either
     per_leg = [r["eslv_m_s"] for r in recs if r["eslv_m_s"] is not None]
     if len(per_leg) > 1:
         from scipy.stats import t as student
@@ -148,13 +196,13 @@ def figure(doc, path):
     import numpy as np
 
     teams = [int(r) for r in doc["teams"]]
-    colours = {"ok": "tab:green", "blocked": "tab:red", "unresolved": "tab:gray"}
+    colours = {"ok": "tab:green", "blocked": "tab:red", "unresolved": "tab:gray", "timeout": "tab:orange"}
     fig, ax = plt.subplots(figsize=(8, 4.5))
     x = np.arange(len(teams))
     width = 0.38
     for k, pol in enumerate(POLICIES):
         bottom = np.zeros(len(teams))
-        for s in ("ok", "blocked", "unresolved"):
+        for s in VERDICTS:
             vals = np.array([doc["summary"][str(r)][pol]["counts"][s] for r in teams], float)
             ax.bar(x + (k - 0.5) * width, vals, width, bottom=bottom, color=colours[s], edgecolor="k",
                    hatch="" if k == 0 else "//", label=f"{s} ({POLICY_LABEL[pol]})")
@@ -182,6 +230,9 @@ def main(argv=None) -> int:
     ap.add_argument("--legs", type=int, default=None, help="legs per team (default 20; 2 with --quick)")
     ap.add_argument("--length", type=float, default=None, help="leg length [m] (default 400; 60 with --quick)")
     ap.add_argument("--seed", type=int, default=2024, help="root seed of the legs (default 2024)")
+    ap.add_argument("--leg-timeout", type=float, default=None,
+                    help="stop a leg after this many seconds and record it as 'timeout' (each leg then runs in a "
+                         "forked child, one at a time); default: no limit")
     a = ap.parse_args(argv)
     from rovsim.io.mission import MISSIONS_DIR, load_mission
     from rovsim.runtime.seeds import replicate_seeds, team_seed
@@ -205,21 +256,22 @@ def main(argv=None) -> int:
         per = {p: ([], []) for p in POLICIES}
         for i, ss in enumerate(seeds):
             for pol in POLICIES:
-                rec, res = run_leg(d, mission, length, ss, pol)
+                rec, res = run_leg_limited(d, mission, length, ss, pol, a.leg_timeout)
                 rec.update(team=r, leg=i)
                 per[pol][0].append(rec)
                 per[pol][1].append(res)
                 rows.append(rec)
-                print(f"r={r} leg {i:2d} {pol:9s} {rec['verdict']:10s} W={rec['corridor_m']:g} h={rec['resolution_m']:.4f}"
+                print(f"r={r} leg {i:2d} {pol:9s} {rec['verdict']:10s} W={rec['corridor_m']} h={rec['resolution_m']}"
                       f" attempts={rec['n_attempts']} cert={rec['cert_kind'] or '-'} {rec['wall_s']:.1f} s"
                       f" ESLV={rec['eslv_m_s']}", flush=True)
         for pol in POLICIES:
-            summary[str(r)][pol] = team_summary(*per[pol], per[pol][1][0].nominal_velocity)
+            summary[str(r)][pol] = team_summary(*per[pol], 2.0 * (2.0 * d.h + d.L))  # v = 2(2h + L)
             s = summary[str(r)][pol]
             print(f"r={r} {pol}: {s['counts']} W needed {s['w_needed_m']} ESLV {s['eslv']['eslv']}"
                   f" median {s['median_wall_s']:.2f} s max/median {s['max_over_median']:.2f}", flush=True)
 
     doc = {"mission": "mars_viking1", "teams": list(designs), "legs": n, "length_m": length, "seed": a.seed,
+           "leg_timeout_s": a.leg_timeout,
            "design_source": "rovsim.tradespace.run_tradespace(mission, teams, starts=16, seed=0) (as rovsim.study.optimise)",
            "policies": {p: {"label": POLICY_LABEL[p], **{k: getattr(policy_options(p), k)
                                                          for k in ("corridor", "on_blocked", "max_corridor")}}
