@@ -187,14 +187,19 @@ def test_executor_session_lends_one_process_pool_to_every_sweep():
     with executor_session(opts) as session:
         assert session.pool is not None and session.to_dict() == opts.to_dict()  # the pool is not recorded
         a = run_replicates(helpers.pid_traverse, PARAMS, 3, 12, **session.run_kwargs())
+        pool_a = session.pool._backend
         b = run_replicates(helpers.pid_traverse, PARAMS, 4, 12, **session.run_kwargs())
+        assert session.pool._backend is pool_a  # the second sweep ran on the same pool
         # a sweep that fails terminates the pool; the session's next sweep starts a fresh one
         with pytest.raises(ReplicateError, match="replicate 2 failed"):
             run_replicates(helpers.failing_traverse, dict(PARAMS, bad=2), 5, 6, **session.run_kwargs())
         c = run_replicates(helpers.pid_traverse, PARAMS, 6, 4, **session.run_kwargs())
+        assert session.pool._backend is not pool_a
     pids = lambda res: {r.pop("pid") for r in res}
     pa, pb, pc = pids(a), pids(b), pids(c)
-    assert pa == pb and 1 <= len(pa) <= 2 and pc.isdisjoint(pa)
+    # both sweeps ran in the pool's (at most 2) workers -- on a loaded machine one worker may take every task
+    # of a sweep -- and the fresh pool's workers are new processes
+    assert 1 <= len(pa | pb) <= 2 and pc.isdisjoint(pa | pb)
     assert a == reference(synthetic_traverse, PARAMS, 3, 12) and b == reference(synthetic_traverse, PARAMS, 4, 12)
     assert c == reference(synthetic_traverse, PARAMS, 6, 4)
 
