@@ -197,7 +197,7 @@ def figure(doc, path):
 
     teams = [int(r) for r in doc["teams"]]
     colours = {"ok": "tab:green", "blocked": "tab:red", "unresolved": "tab:gray", "timeout": "tab:orange"}
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = plt.subplots(figsize=(11, 4.5))
     x = np.arange(len(teams))
     width = 0.38
     for k, pol in enumerate(POLICIES):
@@ -212,7 +212,7 @@ def figure(doc, path):
     ax.set_xlabel("team size r (its optimal design)")
     ax.set_ylabel(f"legs of {doc['length_m']:g} m [count]")
     ax.set_title(f"Leg verdicts: W = 25 m without widening vs widening to 100 m ({doc['legs']} legs per team)")
-    ax.legend(fontsize=7, ncol=2, loc="lower right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
