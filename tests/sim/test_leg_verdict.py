@@ -197,3 +197,17 @@ def test_traverse_leg_fails_loudly_when_the_audit_finds_a_violation(mission, tab
     monkeypatch.setattr(agent, "decide_leg", planted)
     with pytest.raises(AuditError, match="keep-out"):
         agent.traverse_leg(table43, mission, A, B, tmap)
+
+
+def test_the_work_limit_stops_the_search_and_only_a_certificate_can_then_block(params):
+    # a tiny limit (1000 settled nodes, far below the ~1e4 that the first 38 m window of this 200 m leg settles)
+    # stops the search after its first window:
+    # an open scene is then unresolved ("work limit"), never blocked, and no further attempts are made ...
+    cen, R = np.array([[100.0, 0.0]]), np.array([1.0])  # one disc on the line: a path exists round it
+    v = decide_on_discs(params, (0.0, 0.0), (200.0, 0.0), cen, R, PlannerOptions(corridor=3.0, max_nodes=1000))
+    assert v.status == "unresolved" and v.certificate is None and "work limit" in v.words
+    assert [a.status for a in v.attempts] == ["work limit"]
+    # ... while a wall across the corridor is still blocked: the certificate needs no search
+    cen, R = _wall(5.0, -40.0, 40.0)
+    v = decide_on_discs(params, (0.0, 0.0), (200.0, 0.0), cen, R, PlannerOptions(corridor=3.0, on_blocked="fail", max_nodes=1000))
+    assert v.status == "blocked" and v.certificate.kind == "separates"

@@ -22,6 +22,10 @@ verdict that does not depend on either:
    h0 / 4), and the leg planned again.  Still no path and no certificate at
    the floor: the leg is **unresolved**, with the finest h tried.  It is never
    reported blocked.
+5. Every search of a leg counts against one work limit,
+   ``PlannerOptions.max_nodes`` settled grid nodes: when it is spent the
+   attempts stop, and the leg is blocked only if a certificate proves it,
+   otherwise unresolved ("work limit").
 
 Sites are areas (``PlannerOptions.site_radius``, grown up to
 ``site_radius_max`` when a site is enclosed): the robot may stop anywhere on
@@ -64,7 +68,7 @@ class Attempt:
 
     corridor: float
     resolution: float
-    status: str  # "ok" or "no path"
+    status: str  # "ok", "no path" or "work limit"
     certificate: str  # "" (none looked for), "none", or the certificate's kind
 
     def to_dict(self) -> dict:
@@ -107,6 +111,9 @@ class LegVerdict:
             return f"path found on a {100 * self.resolution:.2f} cm grid within W = {self.corridor:g} m"
         if self.status == "blocked":
             return self.certificate.verdict
+        if self.attempts and self.attempts[-1].status == "work limit":
+            return (f"unresolved: the planner's work limit was spent (last search on a {100 * self.resolution:.2f} cm "
+                    f"grid within W = {self.corridor:g} m), and no certificate that no path exists")
         return (f"unresolved: no path found on grids down to {100 * self.resolution:.2f} cm within W = "
                 f"{self.corridor:g} m, and no certificate that none exists")
 
@@ -190,16 +197,23 @@ def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_s
     h0 = opts.resolution if opts.resolution is not None else p.width / 10.0
     h_floor = opts.min_resolution if opts.min_resolution is not None else 0.25 * h0
     attempts = []
+    spent = [0]  # grid nodes settled by the leg's searches so far (PlannerOptions.max_nodes bounds them)
 
     def attempt(W, h):
-        planner = LegPlanner(p, source, frame, replace(opts, corridor=W, resolution=h), fixed_start=fixed_start)
+        planner = LegPlanner(p, source, frame, replace(opts, corridor=W, resolution=h), fixed_start=fixed_start,
+                             node_budget=opts.max_nodes - spent[0])
         plan = planner.plan()
+        spent[0] += planner.stats.nodes
         if plan.status == "ok":
             attempts.append(Attempt(W, planner.h, "ok", ""))
             return planner, plan, None
         cert = leg_certificate(planner, source)
-        attempts.append(Attempt(W, planner.h, "no path", "none" if cert is None else cert.kind))
+        limit = plan.blocked is not None and plan.blocked.reason == "work limit"
+        attempts.append(Attempt(W, planner.h, "work limit" if limit else "no path", "none" if cert is None else cert.kind))
         return planner, plan, cert
+
+    def out_of_work():
+        return spent[0] >= opts.max_nodes
 
     # widen on the initial grid: a path, a ring (blocked in every corridor), or the widest corridor
     W = float(opts.corridor)
@@ -209,13 +223,15 @@ def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_s
             return LegVerdict("ok", plan, W, planner.h, None, tuple(attempts))
         if cert is not None and not cert.uses_walls:
             return LegVerdict("blocked", plan, W, planner.h, cert, tuple(attempts))
+        if out_of_work():
+            break
         if opts.on_blocked == "widen" and W < opts.max_corridor:
             W = min(2.0 * W, float(opts.max_corridor))
             continue
         break
     # no certificate in the widest corridor: the grid may be too coarse; refine down to the floor
     h = h0
-    while cert is None and 0.5 * h >= h_floor * (1.0 - 1e-9):
+    while cert is None and 0.5 * h >= h_floor * (1.0 - 1e-9) and not out_of_work():
         h *= 0.5
         planner, plan, cert = attempt(W, h)
         if plan.status == "ok":

@@ -123,6 +123,15 @@ class PlannerOptions:
     min_resolution : float or None
         The finest grid side tried when no path is found and no certificate
         proves that none exists [m]; None: a quarter of the initial grid side.
+    max_nodes : int
+        Work limit of one leg: grid nodes settled over all its searches (every
+        attempt of :func:`rovsim.sim.map.leg_verdict.decide_leg`).  When it is
+        spent the search stops (reason "work limit"), and the leg is blocked
+        only if a certificate proves it, otherwise unresolved.  Default 2e7:
+        a 400 m leg of the 12-robot optimum at the Viking Lander 1 density
+        settles about 1e6; the limit binds only near obstacle percolation,
+        where widening to 100 m and refining to h0/4 settle 2e7-5e7 nodes
+        (30-45 s) per leg.
     """
 
     corridor: float = 25.0
@@ -138,6 +147,7 @@ class PlannerOptions:
     on_blocked: str = "widen"
     max_corridor: float = 100.0
     min_resolution: float | None = None
+    max_nodes: int = 20_000_000
 
     @classmethod
     def from_mission(cls, mission, **overrides) -> "PlannerOptions":
@@ -167,6 +177,8 @@ class PlannerOptions:
                 raise TraverseError(f"planner option {name} = {val!r} must be a finite length > 0 [m] or None")
         if not (isinstance(self.max_look, int) and self.max_look >= 2):
             raise TraverseError(f"planner option max_look = {self.max_look!r} must be an integer >= 2")
+        if isinstance(self.max_nodes, bool) or not (isinstance(self.max_nodes, int) and self.max_nodes >= 1):
+            raise TraverseError(f"planner option max_nodes = {self.max_nodes!r} must be an integer >= 1")
         if self.on_blocked not in ("widen", "fail"):
             raise TraverseError(f"planner option on_blocked = {self.on_blocked!r} is not allowed; allowed: 'widen', 'fail'")
         if self.max_corridor < self.corridor:
@@ -183,7 +195,9 @@ class Blocked:
     reason : str
         "corridor" (no path crosses the corridor), "start" (A is enclosed),
         "goal" (B is enclosed), "trapped" (limited perception: the robot has
-        driven to a place it cannot leave, e.g. down a slope it cannot climb back).
+        driven to a place it cannot leave, e.g. down a slope it cannot climb back),
+        "work limit" (``PlannerOptions.max_nodes`` spent: nothing decided).  On one
+        grid and in one corridor: :mod:`rovsim.sim.map.leg_verdict` makes the verdict.
     t, d : float
         Farthest point reached, leg frame [m].
     x, y : float
@@ -690,9 +704,11 @@ class _Sensing:
 class LegPlanner:
     """Plans one leg on ``source``: with full knowledge, or with ``opts.sensing_radius`` on what has been seen."""
 
-    def __init__(self, p: LegParams, source, frame: LegFrame, opts: PlannerOptions, *, fixed_start: bool = False):
+    def __init__(self, p: LegParams, source, frame: LegFrame, opts: PlannerOptions, *, fixed_start: bool = False,
+                 node_budget: int | None = None):
         self.p = p
         self.fixed_start = bool(fixed_start)
+        self.node_budget = int(opts.max_nodes if node_budget is None else node_budget)
         self.source = source
         self.frame = frame
         self.opts = opts
@@ -766,6 +782,10 @@ class LegPlanner:
         bk0 = walk.bk0
         b0 = walk.b0
         while True:
+            if self.stats.nodes > self.node_budget:  # the work limit: no verdict from this search
+                x, y = self.frame.to_world(walk.pts_i[-1] * h, walk.pts_j[-1] * h)
+                return self._result(walk.pts_i, walk.pts_j, "blocked",
+                                    Blocked("work limit", float(walk.pts_i[-1] * h), float(walk.pts_j[-1] * h), float(x), float(y)))
             iP, jP = walk.pts_i[-1], walk.pts_j[-1]
             i_lo = max(self.i_min, iP - walk.bk)
             i_hi = min(self.i_max, max(iP + policy.ahead, walk.need_hi))
