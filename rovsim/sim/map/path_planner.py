@@ -588,7 +588,7 @@ class _FullKnowledge:
                 w.need_hi = max(w.need_hi, i_hi)
                 p.stats.backups += 1
                 return None
-            if p._grow_site(0):
+            if not p.fixed_start and p._grow_site(0):
                 w.bk = w.bk0
                 return None
             return p._result(w.pts_i, w.pts_j, "blocked", p._blocked("start", win, cost))
@@ -618,8 +618,8 @@ class _FullKnowledge:
             reach = max(iP + self.wi, w.need_hi - self.la)
             stop = int(np.argmax(gi > reach)) if np.any(gi > reach) else ti.size
             ti, tj = ti[:max(stop, 2)], tj[:max(stop, 2)]
-        if len(w.pts_i) == 1:  # the robot starts at the best point of the start site
-            w.pts_i[0], w.pts_j[0] = int(ti[0] + win.i_lo), int(tj[0] + win.j_lo)
+        if len(w.pts_i) == 1:  # the robot starts at the best point of the start site, or leaves A by a straight move
+            p._set_start(w, int(ti[0] + win.i_lo), int(tj[0] + win.j_lo))
         p._commit(w, win, ti, tj)
         self.marks.append(len(w.pts_i) - 1)
         if w.pts_i[-1] >= w.need_hi:
@@ -672,7 +672,8 @@ class _Sensing:
         reason = "start" if len(w.pts_i) == 1 else "trapped"
         if final and np.any(np.isfinite(cost[-1])):
             reason = "goal"
-        if reason in ("start", "goal") and p._grow_site(0 if reason == "start" else 1):
+        if reason in ("start", "goal") and not (reason == "start" and p.fixed_start) \
+                and p._grow_site(0 if reason == "start" else 1):
             w.bk = w.bk0
             return None
         return p._result(w.pts_i, w.pts_j, "blocked", p._blocked(reason, win, cost))
@@ -682,9 +683,9 @@ class _Sensing:
         p, w, sens = self.planner, self.walk, self.sens
         if not self.started:  # the robot starts at the best point of the start site: look from there first
             self.started = True
-            w.pts_i[0], w.pts_j[0] = int(ti[0] + win.i_lo), int(tj[0] + win.j_lo)
-            if w.pts_i[0] != 0 or w.pts_j[0] != 0:
-                sens.add(w.pts_i[0] * p.h, w.pts_j[0] * p.h)
+            p._set_start(w, int(ti[0] + win.i_lo), int(tj[0] + win.j_lo))
+            if w.pts_i[-1] != 0 or w.pts_j[-1] != 0:
+                sens.add(w.pts_i[-1] * p.h, w.pts_j[-1] * p.h)
                 return False
         # drive at most the sensing radius along the plan (every move of it lies in seen ground)
         seg = np.hypot(np.diff(ti), np.diff(tj)) * p.h
@@ -801,10 +802,7 @@ class LegPlanner:
             if policy.at_start() and not self.fixed_start:  # the start site: any free node within the site radius
                 seeds, scost = self._site_nodes(win, 0)
             elif policy.at_start():  # the robot stands at A
-                if win.clr[win.node(0, 0) // win.nj, win.node(0, 0) % win.nj] <= 0.0:
-                    raise TraverseError(f"the robot's start {tuple(self.frame.A)} lies inside a keep-out disc "
-                                        "(a leg with fixed_start must start where the robot stands, on free ground)")
-                seeds, scost = np.array([win.node(0, 0)], np.int64), np.zeros(1)
+                seeds, scost = self._escape_nodes(win)
             else:
                 seeds, scost = np.array([win.node(iP, jP)], np.int64), np.zeros(1)
             goal = policy.aims_at_goal(final, i_hi)
@@ -878,6 +876,49 @@ class LegPlanner:
             pts[-1] = self.frame.B
         return LegPlan(pts, status, blocked, self.h, self.stats)
 
+    #: Radius of the straight first moves from a fixed start, in grid sides (:meth:`_escape_nodes`).
+    ESCAPE = 6
+
+    def _escape_nodes(self, win: Window):
+        """Seeds of a fixed start A: A's node, and the free nodes within ``ESCAPE`` h of A that a straight move
+        from A reaches exactly clear of every keep-out disc and within every crossed cell's slope limits,
+        at cost length / v + climbing.
+
+        A robot stopped where the previous leg's grid put it (possibly wedged between discs, where no move of
+        this grid's 32 directions is clear) can leave by any straight move, not only by the lattice's.
+        """
+        if win.clr[win.node(0, 0) // win.nj, win.node(0, 0) % win.nj] <= 0.0:
+            raise TraverseError(f"the robot's start {tuple(self.frame.A)} lies inside a keep-out disc "
+                                "(a leg with fixed_start must start where the robot stands, on free ground)")
+        h, k = self.h, self.ESCAPE
+        ii, jj = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
+        dist = h * np.hypot(ii, jj)
+        li, lj = ii - win.i_lo, jj - win.j_lo
+        ok = (dist <= k * h) & (dist > 0) & (li >= 0) & (li < win.ni) & (lj >= 0) & (lj < win.nj)
+        li, lj, dist = li[ok], lj[ok], dist[ok]
+        ok = win.clr[li, lj] > 0.0
+        li, lj, dist = li[ok], lj[ok], dist[ok]
+        nodes, cost = [win.node(0, 0)], [0.0]
+        fat = win.fat_buckets(self)
+        for a, b, r in zip(li.tolist(), lj.tolist(), dist.tolist()):
+            t, d = win.t0 + a * h, win.d0 + b * h
+            if not gs.segment_clear_fat(0.0, 0.0, t, d, fat):
+                continue
+            fine, climb = gs.segment_slope(0.0, 0.0, t, d, win.slopes, self.climb_k, True)
+            if fine:
+                nodes.append(a * win.nj + b)
+                cost.append(r / self.p.v + climb)
+        return np.array(nodes, np.int64), np.array(cost)
+
+    def _set_start(self, walk: "_Walk", i0: int, j0: int) -> None:
+        """The path's first vertex: the chosen node of the start site, or -- the robot standing at A -- A and then
+        the node of its straight first move (:meth:`_escape_nodes`)."""
+        if not self.fixed_start:
+            walk.pts_i[0], walk.pts_j[0] = i0, j0
+        elif (i0, j0) != (0, 0):
+            walk.pts_i.append(i0)
+            walk.pts_j.append(j0)
+
     def _grow_site(self, which) -> bool:
         """Double the start (0) or goal (1) site radius, up to ``site_radius_max``; False when already there."""
         if self.site_r[which] >= self.opts.site_radius_max:
@@ -897,9 +938,22 @@ class LegPlanner:
         ok = (dist <= r) & (li >= 0) & (li < win.ni) & (lj >= 0) & (lj < win.nj)
         li, lj, dist = li[ok], lj[ok], dist[ok]
         ok = win.clr[li, lj] > 0.0
-        # the search charges the approach twice its driving time, so that the site itself is
-        # preferred whenever it can be reached; the traverse charges it once (as driven)
-        return (li[ok] * win.nj + lj[ok]).astype(np.int64), 2.0 * dist[ok] / self.p.v
+        li, lj, dist = li[ok], lj[ok], dist[ok]
+        # the search charges the offset twice its driving time, so that the site itself is
+        # preferred whenever it can be reached (the traverse charges only what is driven)
+        cost = 2.0 * dist / self.p.v
+        if i_site != 0:
+            # a robot stops where it can drive away in any heading: on a cell whose slope is within every limit
+            # (|g| <= min(θ_up, θ_dn, θ_cs)); a stop on a steeper cell may be a one-way trap (driven down into, not
+            # out of), so it is chosen only when no such stop is reachable (a penalty far above any leg's time)
+            g = win.scene.gvec[win.cell[0, li, lj], win.cell[1, li, lj]]
+            p = self.p
+            steep = np.hypot(g[:, 0], g[:, 1]) > min(p.theta_up, p.theta_dn, p.theta_cs)
+            cost = cost + np.where(steep, self.STEEP_STOP, 0.0)
+        return (li * win.nj + lj).astype(np.int64), cost
+
+    #: Exit-cost penalty [s] of a stop on a slope cell steeper than some limit (:meth:`_site_nodes`).
+    STEEP_STOP = 1.0e7
 
 
 def plan_leg(p: LegParams, tmap: TerrainMap, A, B, opts: PlannerOptions | None = None, *, fixed_start: bool = False) -> LegPlan:
