@@ -211,3 +211,26 @@ def test_the_work_limit_stops_the_search_and_only_a_certificate_can_then_block(p
     cen, R = _wall(5.0, -40.0, 40.0)
     v = decide_on_discs(params, (0.0, 0.0), (200.0, 0.0), cen, R, PlannerOptions(corridor=3.0, on_blocked="fail", max_nodes=1000))
     assert v.status == "blocked" and v.certificate.kind == "separates"
+
+
+def test_a_robot_wedged_in_an_off_lattice_channel_leaves_by_a_straight_move(params, monkeypatch):
+    # A between two large keep-out discs whose boundaries leave a channel of half-width 0.1 h along the direction
+    # (5, 1) (11.3 deg, none of the grid's 32 directions): within 6 h of A the only lattice node in the channel is
+    # (5 h, h) -- every lattice move from A leaves it.  A robot standing at A must leave by that straight move.
+    from rovsim.sim.map.path_planner import LegPlanner
+
+    D = 20.0
+    h = D / math.ceil(D / (params.width / 10))  # the grid side of this leg (B is a node)
+    u = np.array([5.0, 1.0]) / math.hypot(5.0, 1.0)
+    n = np.array([-u[1], u[0]])
+    R, half = 3.0, 0.1 * h
+    cen = np.array([n * (R + half), -n * (R + half)])
+    opts = PlannerOptions(corridor=5.0, on_blocked="fail", min_resolution=h)
+    v = decide_on_discs(params, (0.0, 0.0), (D, 0.0), cen, np.full(2, R), opts, fixed_start=True)
+    assert v.status == "ok"
+    assert np.allclose(v.plan.points[0], (0.0, 0.0)) and np.allclose(v.plan.points[1], (5 * h, h))
+    _assert_clear(v.plan.points, cen, np.full(2, R))
+    # without the straight first moves the robot cannot leave (and no certificate claims it is enclosed)
+    monkeypatch.setattr(LegPlanner, "ESCAPE", 0)
+    v = decide_on_discs(params, (0.0, 0.0), (D, 0.0), cen, np.full(2, R), opts, fixed_start=True)
+    assert v.status == "unresolved"
