@@ -439,7 +439,7 @@ class ResultsStore:
         resume : bool
             Required to reopen a directory that already holds a run.
         session : dict, optional
-            Options of this session (executor etc.), appended to the manifest.
+            Options of this executor session (executor, workers, ...), appended to the manifest.
 
         Raises
         ------
