@@ -45,7 +45,14 @@ def test_wall_across_the_corridor_is_blocked_with_a_certificate_that_verifies(pa
     assert v.certificate.W == pytest.approx(J * h) and f"within W = {J * h:g} m" in v.words
     # the certificate re-checks against the scene, independently of the search
     rect = (-math.ceil(3.0 / h) * h, 10.0 + math.ceil(3.0 / h) * h, J * h)
-    assert v.certificate.verify((0.0, 0.0), (10.0, 0.0), rect, cen, R)
+    # (its disc indices refer to the discs the search loaded: rebuild those arrays from the chain, with every other
+    # entry a disc far away that no check can use, so that the verification rests on the chain's own geometry)
+    c = v.certificate
+    n = int(c.disc_index.max()) + 1
+    cen_v, R_v = np.full((n, 2), 1e6), np.full(n, 0.1)
+    cen_v[c.disc_index], R_v[c.disc_index] = c.disc_centres, c.disc_radii
+    assert all(any(np.allclose(x, y) for y in cen) for x in c.disc_centres)  # the chain's discs are the scene's
+    assert c.verify((0.0, 0.0), (10.0, 0.0), rect, cen_v, R_v)
     # one attempt only: a certificate needs no finer grid, and "fail" does not widen
     assert [a.corridor for a in v.attempts] == [3.0]
 
@@ -132,7 +139,8 @@ def test_a_gap_just_wider_than_the_footprint_is_found(params, rock_gap, refined)
     assert v.status == "ok"
     if refined:
         assert v.resolution < v.attempts[0].resolution  # found on a refined grid
-    assert all(a.certificate == "none" for a in v.attempts[:-1])  # never a certificate where a gap is free
+    assert v.attempts[0].certificate == "none"  # the corridor holds no certificate where a gap is free ...
+    assert all(a.certificate == "" for a in v.attempts[1:-1])  # ... and a finer grid changes no geometry
     _assert_clear(v.plan.points, cen, Rs)
     # the path goes through the gap: within the free strip at t = 5
     pts = v.plan.points
@@ -234,3 +242,19 @@ def test_a_robot_wedged_in_an_off_lattice_channel_leaves_by_a_straight_move(para
     monkeypatch.setattr(LegPlanner, "ESCAPE", 0)
     v = decide_on_discs(params, (0.0, 0.0), (D, 0.0), cen, np.full(2, R), opts, fixed_start=True)
     assert v.status == "unresolved"
+
+
+def test_a_certificate_is_looked_for_first_in_the_strip_where_the_search_stopped(params):
+    # a wall across the corridor at t = 5 m of a 300 m leg: the strip round t = 5 holds it, the strip round
+    # t = 200 (beyond STRIP = 80 m of it) does not -- fewer obstacles can only lose proofs -- and the whole corridor does
+    from rovsim.sim.map.leg_verdict import STRIP, leg_certificate
+    from rovsim.sim.map.path_planner import DiscSource, LegFrame, LegPlanner
+
+    cen, R = _wall(5.0, -40.0, 40.0)
+    frame = LegFrame((0.0, 0.0), (300.0, 0.0))
+    source = DiscSource(frame, cen, R)
+    planner = LegPlanner(params, source, frame, PlannerOptions(corridor=3.0))
+    assert 200.0 - STRIP > 5.0 + 0.3
+    assert leg_certificate(planner, source, around=5.0).kind == "separates"
+    assert leg_certificate(planner, source, around=200.0) is None
+    assert leg_certificate(planner, source).kind == "separates"

@@ -69,7 +69,7 @@ class Attempt:
     corridor: float
     resolution: float
     status: str  # "ok", "no path" or "work limit"
-    certificate: str  # "" (none looked for), "none", or the certificate's kind
+    certificate: str  # "" (none looked for: a refined grid of a corridor already searched), "none", or its kind
 
     def to_dict(self) -> dict:
         return {"corridor_m": self.corridor, "resolution_m": self.resolution, "status": self.status,
@@ -135,18 +135,27 @@ def _cells_clear(cells: SlopeCells, site, r):
     return np.hypot(near[:, 0] - site[0], near[:, 1] - site[1]) >= r
 
 
-def leg_certificate(planner: LegPlanner, source) -> Certificate | None:
+#: Half-length [m] of the strip round the place a search got stuck in which a certificate is looked for first
+#: (a wall or ring that stopped the search lies there; beyond two windows and lookaheads of the default options).
+STRIP = 80.0
+
+
+def leg_certificate(planner: LegPlanner, source, around: float | None = None) -> Certificate | None:
     """A certificate that ``planner``'s leg has no path in its corridor, or None.
 
     The corridor is the planner's search region (t in [i_min h, i_max h],
     |d| <= J h); the obstacles are every keep-out disc that can reach it and
     the slope cells over it, less those that reach into a site disc of the
-    radius the search used (module docstring).
+    radius the search used (module docstring).  With ``around`` (a leg-frame
+    t [m]) only the obstacles of the strip t ± :data:`STRIP` are used: a
+    certificate found with fewer obstacles holds with all of them, and the
+    strip of a long, wide corridor holds a small part of its discs.
     """
     f = planner.frame
     h = planner.h
     t_lo, t_hi, W = planner.i_min * h, planner.i_max * h, planner.J * h
-    scene = source.load(t_lo, t_hi, -W, W, 0.0)
+    a, b = (t_lo, t_hi) if around is None else (max(t_lo, around - STRIP), min(t_hi, around + STRIP))
+    scene = source.load(a, b, -W, W, 0.0)
     cx, cy = f.to_world(scene.kt, scene.kd)
     centres = np.stack([np.atleast_1d(cx), np.atleast_1d(cy)], axis=1).reshape(-1, 2)
     R = np.asarray(scene.kR, float)
@@ -199,7 +208,9 @@ def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_s
     attempts = []
     spent = [0]  # grid nodes settled by the leg's searches so far (PlannerOptions.max_nodes bounds them)
 
-    def attempt(W, h):
+    full = {}  # corridor W -> certificate from every obstacle of the corridor (looked for once per W: it needs no grid)
+
+    def attempt(W, h, look=True):
         planner = LegPlanner(p, source, frame, replace(opts, corridor=W, resolution=h), fixed_start=fixed_start,
                              node_budget=opts.max_nodes - spent[0])
         plan = planner.plan()
@@ -207,9 +218,14 @@ def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_s
         if plan.status == "ok":
             attempts.append(Attempt(W, planner.h, "ok", ""))
             return planner, plan, None
-        cert = leg_certificate(planner, source)
+        # first where the search got stuck (cheap), then -- in the last corridor -- the whole corridor
+        cert = leg_certificate(planner, source, around=plan.blocked.t) if look and plan.blocked is not None else None
+        if cert is None and look and W not in full and not (opts.on_blocked == "widen" and W < opts.max_corridor):
+            full[W] = leg_certificate(planner, source)
+            cert = full[W]
         limit = plan.blocked is not None and plan.blocked.reason == "work limit"
-        attempts.append(Attempt(W, planner.h, "work limit" if limit else "no path", "none" if cert is None else cert.kind))
+        label = "" if not look else ("none" if cert is None else cert.kind)
+        attempts.append(Attempt(W, planner.h, "work limit" if limit else "no path", label))
         return planner, plan, cert
 
     def out_of_work():
@@ -230,10 +246,11 @@ def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_s
             continue
         break
     # no certificate in the widest corridor: the grid may be too coarse; refine down to the floor
+    # (the whole corridor was searched for a certificate once: a finer grid changes no geometry, so none is looked for)
     h = h0
     while cert is None and 0.5 * h >= h_floor * (1.0 - 1e-9) and not out_of_work():
         h *= 0.5
-        planner, plan, cert = attempt(W, h)
+        planner, plan, cert = attempt(W, h, look=False)
         if plan.status == "ok":
             return LegVerdict("ok", plan, W, planner.h, None, tuple(attempts))
     if cert is not None:

@@ -1000,7 +1000,11 @@ class DiscSource:
         cy0, cy1 = int(math.floor(cy.min() / self.a)) - 1, int(math.floor(cy.max() / self.a)) + 1
         g = np.zeros((cx1 - cx0 + 1, cy1 - cy0 + 1, 2))
         z = np.zeros(0)
-        return Scene(self.t, self.d, self.R, z, z, z, z, g, cx0, cy0, np.arange(self.t.size), np.zeros(0, np.int64))
+        # the discs that can reach the rectangle grown by ``margin`` (as MapSource.load), sorted by t
+        reach = margin + self.R
+        sel = np.nonzero((self.t >= t_lo - reach) & (self.t <= t_hi + reach) & (self.d >= d_lo - reach) & (self.d <= d_hi + reach))[0]
+        sel = sel[_stable_argsort(self.t[sel])]
+        return Scene(self.t[sel], self.d[sel], self.R[sel], z, z, z, z, g, cx0, cy0, sel, np.zeros(0, np.int64))
 
 
 def plan_on_discs(p: LegParams, A, B, centers, radii, opts: PlannerOptions | None = None) -> LegPlan:
