@@ -138,6 +138,11 @@ def _cells_clear(cells: SlopeCells, site, r):
 #: Half-length [m] of the strip round the place a search got stuck in which a certificate is looked for first
 #: (a wall or ring that stopped the search lies there; beyond two windows and lookaheads of the default options).
 STRIP = 80.0
+#: Longest corridor [m] whose every obstacle is also searched for a certificate (in the last corridor, once).  A
+#: longer one is searched in the strip only: the whole of a 7.2 km x 200 m corridor at the Viking Lander 1 density
+#: holds millions of obstacles (tens of seconds and gigabytes per leg), while the wall that stopped the cut test
+#: lies in the window where it stopped.  Fewer obstacles can lose a proof, never make a false one.
+FULL_CORRIDOR_MAX = 1200.0
 
 
 def leg_certificate(planner: LegPlanner, source, around: float | None = None) -> Certificate | None:
@@ -220,7 +225,9 @@ def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_s
             return planner, plan, None
         # first where the search got stuck (cheap), then -- in the last corridor -- the whole corridor
         cert = leg_certificate(planner, source, around=plan.blocked.t) if look and plan.blocked is not None else None
-        if cert is None and look and W not in full and not (opts.on_blocked == "widen" and W < opts.max_corridor):
+        last = not (opts.on_blocked == "widen" and W < opts.max_corridor)
+        short = (planner.i_max - planner.i_min) * planner.h <= FULL_CORRIDOR_MAX
+        if cert is None and look and last and short and W not in full:
             full[W] = leg_certificate(planner, source)
             cert = full[W]
         limit = plan.blocked is not None and plan.blocked.reason == "work limit"
