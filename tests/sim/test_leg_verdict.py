@@ -258,3 +258,28 @@ def test_a_certificate_is_looked_for_first_in_the_strip_where_the_search_stopped
     assert leg_certificate(planner, source, around=5.0).kind == "separates"
     assert leg_certificate(planner, source, around=200.0) is None
     assert leg_certificate(planner, source).kind == "separates"
+
+
+def test_a_goal_stop_on_a_steeper_cell_costs_the_penalty_and_a_level_one_does_not(table43):
+    # on steep ground (slope σ = 30 deg) the goal site's candidate stops are split by their cell's slope read
+    # from the map itself: |g| <= min(θ_up, θ_dn, θ_cs) -> approach cost 2 r / v only; steeper -> + STEEP_STOP
+    import rovsim
+    from rovsim.sim.map.path_planner import LegFrame, LegPlanner, MapSource
+
+    steep = rovsim.load_mission("missions/mars_viking1.toml", overrides=[("terrain.slope_sigma", "30 deg")])
+    p = leg_params(table43, steep, check_traversability(None, table43))
+    tmap = TerrainMap.for_design(steep, 11, table43)
+    frame = LegFrame((0.0, 0.0), (40.0, 0.0))
+    planner = LegPlanner(p, MapSource(p, tmap, frame), frame, PlannerOptions())
+    k = int(math.ceil(2.5 / planner.h))
+    win = planner.window(planner.iB - k, planner.iB + k, -k, k)
+    nodes, cost = planner._site_nodes(win, planner.iB)
+    li, lj = nodes // win.nj, nodes % win.nj
+    x, y = frame.to_world(win.t0 + li * planner.h, win.d0 + lj * planner.h)
+    a = tmap.slope_cell
+    g = tmap.slope_vectors(np.floor(x / a).astype(int), np.floor(y / a).astype(int))
+    level = np.hypot(g[:, 0], g[:, 1]) <= min(p.theta_up, p.theta_dn, p.theta_cs)
+    assert level.any() and (~level).any()  # the site area holds both kinds at this seed
+    offset = np.hypot(x - 40.0, y - 0.0)
+    assert np.allclose(cost[level], 2 * offset[level] / p.v)
+    assert np.allclose(cost[~level], 2 * offset[~level] / p.v + LegPlanner.STEEP_STOP)
