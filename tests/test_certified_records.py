@@ -286,3 +286,36 @@ def test_reasons_say_only_what_the_records_back(setup, table43, monkeypatch):
     monkeypatch.setattr(ex, "traverse_leg", StandIn(table43, m, 0))
     lv = stored_leg_verdict(p, root, 4, row["certificate"])
     assert lv["verdict"] == "blocked" and len(lv["certificate"]["disc_index"]) == row["cert_members"]
+
+
+def test_the_map_comparison_draws_the_first_blocked_replicates_wall(setup, table43, monkeypatch, tmp_path):
+    # replicate 0 of a root stream: robot 1 blocked on its first leg.  The comparison's wall is that replicate's
+    # certificate, its robot driven again from the same stream; a run with no blocked replicate has none.
+    from rovsim.report.run import plot_map
+    from rovsim.runtime.parallel import replicate_seed
+    from rovsim.study.map_runs import _wall
+
+    m, plan, p = setup
+    root = np.random.SeedSequence(11)
+    monkeypatch.setattr(ex, "traverse_leg", StandIn(table43, m, _target(plan, 1, 0)))
+    row = ex.mission_replicate(replicate_seed(root, 0), p)
+    ok_row = ex.mission_replicate(replicate_seed(root, 1), p)  # the stand-in's one blocked call is spent: all ok
+    records = [ReplicateRecord.from_row(ok_row), ReplicateRecord.from_row(row)]
+    assert [r.status for r in records] == ["ok", "blocked"]
+
+    class Team:
+        design = type("D", (), {"design": table43})()
+        traversability = None
+        team = 2
+
+    Team.plan = plan
+    monkeypatch.setattr(ex, "traverse_leg", StandIn(table43, m, 0))  # robot 1 alone: its first leg is the first call
+    # replicate i's stream is replicate_seed(root, i): the blocked row (stream 0) goes first
+    data, i = _wall(m, Team, [records[1], records[0]], root)
+    assert i == 0
+    c = data["certificate"]
+    assert c["robot"] == 1 and c["leg"] == 0 and c["kind"] == "separates"
+    assert len(c["discs"]["x_m"]) == row["cert_members"]
+    plot_map(data, tmp_path / "wall.png", title="t")
+    assert (tmp_path / "wall.png").stat().st_size > 0
+    assert _wall(m, Team, [records[0]], root) == (None, None)

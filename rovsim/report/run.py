@@ -187,6 +187,13 @@ def write_report(result, out) -> dict:
                      title=f"Team {b}, map mode: the first {result.options.map_window:g} m of every route (one replicate)")
             (out / f"{name}.json").write_text(dumps(data, indent=None) + "\n", encoding="utf-8")
             figures["map"] = out / f"{name}.png"
+        for r, cmp in sorted(result.map_comparison.items()):
+            if cmp.wall is not None:  # the wall that stopped a compared team, as its certificate shows it
+                name = f"map_certificate_team_{r:02d}"
+                plot_map(cmp.wall, out / f"{name}.png",
+                         title=f"Team {r}, map mode, replicate {cmp.wall_replicate}: the certificate of its blocked leg")
+                (out / f"{name}.json").write_text(dumps(cmp.wall, indent=None) + "\n", encoding="utf-8")
+                figures[f"map_certificate_{r}"] = out / f"{name}.png"
         if any(t.reliability is not None for t in result.teams.values()):
             from rovsim.report.failures_section import write_reliability_figures
 
@@ -441,6 +448,10 @@ def write_summary(result, path, figures=None) -> None:
                       ("map", "map of one map-mode replicate near the start")):
         if key in figures:
             L.append(f"- `{Path(figures[key]).name}`: {what}.")
+    for r, cmp in sorted(result.map_comparison.items()):
+        if f"map_certificate_{r}" in figures:
+            L.append(f"- `{Path(figures[f'map_certificate_{r}']).name}`: team {r}'s first blocked map-mode replicate "
+                     f"({cmp.wall_replicate}): {cmp.wall['certificate']['headline']}.")
     if figures.get("tradespace"):
         L.append("- " + ", ".join(f"`{Path(f).name}`" for f in figures["tradespace"])
                  + ": the tradespace (CESLV, wheel ratio, largest obstacles and subsystem masses against team size).")

@@ -57,6 +57,13 @@ class MapComparison:
     seconds : float
         Wall time of the team's map-mode replicates [s].
     store : str or None
+    wall : dict or None
+        The first blocked replicate's certificate as map-figure data
+        (:func:`rovsim.study.illustration.map_window_data`, centred on the
+        certificate), its blocked robot driven again from the replicate's
+        stream; None when no replicate is blocked.
+    wall_replicate : int or None
+        That replicate's index.
     """
 
     team: int
@@ -68,6 +75,8 @@ class MapComparison:
     blocked_robots: np.ndarray = field(repr=False)
     seconds: float
     store: str | None = None
+    wall: dict | None = field(default=None, repr=False)
+    wall_replicate: int | None = None
 
     @property
     def tortuosity(self) -> float | None:
@@ -132,8 +141,35 @@ def run_map_comparison(mission, team_result, why, *, replicates: int, seed: int,
     stats = CompletionStats.from_records(records)
     driven = np.array([rec.driven_distance for rec in records], float)
     blocked = np.array([rec.n_failed_robots for rec in records], int)
+    wall, wall_i = _wall(mission, team_result, records, map_team_seed(seed, r))
     return MapComparison(r, tuple(why), stats, np.asarray(times, float), driven, float(team_result.plan.total_distance),
-                         blocked, seconds, None if store is None else str(store))
+                         blocked, seconds, None if store is None else str(store), wall, wall_i)
+
+
+def _wall(mission, team_result, records, root):
+    """Figure data of the first blocked replicate's certificate (its blocked robot driven again), or (None, None).
+
+    The replicate is a pure function of its stream, so driving its blocked robot again
+    (:func:`rovsim.sim.mission.executor.mission_part`) gives the same leg and certificate.
+    """
+    import types
+
+    from rovsim.runtime.parallel import replicate_seed
+    from rovsim.sim.mission.executor import MissionParams, certificate_leg, mission_part
+    from rovsim.study.illustration import map_window_data
+
+    i = next((k for k, rec in enumerate(records) if rec.status == "blocked" and rec.certificate is not None), None)
+    if i is None:
+        return None, None
+    robot, _ = certificate_leg(records[i].certificate)
+    params = MissionParams(team_result.plan, team_result.design.design, mission, mode="map",
+                           traversability=team_result.traversability)
+    child = replicate_seed(root, i)
+    run = mission_part(child, params, robot)
+    if run.certificate is None:  # cannot happen for a pure replicate; say so rather than draw something else
+        raise RuntimeError(f"team {team_result.team}, replicate {i}: robot {robot} driven again is not blocked")
+    # a window of 1 cm: the figure holds the certificate's ground, not the routes
+    return map_window_data(types.SimpleNamespace(robots=(run,)), team_result, mission, child, 0.01), i
 
 
 def stored_leg_verdict(params, root, replicate: int, certificate: int, *, failures: bool = False) -> dict:
