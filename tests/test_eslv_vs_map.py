@@ -24,6 +24,8 @@ def test_tiny_run_writes_numbers_figure_and_computed_summary(tmp_path):
         assert 0.0 <= r["covering_number"] < 1.0
         if r["eslv_sim"] is not None:
             assert r["ratio"] == r["eslv_sim"] / r["eslv_analytic"]
+        # a map-mode leg is ok, blocked (certified) or unresolved: the three counts add up to the replicates
+        assert r["n_ok"] + r["blocked"] + r["unresolved"] == r["n"]
     assert (out / "eslv_vs_map.png").stat().st_size > 0
     text = (out / "summary.md").read_text()
     for r in rows:  # every row's numbers are in the table

@@ -11,7 +11,8 @@ Lander 1 statistics kept) and each knowledge mode (full map; sensing radius
 3 m), N replicates of a straight leg each on its own map
 (:func:`rovsim.sim.map.agent.simulate_map`).  Reported per case: simulated
 ESLV with its 95 % CI against the analytic ESLV (Eq. 3.15), the ratio per
-obstacle class (simulated N·T̂ / Table 3.4 N·T̂), the blocked fraction, the
+obstacle class (simulated N·T̂ / Table 3.4 N·T̂), the legs blocked (with a
+certificate) and unresolved (no path and no certificate), the
 tortuosity (driven / straight distance) and the covering number of the keep-
 out discs, computed from the sampled maps (Σ π R² / area over the leg's
 first 50 m x ±10 m, R = (y + C + 2 b_w)/2).
@@ -96,7 +97,8 @@ def run_case(design, mission, leg, n, seed, sensing):
     return {
         "eslv_sim": est["eslv"], "eslv_lo": est["lo"], "eslv_hi": est["hi"], "eslv_analytic": ref.eslv,
         "ratio": (est["eslv"] / ref.eslv) if est["eslv"] is not None else None,
-        "ratio_per_class": ratio, "n": b.n, "n_ok": est["n"], "blocked_fraction": float(np.mean(b.status != "ok")),
+        "ratio_per_class": ratio, "n": b.n, "n_ok": est["n"],
+        "blocked": int(np.sum(b.status == "blocked")), "unresolved": int(np.sum(b.status == "unresolved")),
         "not_finished": est["not_finished"],
         "tortuosity": float(np.mean(b.distance[ok] / b.straight_distance[ok])) if ok.any() else None,
         "covering_number": float(np.mean(cover)), "wall_s": wall,
@@ -105,15 +107,15 @@ def run_case(design, mission, leg, n, seed, sensing):
 
 def summary(rows) -> str:
     lines = ["# ESLV against map-mode Monte Carlo", ""]
-    lines.append("| design | knowledge | L [1/m²] | covering | ESLV sim [m/s] (95 % CI) | analytic | ratio | blocked | tortuosity |")
-    lines.append("|---|---|---|---|---|---|---|---|---|")
+    lines.append("| design | knowledge | L [1/m²] | covering | ESLV sim [m/s] (95 % CI) | analytic | ratio | blocked (certified) | unresolved | tortuosity |")
+    lines.append("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         sim = "undefined" if r["eslv_sim"] is None else (
             f"{r['eslv_sim']:.3f}" + ("" if r["eslv_lo"] is None or r["eslv_hi"] is None else f" ({r['eslv_lo']:.3f}–{r['eslv_hi']:.3f})"))
         rat = "—" if r["ratio"] is None else f"{r['ratio']:.3f}"
         tor = "—" if r["tortuosity"] is None else f"{r['tortuosity']:.3f}"
         lines.append(f"| {r['design']} | {r['knowledge']} | {r['L']:g} | {r['covering_number']:.2f} | {sim} | {r['eslv_analytic']:.3f} |"
-                     f" {rat} | {r['blocked_fraction']:.2f} | {tor} |")
+                     f" {rat} | {r['blocked']}/{r['n']} | {r['unresolved']}/{r['n']} | {tor} |")
     lines.append("")
     for d in sorted({r["design"] for r in rows}):
         for k in ("full", "sensing"):
@@ -123,13 +125,14 @@ def summary(rows) -> str:
             within = [r["L"] for r in sel if r["eslv_lo"] is not None and r["eslv_hi"] is not None
                       and r["eslv_lo"] <= r["eslv_analytic"] <= r["eslv_hi"]]
             off = [(r["L"], r["ratio"]) for r in sel if r["ratio"] is not None and r["L"] not in within]
-            blocked = [(r["L"], r["blocked_fraction"]) for r in sel if r["blocked_fraction"] > 0]
+            stopped = [(r["L"], r["blocked"], r["unresolved"], r["n"]) for r in sel if r["blocked"] or r["unresolved"]]
             s = f"* {d}, {k} knowledge: the analytic ESLV lies inside the simulated 95 % CI " + (
                 "at L = " + ", ".join(f"{x:g}" for x in within) if within else "at no density of the sweep") + "."
             if off:
                 s += " Elsewhere the ratio simulated/analytic is " + ", ".join(f"{q:.3f} at L = {x:g}" for x, q in off) + "."
-            if blocked:
-                s += " Legs were blocked at " + ", ".join(f"L = {x:g} ({f:.0%})" for x, f in blocked) + "."
+            if stopped:
+                s += " Legs did not finish at " + ", ".join(
+                    f"L = {x:g} ({nb}/{n} blocked with a certificate, {nu}/{n} unresolved)" for x, nb, nu, n in stopped) + "."
             lines.append(s)
     for d in sorted({r["design"] for r in rows}):
         pairs = {}
@@ -191,7 +194,7 @@ def main(argv=None) -> int:
                 r = run_case(d, m, leg if not sensing else min(leg, 100.0), n, a.seed, sensing)
                 r.update(design=name, knowledge="sensing" if sensing else "full", L=L, leg_m=leg if not sensing else min(leg, 100.0))
                 rows.append(r)
-                print(f"{name:10s} {r['knowledge']:8s} L={L:<5g} ratio {r['ratio']} blocked {r['blocked_fraction']:.2f}"
+                print(f"{name:10s} {r['knowledge']:8s} L={L:<5g} ratio {r['ratio']} blocked {r['blocked']}/{r['n']} unresolved {r['unresolved']}/{r['n']}"
                       f" covering {r['covering_number']:.2f} ({r['wall_s']:.0f} s)", flush=True)
     a.outdir.mkdir(parents=True, exist_ok=True)
     (a.outdir / "eslv_vs_map.json").write_text(json.dumps({"leg_m": leg, "replicates": n, "seed": a.seed, "rows": rows}, indent=2))
