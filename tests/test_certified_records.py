@@ -197,7 +197,7 @@ def test_old_rows_load_and_records_refuse_misplaced_summaries():
 
 def test_figure_data_holds_the_chain_and_plot_map_draws_it(setup, table43, monkeypatch, tmp_path):
     from rovsim.report.run import plot_map
-    from rovsim.study.illustration import certificate_curve, map_window_data
+    from rovsim.study.illustration import map_window_data
 
     m, plan, p = setup
     fake = StandIn(table43, m, _target(plan, 0, 1))
@@ -220,15 +220,13 @@ def test_figure_data_holds_the_chain_and_plot_map_draws_it(setup, table43, monke
     # the window is centred on the certificate
     box = data["box_m"]
     np.testing.assert_allclose([(box[0] + box[1]) / 2, (box[2] + box[3]) / 2], cert.disc_centres.mean(axis=0), atol=1e-9)
-    # the rebuilt curve is the certificate's own (NaN where it passes outside)
+    # the drawn curve is the certificate's own, point for point (None where it passes outside the corridor)
     A, B = fake.legs[0]
-    got = certificate_curve(cert.to_dict(), A, B, 1.0)
-    fin = np.isfinite(got[:, 0])
-    ref = cert.curve[np.isfinite(cert.curve[:, 0])]
-    assert fin.sum() >= 2
-    # every finite point of the certificate's curve is on the rebuilt one (within the wall step ε)
-    for q in ref:
-        assert np.min(np.hypot(*(got[fin] - q).T)) < 1e-6
+    assert len(c["curve_m"]) == cert.curve.shape[0] and sum(q is not None for q in c["curve_m"]) >= 2
+    for q, ref in zip(c["curve_m"], cert.curve):
+        assert (q is None) == (not np.all(np.isfinite(ref)))
+        if q is not None:
+            assert q == [float(ref[0]), float(ref[1])]
     # corridor edges are |d| = W from the leg
     e = (B - A) / np.hypot(*(B - A))
     for (p0, p1) in c["corridor_edges_m"]:

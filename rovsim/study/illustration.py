@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-__all__ = ["map_illustration", "map_window_data", "certificate_curve", "certificate_figure_data"]
+__all__ = ["map_illustration", "map_window_data", "certificate_figure_data"]
 
 
 def _map_worker(params, child, conn) -> None:  # pragma: no cover - runs in a child process
@@ -79,66 +79,6 @@ def _leg_frame(A, B):
     return A, D, e, np.array([-e[1], e[0]])
 
 
-def certificate_curve(cert: dict, start, goal, cell_side: float) -> np.ndarray:
-    """The closed curve of a certificate (dict form) in the world frame [m], rebuilt from its chain.
-
-    The rule of :mod:`rovsim.sim.map.certificate`: disc to disc centre to
-    centre; disc to cell via the nearest point of the cell's square to its
-    centre; cell to cell centre to centre; a member to "outside" along the
-    nearest corridor wall's normal to just beyond the wall (corridor: t from
-    -W to D + W, |d| <= W in the frame of ``start`` -> ``goal``), with a row of
-    NaN for the passage outside.  Shape (m, 2); empty for a covered site.
-    """
-    A, D, e, nrm = _leg_frame(start, goal)
-    W = float(cert["W"])
-    a = float(cell_side)
-    dc = np.asarray(cert["disc_centres"], float).reshape(-1, 2)
-    ij = np.asarray(cert["cell_ij"], float).reshape(-1, 2)
-    geo, di, ci = [], 0, 0
-    for kind, _ in cert["chain"]:
-        if kind == "disc":
-            geo.append(("disc", dc[di]))
-            di += 1
-        elif kind == "cell":
-            geo.append(("cell", ij[ci] * a))
-            ci += 1
-        else:
-            geo.append(("outside", None))
-    if len(geo) < 2:
-        return np.zeros((0, 2))
-
-    def centre(g):
-        return g[1] if g[0] == "disc" else g[1] + 0.5 * a
-
-    def to_wall(P):
-        q = P - A
-        t, d = float(q @ e), float(q @ nrm)
-        gaps = [(t + W, -e), (D + W - t, e), (W - d, nrm), (W + d, -nrm)]
-        g, n = min(gaps, key=lambda x: x[0])
-        return P + max(g, 0.0) * n
-
-    rows = []
-    for k in range(len(geo)):
-        g1, g2 = geo[k], geo[(k + 1) % len(geo)]
-        if g1[0] == "outside" and g2[0] == "outside":
-            continue
-        if g2[0] == "outside":
-            rows += [centre(g1), to_wall(centre(g1)), np.full(2, np.nan)]
-        elif g1[0] == "outside":
-            rows += [to_wall(centre(g2)), centre(g2)]
-        elif g1[0] == "disc" and g2[0] == "cell":
-            rows += [g1[1], np.clip(g1[1], g2[1], g2[1] + a), centre(g2)]
-        elif g1[0] == "cell" and g2[0] == "disc":
-            rows += [centre(g1), np.clip(g2[1], g1[1], g1[1] + a), g2[1]]
-        else:
-            rows += [centre(g1), centre(g2)]
-    return np.array(rows, float).reshape(-1, 2)
-
-
-def _nan_to_none(pts) -> list:
-    return [None if not np.all(np.isfinite(p)) else [float(p[0]), float(p[1])] for p in np.asarray(pts, float)]
-
-
 def certificate_figure_data(robot: int, leg_verdict: dict) -> dict:
     """What the map figure draws of a blocked leg's certificate (JSON-ready, SI, world frame).
 
@@ -149,7 +89,7 @@ def certificate_figure_data(robot: int, leg_verdict: dict) -> dict:
     ``keepout_radius_m``, the rock radius plus half the footprint, which is
     what stops the robot's centre), ``cells`` (``ix``, ``iy`` of the chain's
     slope cells, side ``cell_side_m``), ``curve_m`` (the chain's closed curve,
-    :func:`certificate_curve`, ``null`` where it passes outside the
+    (:attr:`rovsim.sim.map.certificate.Certificate.curve`), ``null`` where it passes outside the
     corridor), ``corridor_edges_m`` (the two lines |d| = W along the leg, t
     from -W to D + W) and ``centre_m`` (centre of the chain's members).
     """
@@ -178,7 +118,7 @@ def certificate_figure_data(robot: int, leg_verdict: dict) -> dict:
         "discs": {"x_m": dc[:, 0].tolist(), "y_m": dc[:, 1].tolist(),
                   "keepout_radius_m": [float(r) for r in cert["disc_radii"]]},
         "cells": {"ix": ij[:, 0].tolist(), "iy": ij[:, 1].tolist()}, "cell_side_m": a,
-        "curve_m": _nan_to_none(certificate_curve(cert, A, leg_verdict["goal_m"], a)),
+        "curve_m": list(cert["curve"]),  # the certificate's own closed curve (None where it passes outside)
         "corridor_edges_m": edges, "centre_m": list(certificate_centre(cert, a)),
     }
 

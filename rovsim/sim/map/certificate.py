@@ -314,6 +314,7 @@ class Certificate:
                 "disc_radii": self.disc_radii.tolist(), "cell_index": self.cell_index.tolist(),
                 "cell_ij": self.cell_ij.tolist(), "cell_g": self.cell_g.tolist(), "uses_walls": self.uses_walls,
                 "t_range": list(self.t_range), "d_range": list(self.d_range), "crossings": self.crossings,
+                "curve": [None if not np.all(np.isfinite(q)) else [float(q[0]), float(q[1])] for q in self.curve],
                 "D": self.D, "W": self.W}
 
     def problems(self, A, B, rect, disc_centres, disc_radii, cells: SlopeCells | None = None, eps: float = EPS) -> list:
