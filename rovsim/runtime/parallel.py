@@ -279,7 +279,7 @@ def auto_chunk_size(seconds_per_replicate: float, n_replicates: int, workers: in
 # The driver
 # ----------------------------------------------------------------------------
 def run_replicates(work_fn, params, seed, n_replicates, *, executor="process", workers=None, scheduler=None, store=None,
-                   resume=False, chunk_size=None, progress=True, split=None, pool=None) -> list:
+                   resume=False, chunk_size=None, progress=True, split=None, pool=None, first=0) -> list:
     """Run ``n_replicates`` independent replicates of ``work_fn`` and return their results in index order.
 
     Parameters
@@ -317,6 +317,10 @@ def run_replicates(work_fn, params, seed, n_replicates, *, executor="process", w
         are in: an interrupted run loses the parts of unfinished replicates.
     pool : SharedProcessPool, optional
         The process pool of an :func:`executor_session` (``executor="process"``), reused by every sweep of the session.
+    first : int
+        Run only replicates ``first .. n_replicates-1`` (each with its own stream, as always); the entries
+        below ``first`` are None unless they are read from ``store``.  Lets a caller run a sweep in batches
+        (0 <= first <= n_replicates).
 
     Returns
     -------
@@ -340,6 +344,9 @@ def run_replicates(work_fn, params, seed, n_replicates, *, executor="process", w
     if isinstance(n_replicates, bool) or not isinstance(n_replicates, (int, np.integer)) or n_replicates < 0:
         raise ParallelError(f"n_replicates={n_replicates!r} is not allowed: it must be an integer >= 0")
     n = int(n_replicates)
+    if isinstance(first, bool) or not isinstance(first, (int, np.integer)) or not 0 <= first <= n:
+        raise ParallelError(f"first={first!r} is not allowed: it must be an integer with 0 <= first <= n_replicates = {n}")
+    first = int(first)
     root = _root(seed)
     check_work_fn(work_fn, params, opts.executor)
     order = _split_order(split, params, opts.executor)
@@ -358,10 +365,11 @@ def run_replicates(work_fn, params, seed, n_replicates, *, executor="process", w
             if i < n:
                 results[i] = rec
     try:
-        pending = [i for i in range(n) if results[i] is None]
+        pending = [i for i in range(first, n) if results[i] is None]
         label = getattr(work_fn, "__name__", "replicates")
         per = 1 if order is None else len(order)  # a split run counts parts
-        with progress_bar(n * per, desc=label, initial=(n - len(pending)) * per, quiet=not opts.progress) as bar:
+        with progress_bar((n - first) * per, desc=label, initial=(n - first - len(pending)) * per,
+                          quiet=not opts.progress) as bar:
             if pending:
                 _drive(opts, (work_fn, split, order), params, root, pending, results, st, bar)
     except KeyboardInterrupt:

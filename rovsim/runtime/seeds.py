@@ -18,6 +18,11 @@ streams can be read in one page:
 * **map-mode comparison of team r** (the main job's map-mode replicates beside
   its thesis-mode ones): ``SeedSequence(seed, spawn_key=(MAP_STREAM, r))``
   (:func:`map_team_seed`); its replicate i has spawn key ``(MAP_STREAM, r, i)``.
+* **map fidelity of team r** (the main job's leg-level map-fidelity model,
+  :mod:`rovsim.study.map_fidelity`): its segment sample
+  ``SeedSequence(seed, spawn_key=(SEGMENT_STREAM, r))`` (:func:`segment_seed`;
+  segment i is its child ``(SEGMENT_STREAM, r, i)``) and the composition's
+  bootstrap ``SeedSequence(seed, spawn_key=(COMPOSE_STREAM, r))`` (:func:`compose_seed`).
 * **a sweep's tasks**: a sweep sends its root to the workers as the plain
   tuple :func:`seed_state` ``(entropy, spawn_key, pool_size)``; a worker
   rebuilds replicate i's stream from it with :func:`replicate_from_state`,
@@ -44,6 +49,10 @@ __all__ = [
     "MAX_TEAM_KEY",
     "PLANNER_STREAM",
     "MAP_STREAM",
+    "SEGMENT_STREAM",
+    "COMPOSE_STREAM",
+    "segment_seed",
+    "compose_seed",
     "root_seed_sequence",
     "replicate_seeds",
     "replicate_seed",
@@ -65,6 +74,10 @@ MAX_TEAM_KEY = 1_000_000
 PLANNER_STREAM = 1_000_001
 #: First spawn-key word of the main job's map-mode comparison streams.
 MAP_STREAM = 1_000_002
+#: First spawn-key word of the map-fidelity segment samples (:func:`segment_seed`).
+SEGMENT_STREAM = 1_000_003
+#: First spawn-key word of the map-fidelity composition's bootstrap (:func:`compose_seed`).
+COMPOSE_STREAM = 1_000_004
 
 
 class SeedError(RovsimError, TypeError, ValueError):
@@ -154,6 +167,16 @@ def planner_seed(seed: int, team: int) -> np.random.SeedSequence:
 def map_team_seed(seed: int, team: int) -> np.random.SeedSequence:
     """Root stream of team ``team``'s map-mode comparison in the main job (independent of its thesis-mode replicates)."""
     return child(as_seed_sequence(seed), MAP_STREAM, _check_int(team, "team size"))
+
+
+def segment_seed(seed, team: int) -> np.random.SeedSequence:
+    """Root of team ``team``'s map-fidelity segment sample: ``SeedSequence(seed, spawn_key=(SEGMENT_STREAM, team))``."""
+    return child(as_seed_sequence(seed), SEGMENT_STREAM, _check_int(team, "team size"))
+
+
+def compose_seed(seed, team: int) -> np.random.SeedSequence:
+    """Root of team ``team``'s map-fidelity composition: ``SeedSequence(seed, spawn_key=(COMPOSE_STREAM, team))``."""
+    return child(as_seed_sequence(seed), COMPOSE_STREAM, _check_int(team, "team size"))
 
 
 def optimizer_rng(seed) -> np.random.Generator:

@@ -82,6 +82,7 @@ import numpy as np
 from rovsim.analysis.map_fidelity_stats import CompleteProbability, p_complete_from_segments, percentile_ci
 from rovsim.errors import RovsimError
 from rovsim.runtime import seeds
+from rovsim.runtime.seeds import COMPOSE_STREAM, SEGMENT_STREAM, compose_seed, segment_seed
 
 __all__ = [
     "SEGMENT_STREAM", "COMPOSE_STREAM", "MapFidelityError", "SegmentParams", "SegmentSample", "PlanGround",
@@ -89,11 +90,6 @@ __all__ = [
     "compose_missions",
 ]
 
-#: First spawn-key word of the segment samples' streams (after rovsim.runtime.seeds.MAP_STREAM; to move there when
-#: the model is wired into the main job).
-SEGMENT_STREAM = 1_000_003
-#: First spawn-key word of the composition's bootstrap streams.
-COMPOSE_STREAM = 1_000_004
 _STATUS = {"ok": 0, "blocked": 2, "unresolved": 3}  # rovsim.sim.mission.executor.STATUS_CODES of the leg verdicts
 _NAMES = {v: k for k, v in _STATUS.items()}
 _REL_TOL = 1e-6  # a leg is along a path when its length matches the covered segments to this relative tolerance
@@ -101,16 +97,6 @@ _REL_TOL = 1e-6  # a leg is along a path when its length matches the covered seg
 
 class MapFidelityError(RovsimError):
     """Bad input to the map-fidelity model (the message says what is allowed)."""
-
-
-def segment_seed(seed, team: int) -> np.random.SeedSequence:
-    """Root of team ``team``'s segment sample: ``SeedSequence(seed, spawn_key=(SEGMENT_STREAM, team))``."""
-    return seeds.child(seeds.as_seed_sequence(seed), SEGMENT_STREAM, int(team))
-
-
-def compose_seed(seed, team: int) -> np.random.SeedSequence:
-    """Root of team ``team``'s composition: ``SeedSequence(seed, spawn_key=(COMPOSE_STREAM, team))``."""
-    return seeds.child(seeds.as_seed_sequence(seed), COMPOSE_STREAM, int(team))
 
 
 # ----------------------------------------------------------------------------
@@ -569,6 +555,8 @@ def compose_missions(plan, segments: SegmentSample, n_missions: int, rng, *, sam
             if db.any():
                 means[b] = tb[db].mean()
         lo, hi = percentile_ci(means)
+    if not math.isfinite(st.mean):  # no composed mission finished: no completion time, and no interval for one
+        lo = hi = math.nan
     pc = p_complete_from_segments(segments.n_not_ok, K, G)
     return ComposedMissions(times, statuses, robot, idx, ground, st.mean, lo, hi, st.ci95_low, st.ci95_high,
                             float(done.mean()), pc)
