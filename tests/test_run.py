@@ -37,6 +37,7 @@ MISSION = MARS.replace(**{"tasks.n_paths": 2, "tasks.sites_per_path": 3, "terrai
                           "terrain.slope_sigma": math.radians(10.0)})
 SEED = 3
 N = 40
+COMPARED = 5  # whole map-mode missions per compared team (the comparison is opt-in: DEFAULT_MAP_REPLICATES = 0)
 SERIAL = ExecutorOptions(executor="serial", progress=False)
 REL = 1e-12  # float64 round-off: the same numbers through JSON / CSV (repr round-trips exactly) or a short sum
 
@@ -44,7 +45,8 @@ REL = 1e-12  # float64 round-off: the same numbers through JSON / CSV (repr roun
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "out"
-    res = run_study(MISSION, RunOptions(teams=(2, 1, 30, 2), replicates=N, starts=1, seed=SEED, map_window=2.0, map_seconds=30.0),
+    res = run_study(MISSION, RunOptions(teams=(2, 1, 30, 2), replicates=N, starts=1, seed=SEED, map_window=2.0, map_seconds=30.0,
+                                        map_replicates=COMPARED),
                     out=out, executor=SERIAL, progress=False)
     return res, out, json.loads((out / "run.json").read_text(encoding="utf-8"))
 
@@ -151,8 +153,6 @@ def test_statistics_match_the_stored_replicates(study):
 def test_map_comparison_runs_for_the_ceslv_and_simulated_best_teams(study):
     from rovsim.runtime.seeds import map_team_seed
     from rovsim.sim.mission.executor import run_mission
-    from rovsim.study.run import DEFAULT_MAP_REPLICATES
-
     res, out, doc = study
     # the default: the highest-CESLV team and the simulated best team, each with its reasons
     want = {}
@@ -161,12 +161,12 @@ def test_map_comparison_runs_for_the_ceslv_and_simulated_best_teams(study):
     assert doc["map_comparison_teams"] == {str(r): w for r, w in sorted(want.items())}
     for r in want:
         ms = _entry(doc, r)["map_simulation"]
-        assert ms["mode"] == "map" and ms["replicates"] == DEFAULT_MAP_REPLICATES
+        assert ms["mode"] == "map" and ms["replicates"] == COMPARED
         # statistics recomputed from the stored map-mode replicates
         with (out / "sim_map" / f"team_{r:02d}" / "replicates.csv").open() as fh:
             rows = sorted(csv.DictReader(fh), key=lambda row: int(row["replicate"]))
         x = np.array([float(row["mission_time_s"]) for row in rows])
-        assert x.size == DEFAULT_MAP_REPLICATES and np.all(np.isfinite(x))  # sparse ground: every replicate finishes
+        assert x.size == COMPARED and np.all(np.isfinite(x))  # sparse ground: every replicate finishes
         ct = ms["completion_time_s"]
         half = stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size)
         assert ct["mean"] == pytest.approx(x.mean(), rel=REL)
@@ -253,10 +253,12 @@ def test_map_comparison_can_be_left_out_or_pointed_at_teams(study, tmp_path):
     assert any("team(s) 7 asked for but not simulated" in n for n in res2.notes)
     # ground with a mean slope: map mode cannot run (its slope field is isotropic), and the run says so
     tilted = MISSION.replace(**{"terrain.slope_mean": math.radians(2.0)})
-    res3 = run_study(tilted, RunOptions(teams=(1,), replicates=2, starts=1, seed=SEED, figures=False),
+    res3 = run_study(tilted, RunOptions(teams=(1,), replicates=2, starts=1, seed=SEED, figures=False, map_replicates=1),
                      out=None, executor=SERIAL, progress=False)
-    assert res3.map_comparison == {}
+    assert res3.map_comparison == {} and res3.fidelity == {} and res3.recommendation is None
     assert "map-mode comparison not run: map mode needs terrain.slope_mean = 0" in res3.notes
+    assert ("map fidelity not run: map mode needs terrain.slope_mean = 0; the headline comes from the thesis-mode "
+            "simulation") in res3.notes
 
 
 def test_predictions_by_hand(study):
@@ -534,9 +536,19 @@ def test_completion_figure_marks_the_best_team_zooms_and_keeps_the_legend_off_th
     fig = figure_completion_vs_team(res)
     stars = _by_gid(fig, "best-team")
     assert len(stars) == 2  # in the full panel and in the zoomed one
+    b = res.recommendation.team  # the run leads with map fidelity: the star is its recommendation, at its mean
+    assert b is not None and b == res.headline_team
     for star in stars:
-        assert list(star.get_xdata()) == [res.best_team]
-        assert star.get_ydata()[0] == res.teams[res.best_team].stats.mean / 3600
+        assert list(star.get_xdata()) == [b]
+        assert star.get_ydata()[0] == res.fidelity[b].mean / 3600
+    # every team's map-fidelity point (all reach the threshold on this sparse ground), in both panels
+    from matplotlib.lines import Line2D
+
+    pts = [c for c in _by_gid(fig, "fidelity") if c.get_gid() == "fidelity" and isinstance(c, Line2D)
+           and c.get_marker() == "D"]
+    assert len(pts) == 2 and all(sorted(p.get_xdata()) == [1, 2] for p in pts)
+    for p in pts:
+        assert sorted(p.get_ydata()) == sorted(res.fidelity[r].mean / 3600 for r in (1, 2))
     # one box (distribution) per team in each panel
     assert sorted(b.get_gid() for b in _by_gid(fig, "box-team-")) == sorted([f"box-team-{r}" for r in (1, 2)] * 2)
     fig.canvas.draw()
@@ -615,7 +627,8 @@ def test_cli_says_so_and_exits_3_when_nothing_finished(capsys, tmp_path, monkeyp
     monkeypatch.setattr(main_job, "simulate_plan", blocked)
     out = tmp_path / "blocked"
     rc = main(["run", "mars_viking1", "--set", "tasks.n_paths=2", "--set", "tasks.sites_per_path=3", "--teams", "1,2",
-               "--starts", "1", "--replicates", "3", "--executor", "serial", "--no-figures", "--quiet", "--out", str(out)])
+               "--starts", "1", "--replicates", "3", "--segments", "0", "--executor", "serial", "--no-figures", "--quiet",
+               "--out", str(out)])
     assert rc == 3
     text = capsys.readouterr().out
     assert "no replicate of any team finished: every simulated completion time is undefined" in text
@@ -636,7 +649,7 @@ def test_cli_says_so_and_exits_3_when_nothing_finished(capsys, tmp_path, monkeyp
 
 
 def test_cli_map_mode_defaults_to_the_map_replicate_count(tmp_path):
-    from rovsim.study.run import DEFAULT_MAP_REPLICATES
+    from rovsim.study.run import MAP_MODE_REPLICATES
 
     out = tmp_path / "m"
     rc = main(["run", "mars_viking1", "--set", "tasks.n_paths=1", "--set", "tasks.sites_per_path=1",
@@ -645,8 +658,8 @@ def test_cli_map_mode_defaults_to_the_map_replicate_count(tmp_path):
                "--no-figures", "--executor", "serial", "--quiet", "--out", str(out)])
     assert rc == 0
     doc = json.loads((out / "run.json").read_text())
-    assert doc["run"]["options"]["mode"] == "map" and doc["run"]["options"]["replicates"] == DEFAULT_MAP_REPLICATES
-    assert _entry(doc, 1)["simulation"]["replicates"] == DEFAULT_MAP_REPLICATES
+    assert doc["run"]["options"]["mode"] == "map" and doc["run"]["options"]["replicates"] == MAP_MODE_REPLICATES
+    assert _entry(doc, 1)["simulation"]["replicates"] == MAP_MODE_REPLICATES
     assert doc["map_comparison_teams"] == {}  # the simulation is map mode already: no second map-mode run
 
 

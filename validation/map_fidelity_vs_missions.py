@@ -6,7 +6,8 @@ Usage::
                                                   [--segments K] [--missions M] [--seed S]
                                                   [--executor serial|process] [--workers W]
 
-For each team r, the optimal design of ``run_tradespace(mission, teams, starts=16, seed=0)``
+For each team r, the optimal design of ``run_tradespace(mission, mission.budget.team_sizes, starts=16, seed=0)``
+(the main job's designs)
 (``missions/mars_viking1.toml``) and its makespan plan
 (:func:`rovsim.study.simulate.plan_team` with the design's analytic ESLV, as the main job plans it) are
 
@@ -178,8 +179,10 @@ def main(argv=None) -> int:
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    # the designs do not depend on the tasks: optimise on the full mission
-    ts = run_tradespace(base, list(teams), starts=16, seed=0, progress=False, strategy_b=False)
+    # the designs do not depend on the tasks: optimise on the full mission, over every team size of the mission as
+    # the main job does (the sweep warm-starts each size from its neighbours: r = 10 optimised alone lands on a
+    # design with CESLV 6.70 m/s instead of 10.55 m/s)
+    ts = run_tradespace(base, list(base.budget.team_sizes), starts=16, seed=0, progress=False, strategy_b=False)
     t_ts = time.perf_counter() - t0
     results = []
     for r in teams:

@@ -44,9 +44,23 @@ def _count(text: str) -> int:
     return int_at_least(0)(text)
 
 
+def _probability(text: str) -> float:
+    import argparse
+    import math
+
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number (a probability in [0, 1] is allowed)") from None
+    if not (math.isfinite(v) and 0.0 <= v <= 1.0):
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: a probability in [0, 1] is")
+    return v
+
+
 def add_arguments(p) -> None:
     from rovsim.cli._common import add_executor_arguments
-    from rovsim.study.run import DEFAULT_MAP_REPLICATES, DEFAULT_REPLICATES, RUN_PLANNERS, TRAVERSABILITY_SOURCES
+    from rovsim.study.run import (DEFAULT_MAP_REPLICATES, DEFAULT_MIN_COMPLETE, DEFAULT_REPLICATES, MAP_MODE_REPLICATES,
+                                  RUN_PLANNERS, TRAVERSABILITY_SOURCES)
     from rovsim.cli._common import add_mission_arguments, add_seed_argument, length_type, team_sizes_type
 
     add_mission_arguments(p)
@@ -54,7 +68,7 @@ def add_arguments(p) -> None:
                    help="team sizes, e.g. 8,11,12,16 or 1-20 (default: the mission's budget.team_sizes)")
     p.add_argument("--replicates", type=_positive, default=None, metavar="N",
                    help=f"simulated missions per team (default {DEFAULT_REPLICATES} in thesis mode, "
-                        f"{DEFAULT_MAP_REPLICATES} in map mode)")
+                        f"{MAP_MODE_REPLICATES} in map mode)")
     p.add_argument("--mode", choices=("thesis", "map"), default="thesis",
                    help="thesis: the renewal process of the thesis (fast); map: robots drive a shared terrain map (slow)")
     p.add_argument("--route", choices=("whole", "legs"), default="whole",
@@ -74,10 +88,17 @@ def add_arguments(p) -> None:
     p.add_argument("--map-seconds", type=float, default=30.0, metavar="S",
                    help="time budget of the map figure's replicate; it is left out with a note when exceeded (default 30)")
     p.add_argument("--map-replicates", type=_count, default=DEFAULT_MAP_REPLICATES, metavar="N",
-                   help=f"thesis-mode runs: map-mode replicates of the whole mission for the compared teams "
-                        f"(default {DEFAULT_MAP_REPLICATES}; 0 leaves the map-mode comparison out)")
+                   help=f"thesis-mode runs: map-mode replicates of the whole mission for the compared teams, minutes of "
+                        f"CPU each (default {DEFAULT_MAP_REPLICATES}: left out; every team gets map fidelity instead)")
     p.add_argument("--map-teams", type=team_sizes_type, default=None, metavar="SIZES",
                    help="teams of the map-mode comparison (default: the highest-CESLV team and the simulated best team)")
+    p.add_argument("--segments", type=_count, default=None, metavar="N",
+                   help="map fidelity (the headline): certified map-mode segments of the site spacing per team, composed "
+                        "into missions of the team's plan (default: --replicates; a team that cannot reach --min-complete "
+                        "stops early; 0 leaves map fidelity out)")
+    p.add_argument("--min-complete", type=_probability, default=DEFAULT_MIN_COMPLETE, metavar="P",
+                   help=f"the recommended team is the fastest in map fidelity among the teams with P(complete) >= P "
+                        f"(default {DEFAULT_MIN_COMPLETE:g})")
     from rovsim.cli.traverse import add_planner_arguments
 
     add_planner_arguments(p)  # --corridor, --max-corridor, --on-blocked: every map-mode drive of the run
@@ -113,20 +134,21 @@ def run_setup(args) -> tuple:
     import math
 
     from rovsim.cli._common import load_mission_from_args
-    from rovsim.study.run import DEFAULT_MAP_REPLICATES, DEFAULT_REPLICATES, RunError, RunOptions
+    from rovsim.study.run import MAP_MODE_REPLICATES, DEFAULT_REPLICATES, RunError, RunOptions
 
     mission = load_mission_from_args(args)
     if not (math.isfinite(args.map_window) and args.map_window > 0):
         raise RunError(f"--map-window {args.map_window!r} is not allowed: it must be a finite length > 0 [m]")
     if not (math.isfinite(args.map_seconds) and args.map_seconds > 0):
         raise RunError(f"--map-seconds {args.map_seconds!r} is not allowed: it must be a finite time > 0 [s]")
-    replicates = args.replicates or (DEFAULT_MAP_REPLICATES if args.mode == "map" else DEFAULT_REPLICATES)
+    replicates = args.replicates or (MAP_MODE_REPLICATES if args.mode == "map" else DEFAULT_REPLICATES)
     try:
         options = RunOptions(teams=args.teams, replicates=replicates, mode=args.mode, planner=args.planner, seed=args.seed,
                              starts=args.starts, route=args.route, figures=not args.no_figures, map_window=args.map_window,
                              traversability=args.traversability, map_seconds=args.map_seconds,
                              map_replicates=args.map_replicates, map_teams=args.map_teams, corridor=args.corridor,
-                             max_corridor=args.max_corridor, on_blocked=args.on_blocked)
+                             max_corridor=args.max_corridor, on_blocked=args.on_blocked, segments=args.segments,
+                             min_complete=args.min_complete)
         # the planner options act through the mission's [planner] section (every map-mode drive of the run reads it)
         return options.planner_mission(mission), options
     except RunError as exc:  # name the command-line options, not the RunOptions fields
@@ -161,6 +183,7 @@ def run(args) -> int:
     skipped = [r for r in sorted(result.tradespace.teams) if r not in result.teams]
     if skipped:
         print(f"  not simulated (no feasible design): team(s) {', '.join(map(str, skipped))}")
+    _print_fidelity(result, out)
     if mission.reliability.active:
         return _print_failures(result)
     print(f"  {'r':>3}  {'CESLV m/s':>9}  {'(a) h':>7}  {'(b) h':>7}  {'sim mean h':>10}  {'95% CI h':>17}  finished")
@@ -174,7 +197,7 @@ def run(args) -> int:
     b, cb = result.best_team, result.best_team_ceslv
     if b is not None:
         s = result.teams[b].stats
-        print(f"  fastest in the simulation: team {b}, {_h(s, s.mean)} h (95% CI {_h(s, s.ci95_low)}-{_h(s, s.ci95_high)} h);"
+        print(f"  fastest in the {result.options.mode}-mode simulation: team {b}, {_h(s, s.mean)} h (95% CI {_h(s, s.ci95_low)}-{_h(s, s.ci95_high)} h);"
               f" its design: {out / 'designs' / f'team_{b:02d}.toml'} (or --design {out}:{b})")
     elif result.any_finished:
         print("  no simulated best team: no team finished every one of its replicates")
@@ -190,6 +213,43 @@ def run(args) -> int:
     for n in result.notes:
         print(f"  note: {n}")
     return status
+
+
+def _print_fidelity(result, out) -> None:
+    """The map-fidelity table and the recommendation, first (nothing when the run has no map fidelity)."""
+    import math
+
+    fid, rec = result.fidelity, result.recommendation
+    if not fid or rec is None:
+        return
+
+    def h(x):
+        return f"{x / 3600:.3f}" if math.isfinite(x) else "undefined"
+
+    print(f"  map fidelity (real paths: certified map-mode segments composed into each team's plan; "
+          f"up to {result.options.fidelity_segments} segments per team):")
+    print(f"  {'r':>3}  {'mean h':>8}  {'95% CI h':>15}  {'P(complete)':>11}  segments ok/blocked/unresolved")
+    for r in sorted(fid):
+        f = fid[r]
+        c = f.segments.counts
+        ci = "undefined" if not math.isfinite(f.ci95[0]) else f"{h(f.ci95[0])}-{h(f.ci95[1])}"
+        mark = "  <- recommended" if r == rec.team else ""
+        print(f"  {r:3d}  {h(f.mean):>8}  {ci:>15}  {f.p_complete:11.3g}  {c['ok']}/{c['blocked']}/{c['unresolved']}"
+              + (" (stopped early)" if f.stopped else "") + mark)
+    if rec.team is not None:
+        f = fid[rec.team]
+        tail = ""
+        if rec.runner_up is not None:
+            tail = (f"; runner-up team {rec.runner_up}, {h(rec.margin)} h slower (95% CI {h(rec.margin_low)} to "
+                    f"{h(rec.margin_high)} h)")
+        print(f"  RECOMMENDED: team {rec.team}, {h(f.mean)} h on real paths (95% CI {h(f.ci95[0])}-{h(f.ci95[1])} h), "
+              f"P(complete) {f.p_complete:.3g} >= {rec.min_complete:g}{tail}; its design: "
+              f"{out / 'designs' / f'team_{rec.team:02d}.toml'}")
+    else:
+        lk = rec.most_likely
+        print(f"  no team reaches P(complete) >= {rec.min_complete:g} on real paths; the most likely to complete is "
+              f"team {lk} (P(complete) {fid[lk].p_complete:.3g})")
+    print(f"  {result.options.mode}-mode simulation and predictions (a), (b), beside it:")
 
 
 #: Exit status of ``rovsim run`` when no replicate of any team finished (the results are still written).

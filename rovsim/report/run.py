@@ -169,7 +169,7 @@ def write_report(result, out) -> dict:
             from rovsim.report.tradespace import write_tradespace_figures
 
             figures["tradespace"] = write_tradespace_figures(result.tradespace.source, out)
-        b = result.best_team
+        b = result.headline_team  # the illustration replicates are of this team (rovsim.study.main_job)
         if b is not None:
             name = f"mission_map_team_{b:02d}"
             _save(figure_mission_map(result.teams[b], result.mission), out / f"{name}.png")
@@ -248,7 +248,7 @@ def _answer(result, out_name: str) -> list:
                      "(a team whose replicates do not all finish is never called the best).")
     else:
         s = teams[best].stats
-        lines.append(f"- Fastest team in the simulation: **team {best}**, mean completion time {_stat(s, s.mean)} h "
+        lines.append(f"- Fastest team in the {result.options.mode}-mode simulation: **team {best}**, mean completion time {_stat(s, s.mean)} h "
                      f"(95 % CI {_ci_hours(s.ci95_low, s.ci95_high, 3) if math.isfinite(s.ci95_low) else UNDEFINED} h; "
                      "90 % of its missions took "
                      f"{_stat(s, s.p5)}–{_stat(s, s.p95)} h; {s.n} replicates, all finished).")
@@ -312,7 +312,10 @@ def _design_rows(result) -> list:
             continue
         d = td.design
         mass = td.evaluation.masses["robot"] if td.evaluation is not None else math.nan
-        mark = " **(simulated best)**" if r == result.best_team else ""
+        rec = result.recommendation
+        marks = (["recommended"] if rec is not None and r == rec.team else []) + (
+            [f"{result.options.mode}-mode fastest"] if r == result.best_team else [])
+        mark = f" **({', '.join(marks)})**" if marks else ""
         L.append(f"| {r} | {d.B:.3f} | {d.d_w:.3f} | {d.b_w:.4f} | {d.eps:.4f} | {1000 * d.h_c:.2f} | {1000 * d.b_c:.2f} "
                  f"| {d.theta_up / DEG:.2f} | {d.theta_dn / DEG:.2f} | {d.h:.4f} | {d.L:.4f} | {mass:.2f} | {td.ceslv:.3f} "
                  f"| `designs/team_{r:02d}.toml`{mark} |")
@@ -321,6 +324,7 @@ def _design_rows(result) -> list:
 
 def write_summary(result, path, figures=None) -> None:
     """Write ``summary.md``: the answer, inputs, tradespace and design tables, prediction-vs-simulation table, files."""
+    from rovsim.report.fidelity_section import fidelity_answer_lines, fidelity_section
     from rovsim.report.map_section import map_comparison_section
 
     figures = figures or {}
@@ -331,6 +335,14 @@ def write_summary(result, path, figures=None) -> None:
     L.append("")
     L.append("## Answer")
     L.append("")
+    lead = fidelity_answer_lines(result, str(Path(path).parent))
+    L.extend(lead)
+    if lead:
+        L.append("")
+        what = ("the thesis's assumptions sampled exactly: it checks the algebra and the plans, not the terrain"
+                if o.mode == "thesis" else "whole missions on sampled terrain maps")
+        L.append(f"{o.mode.capitalize()}-mode simulation ({what}), beside the recommendation:")
+        L.append("")
     L.extend(_answer(result, str(Path(path).parent)))
     L.append("")
     L.append("## Inputs")
@@ -353,6 +365,7 @@ def write_summary(result, path, figures=None) -> None:
     secs = ", ".join(f"{k} {v:.1f} s" for k, v in result.seconds.items())
     L.append(f"- Wall time: {secs}.")
     L.append("")
+    L.extend(fidelity_section(result))
     L.append("## Tradespace")
     L.append("")
     L.append("| r | feasible | CESLV [m/s] | ESLV [m/s] | blocking constraints |")
@@ -463,14 +476,21 @@ def write_summary(result, path, figures=None) -> None:
 # Figures
 # ----------------------------------------------------------------------------
 def competitive_teams(result) -> list:
-    """Teams whose every replicate finished and whose mean is within :data:`COMPETITIVE_FRACTION` of the best
-    mean (at least the three fastest such teams)."""
-    ok = sorted((r for r, t in result.teams.items() if t.stats.all_finished and math.isfinite(t.stats.mean)),
-                key=lambda r: result.teams[r].stats.mean)
+    """The teams of the zoomed panel: with map fidelity, the qualifying teams whose map-fidelity mean is within
+    :data:`COMPETITIVE_FRACTION` of the recommended team's (at least the three fastest); otherwise the teams whose
+    every replicate finished and whose simulated mean is within it of the best mean (at least the three fastest)."""
+    rec, fid = getattr(result, "recommendation", None), getattr(result, "fidelity", None) or {}
+    if rec is not None and rec.team is not None:
+        ok = [r for r in rec.qualifying if r in result.teams]
+        means = {r: fid[r].mean for r in ok}
+    else:
+        ok = sorted((r for r, t in result.teams.items() if t.stats.all_finished and math.isfinite(t.stats.mean)),
+                    key=lambda r: result.teams[r].stats.mean)
+        means = {r: result.teams[r].stats.mean for r in ok}
     if not ok:
         return []
-    lim = result.teams[ok[0]].stats.mean * (1.0 + COMPETITIVE_FRACTION)
-    near = [r for r in ok if result.teams[r].stats.mean <= lim]
+    lim = means[ok[0]] * (1.0 + COMPETITIVE_FRACTION)
+    near = [r for r in ok if means[r] <= lim]
     return sorted(ok[:max(len(near), min(3, len(ok)))])
 
 
@@ -492,7 +512,8 @@ def _completion_panel(ax, result, teams, zoom: bool):
     ok = np.isfinite(mean)
     ax.errorbar(x[ok], mean[ok], yerr=np.vstack([mean[ok] - lo[ok], hi[ok] - mean[ok]]) if ok.any() else None,
                 fmt="o-", color="tab:blue", ms=4, capsize=3, lw=1.2,
-                label=f"simulation: mean and 95 % CI ({result.options.replicates} replicates; box: quartiles, whiskers p5–p95)")
+                label=f"{result.options.mode}-mode simulation: mean and 95 % CI ({result.options.replicates} replicates; "
+                      "box: quartiles, whiskers p5–p95)", alpha=0.7)
     a = np.array([t.predictions.ceslv_paths.time for t in tr]) / HOUR
     b = np.array([t.predictions.plan.time for t in tr]) / HOUR
     ax.plot(x, a, "s--", color="tab:red", ms=4, label="(a) CESLV estimate (path lengths)")
@@ -502,19 +523,48 @@ def _completion_panel(ax, result, teams, zoom: bool):
         y0 = ax.get_ylim()[0] if np.isfinite(mean).any() else 0.0
         ax.plot(bad, [y0] * len(bad), "x", color="darkred", ms=8, mew=2, clip_on=False, gid="unfinished",
                 label="team with replicates that did not finish")
-    best = result.best_team
+    fid = getattr(result, "fidelity", None) or {}
+    rec = getattr(result, "recommendation", None)
+    fvals = []
+    if fid:
+        ft = [r for r in teams if r in fid]
+        thr = rec.min_complete if rec is not None else 0.0
+        good = [r for r in ft if fid[r].qualifies(thr)]
+        weak = [r for r in ft if fid[r].defined and not fid[r].qualifies(thr)]
+        none = [r for r in ft if not fid[r].defined]
+        for group, style, label in (
+                (good, dict(fmt="D", color="black", mfc="darkorange"), "map fidelity (real paths): mean and 95 % CI"),
+                (weak, dict(fmt="D", color="grey", mfc="white"), f"map fidelity, P(complete) < {thr:g}")):
+            if not group:
+                continue
+            m = np.array([fid[r].mean for r in group]) / HOUR
+            lo = np.array([fid[r].ci95[0] for r in group]) / HOUR
+            hi = np.array([fid[r].ci95[1] for r in group]) / HOUR
+            lo, hi = np.where(np.isfinite(lo), lo, m), np.where(np.isfinite(hi), hi, m)
+            ax.errorbar(group, m, yerr=np.vstack([m - lo, hi - m]), ms=6, capsize=4, lw=1.6, zorder=4,
+                        label=label, gid="fidelity" if group is good else "fidelity-below", **style)
+            fvals.extend(m)
+        if none:
+            y0 = ax.get_ylim()[0]
+            ax.plot(none, [y0] * len(none), "v", color="darkred", ms=9, clip_on=False, gid="fidelity-none",
+                    label="map fidelity: no composed mission finished")
+    best = rec.team if rec is not None and rec.team is not None else result.best_team
     if best is not None and best in teams:
-        s = result.teams[best].stats
-        ax.plot([best], [s.mean / HOUR], "*", ms=16, color="gold", mec="k", zorder=5, gid="best-team",
-                label=f"simulated best: team {best}, {fmt_hours(s.mean)} h")
+        by_fid = rec is not None and rec.team == best
+        y = (fid[best].mean if by_fid else result.teams[best].stats.mean)
+        what = "recommended (map fidelity)" if by_fid else "simulated best"
+        ax.plot([best], [y / HOUR], "*", ms=16, color="gold", mec="k", zorder=5, gid="best-team",
+                label=f"{what}: team {best}, {fmt_hours(y)} h")
         if zoom:
-            ax.annotate(f"team {best}\n{fmt_hours(s.mean, 2)} h", (best, s.mean / HOUR), textcoords="offset points",
+            ax.annotate(f"team {best}\n{fmt_hours(y, 2)} h", (best, y / HOUR), textcoords="offset points",
                         xytext=(0, -28), ha="center", fontsize=8)
     ax.set_xlabel("team size r [robots]")
     ax.set_xticks(x)
     ax.grid(True, alpha=0.3)
     if zoom and have:
-        vals = np.concatenate([np.percentile(d, [1, 99]) for d in (data[k] for k in have)] + [a[np.isfinite(a)], b[np.isfinite(b)]])
+        fv = np.array(fvals, float)
+        vals = np.concatenate([np.percentile(d, [1, 99]) for d in (data[k] for k in have)] + [a[np.isfinite(a)], b[np.isfinite(b)],
+                                                                                            fv[np.isfinite(fv)]])
         span = vals.max() - vals.min()
         ax.set_ylim(vals.min() - 0.08 * span, vals.max() + 0.08 * span)
         ax.set_xlim(x.min() - 0.7, x.max() + 0.7)
@@ -542,8 +592,11 @@ def figure_completion_vs_team(result):
         az.set_title(f"zoom: teams within {100 * COMPETITIVE_FRACTION:.0f} % of the fastest", fontsize=10)
         az.set_gid("panel-zoom")
     handles, labels = ax.get_legend_handles_labels()
+    lead_first = sorted(range(len(labels)), key=lambda k: not labels[k].startswith(("map fidelity", "recommended")))
+    handles, labels = [handles[k] for k in lead_first], [labels[k] for k in lead_first]
+    lead = ("map fidelity (real paths) beside the " if getattr(result, "fidelity", None) else "")
     fig.suptitle(f"{result.mission.name}: how long the mission takes for each team size "
-                 f"({result.options.mode}-mode simulation against predictions (a), (b))", fontsize=11)
+                 f"({lead}{result.options.mode}-mode simulation and predictions (a), (b))", fontsize=11)
     fig.tight_layout(rect=(0, 0.1, 1, 0.95))
     fig.legend(handles, labels, loc="lower center", ncols=2, fontsize=8, frameon=False)
     return fig

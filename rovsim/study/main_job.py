@@ -18,13 +18,19 @@
    output directory every replicate is stored at once in
    ``DIR/sim/team_XX`` (:mod:`rovsim.runtime.store`); ``resume=True`` continues an
    interrupted run without redoing finished replicates.
-4. **Comparison.**  (a) the thesis's CESLV estimate, plan-free: the sum of
+4. **Map fidelity** (the headline; :mod:`rovsim.study.fidelity_runs`).  For every
+   feasible team, certified map-mode segments of the site spacing composed
+   into missions of its plan: mean completion time with a 95 % CI,
+   P(complete) and the verdict of every segment that did not finish.  The
+   recommended team is the fastest with P(complete) >= ``min_complete``
+   (:func:`rovsim.analysis.best_team.fidelity_recommendation`).
+5. **Comparison.**  (a) the thesis's CESLV estimate, plan-free: the sum of
    the path lengths / CESLV + total sampling time / r (§3.2.3; with the
    plan's own distance as a second reading), and (b) the plan-aware
    estimate max_i(D_i / ESLV + S_i) (:mod:`rovsim.planning.predict`), each against
    (c) the simulated completion time: mean, 95 % confidence interval
    (Student t), 5th and 95th percentiles (:mod:`rovsim.analysis`).
-5. **Writing.**  :func:`rovsim.report.run.write_report`: ``summary.md``,
+6. **Writing.**  :func:`rovsim.report.run.write_report`: ``summary.md``,
    ``run.json`` (the tradespace JSON schema plus a ``simulation`` block per
    team, :mod:`rovsim.study.results`), ``run.csv``, ``tradespace.json``, and
    the figures.  ``run.json`` is written again once the report's own wall
@@ -41,7 +47,7 @@ import sys
 import time
 from pathlib import Path
 
-from rovsim.analysis.best_team import best_simulated_team, ceslv_best_team, most_reliable_team
+from rovsim.analysis.best_team import best_simulated_team, ceslv_best_team, fidelity_recommendation, most_reliable_team
 from rovsim.analysis.completion import CompletionStats
 from rovsim.analysis.reliability import team_reliability
 from rovsim.io.mission import Mission
@@ -177,6 +183,28 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
     timeline = map_run = map_seed = map_window = None
     notes = []
     comparison = {}
+    fidelity = {}
+    n_seg = options.fidelity_segments
+    if n_seg > 0 and mission.terrain.slope_mean != 0.0:
+        notes.append("map fidelity not run: map mode needs terrain.slope_mean = 0; the headline comes from the "
+                     f"{options.mode}-mode simulation")
+    elif n_seg > 0:
+        from rovsim.study.fidelity_runs import run_team_fidelity
+
+        t0 = time.perf_counter()
+        _say(f"[map fidelity] {len(feasible)} team(s): up to {n_seg} certified map-mode segments of "
+             f"{mission.tasks.site_spacing:g} m each, composed into missions of each team's plan", show)
+        with parallel.executor_session(executor) as ex_opts, progress_bar(
+                n_seg * len(feasible), desc="map fidelity", unit="segment", quiet=not show) as bar:
+            for r in feasible:
+                fidelity[r] = run_team_fidelity(mission, results[r], segments=n_seg, seed=options.seed,
+                                                min_complete=options.min_complete, out=out, executor=ex_opts, bar=bar)
+        seconds["map_fidelity"] = time.perf_counter() - t0
+    recommendation = fidelity_recommendation(fidelity, options.min_complete) if fidelity else None
+    if recommendation is not None and recommendation.team is None:
+        lk = recommendation.most_likely
+        notes.append(f"no team reaches P(complete) >= {options.min_complete:g} in map fidelity; the most likely to "
+                     f"complete is team {lk} (P(complete) {fidelity[lk].p_complete:.3g})")
     if options.mode == "thesis" and options.map_replicates > 0:
         from rovsim.study.map_runs import map_comparison_teams, run_map_comparison
 
@@ -201,12 +229,14 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
         unfinished = {r: results[r].stats for r in results if not results[r].stats.all_finished}
         notes.append("no team finished every replicate (" + "; ".join(
             f"team {r}: {s.n_failed} of {s.n} did not finish ({s.reasons_text()})" for r, s in unfinished.items())
-            + "), so there is no simulated best team and no illustration")
-    if options.figures and best is not None:
+            + f"), so there is no {options.mode}-mode simulated best team")
+    # the figures show the team the run leads with: the map-fidelity recommendation, else the simulated best
+    shown = recommendation.team if recommendation is not None and recommendation.team is not None else best
+    if options.figures and shown is not None:
         t0 = time.perf_counter()
-        b = results[best]
-        child = replicate_seed(team_seed(options.seed, best), 0)
-        _say(f"illustrations: one leg-by-leg replicate of team {best}, and a map-mode replicate of its first "
+        b = results[shown]
+        child = replicate_seed(team_seed(options.seed, shown), 0)
+        _say(f"illustrations: one leg-by-leg replicate of team {shown}, and a map-mode replicate of its first "
              f"{options.map_window:g} m (at most {options.map_seconds:g} s)", show)
         timeline = run_mission(MissionParams(b.plan, b.design.design, mission, mode=options.mode, route="legs",
                                              traversability=b.traversability), child)
@@ -225,7 +255,7 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
                 map_window = map_window_data(map_run, b, mission, child, options.map_window)
         seconds["illustrations"] = time.perf_counter() - t0
     result = RunResult(mission, options, ts, results, best, seconds, executor.to_dict(), timeline, map_run, map_seed, tuple(notes),
-                       comparison, map_window)
+                       comparison, map_window, fidelity, recommendation)
     if out is not None:
         from rovsim.report.run import write_report, write_run_json
 

@@ -13,12 +13,18 @@ import numpy as np
 from rovsim.errors import RovsimError
 from rovsim.io.fields import FIELD_SPECS
 
-__all__ = ["DEFAULT_REPLICATES", "DEFAULT_MAP_REPLICATES", "RUN_PLANNERS", "TRAVERSABILITY_SOURCES", "PLANNER_ON_BLOCKED",
+__all__ = ["DEFAULT_REPLICATES", "DEFAULT_MAP_REPLICATES", "MAP_MODE_REPLICATES", "DEFAULT_MIN_COMPLETE", "RUN_PLANNERS", "TRAVERSABILITY_SOURCES", "PLANNER_ON_BLOCKED",
            "RunError", "RunOptions"]
 
 #: Replicates per team of ``rovsim run`` (the defaults finish in < 5 min on 2 cores: docs/mission-simulator.md).
 DEFAULT_REPLICATES = 100
-DEFAULT_MAP_REPLICATES = 5  #: map-mode replicates per compared team (rovsim.study.map_runs)
+#: Whole-mission map-mode replicates per compared team (rovsim.study.map_runs); 0: the default run leaves them out
+#: (every team gets map fidelity instead, rovsim.study.fidelity_runs).
+DEFAULT_MAP_REPLICATES = 0
+#: Replicates per team of ``rovsim run --mode map`` (whole map-mode missions cost minutes each).
+MAP_MODE_REPLICATES = 5
+#: The headline's threshold on P(complete) (``--min-complete``).
+DEFAULT_MIN_COMPLETE = 0.95
 #: Planners the run can simulate (``explicit`` needs ``[[plans]]`` in the mission for every team).
 RUN_PLANNERS = ("makespan", "natural", "explicit")
 #: Where the crossing limits come from: the design's own (Table 3.1) or the pymunk side-view model.
@@ -82,6 +88,14 @@ class RunOptions:
     on_blocked : {"widen", "fail"} or None
         Map mode: what the leg verdict does when no path is found within the
         corridor; None: the mission's ``planner.on_blocked``.
+    segments : int or None
+        Map fidelity (:mod:`rovsim.study.fidelity_runs`): certified map-mode
+        segments per team (at most; a team that cannot reach ``min_complete``
+        stops early); None: ``replicates``; 0 leaves map fidelity out (the
+        headline then comes from the simulation, with a note).
+    min_complete : float
+        The headline team is the fastest in map fidelity among the teams with
+        P(complete) >= ``min_complete`` [-].
 
     The three planner options act through the mission: :meth:`planner_mission`
     returns the mission with its ``[planner]`` section so changed (recorded in
@@ -106,6 +120,13 @@ class RunOptions:
     corridor: float | None = None
     max_corridor: float | None = None
     on_blocked: str | None = None
+    segments: int | None = None
+    min_complete: float = DEFAULT_MIN_COMPLETE
+
+    @property
+    def fidelity_segments(self) -> int:
+        """Map-fidelity segments per team: :attr:`segments`, or :attr:`replicates` when it is None."""
+        return self.replicates if self.segments is None else int(self.segments)
 
     def __post_init__(self):
         from rovsim.sim.mission.executor import MODES, ROUTES
@@ -121,6 +142,11 @@ class RunOptions:
         count("starts", 1)
         count("seed", 0)
         count("map_replicates", 0)
+        if self.segments is not None:
+            count("segments", 0)
+        w = self.min_complete
+        if isinstance(w, bool) or not (isinstance(w, (int, float, np.floating)) and 0.0 <= w <= 1.0):
+            problems.append(f"min_complete={w!r} is not allowed: it must be a probability in [0, 1]")
 
         def team_sizes(name):  # None, or a non-empty set of team sizes (stored sorted)
             v = getattr(self, name)
@@ -198,6 +224,7 @@ class RunOptions:
                 "figures": self.figures, "map_window_m": self.map_window, "traversability": self.traversability,
                 "map_seconds": self.map_seconds, "map_replicates": self.map_replicates,
                 "map_teams": None if self.map_teams is None else list(self.map_teams),
+                "segments": self.fidelity_segments, "min_complete": self.min_complete,
                 # the planner options only when given (a run without them writes the options it always did)
                 **({"corridor_m": self.corridor} if self.corridor is not None else {}),
                 **({"max_corridor_m": self.max_corridor} if self.max_corridor is not None else {}),

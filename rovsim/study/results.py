@@ -180,6 +180,11 @@ class RunResult:
         map-mode replicates beside the thesis-mode ones (empty when not run).
     map_window : dict or None
         What the map figure draws of ``map_run`` (:func:`rovsim.study.illustration.map_window_data`).
+    fidelity : dict
+        Team size -> :class:`rovsim.study.fidelity_runs.TeamFidelity`: map fidelity of every feasible team
+        (empty when not run).
+    recommendation : rovsim.analysis.best_team.Recommendation or None
+        The headline, from map fidelity (None when map fidelity was not run).
     """
 
     mission: Mission
@@ -195,6 +200,8 @@ class RunResult:
     notes: tuple = ()
     map_comparison: dict = field(default_factory=dict)
     map_window: dict | None = field(default=None, repr=False)
+    fidelity: dict = field(default_factory=dict)
+    recommendation: object = None
 
     @property
     def best_team_ceslv(self) -> int | None:
@@ -203,12 +210,52 @@ class RunResult:
 
     @property
     def any_finished(self) -> bool:
-        """True when at least one replicate of one team finished."""
-        return any(t.stats.defined for t in self.teams.values())
+        """True when at least one replicate of one team finished, in the simulation or in map fidelity."""
+        return (any(t.stats.defined for t in self.teams.values())
+                or any(f.defined for f in self.fidelity.values()))
+
+    def fidelity_dict(self, r: int) -> dict:
+        """Team r's ``map_fidelity`` block of ``run.json``: the model's statistics and each prediction's error."""
+        return dict(self.fidelity[r].to_dict(), predictions=self.prediction_errors_vs_fidelity(r))
+
+    def prediction_errors_vs_fidelity(self, r) -> dict | None:
+        """Thesis mode (c), (a) and (b) of team r against its map-fidelity mean: value [s], error [s], relative."""
+        if r is None or r not in self.fidelity or r not in self.teams:
+            return None
+        m = self.fidelity[r].mean
+        t = self.teams[r]
+        out = {}
+        for key, v in (("thesis_mode", t.stats.mean), ("ceslv", t.predictions.ceslv_paths.time),
+                       ("plan", t.predictions.plan.time)):
+            ok = math.isfinite(m) and math.isfinite(v) and m > 0
+            out[key] = {"value_s": v, "error_s": v - m if ok else math.nan, "relative": (v - m) / m if ok else math.nan}
+        return out
+
+    @property
+    def headline_team(self) -> int | None:
+        """The team the run leads with: the map-fidelity recommendation, else (no map fidelity, or no team reaches
+        ``min_complete``) the simulated best team."""
+        rec = self.recommendation
+        if rec is not None and rec.team is not None:
+            return rec.team
+        return self.best_team
 
     def rows(self) -> list:
-        """``run.csv`` rows, by team size."""
-        return [self.teams[r].row() for r in sorted(self.teams)]
+        """``run.csv`` rows, by team size: the team's row with its map-fidelity columns (NaN when not run)."""
+        out = []
+        for r in sorted(self.teams):
+            row = self.teams[r].row()
+            f = self.fidelity.get(r)
+            nan = math.nan
+            row.update({"fidelity_segments": f.segments.n if f else 0,
+                        "fidelity_segments_not_finished": f.segments.n_not_ok if f else 0,
+                        "fidelity_mean_s": f.mean if f else nan, "fidelity_ci95_low_s": f.ci95[0] if f else nan,
+                        "fidelity_ci95_high_s": f.ci95[1] if f else nan,
+                        "fidelity_p_complete": f.p_complete if f else nan,
+                        "fidelity_p_complete_low": f.p_complete_ci95[0] if f else nan,
+                        "fidelity_p_complete_high": f.p_complete_ci95[1] if f else nan})
+            out.append(row)
+        return out
 
     def to_dict(self) -> dict:
         """``run.json``: the tradespace JSON with a ``simulation`` block in every simulated team entry."""
@@ -226,6 +273,8 @@ class RunResult:
                 entry["simulation"] = self.teams[r].simulation_dict()
             if r in self.map_comparison:
                 entry["map_simulation"] = self.map_comparison[r].to_dict()
+            if r in self.fidelity:
+                entry["map_fidelity"] = self.fidelity_dict(r)
             teams.append(entry)
         doc["teams"] = teams
         # Two different answers, named apart: the highest CESLV (the thesis's pick, plan-free) and the lowest
@@ -238,6 +287,9 @@ class RunResult:
         doc["unfinished_teams"] = {str(r): {"n_unfinished": t.stats.n_failed, "n": t.stats.n,
                                             "reasons": dict(t.stats.reasons)}
                                    for r, t in sorted(self.teams.items()) if not t.stats.all_finished}
+        rec = self.recommendation
+        doc["recommendation"] = None if rec is None else dict(rec.to_dict(), predictions=self.prediction_errors_vs_fidelity(rec.team))
+        doc["best_team_map_fidelity"] = None if rec is None else rec.team
         doc["map_comparison_teams"] = {str(r): list(c.why) for r, c in sorted(self.map_comparison.items())}
         reliability = run_reliability_dict(self.teams)  # None unless the teams were simulated with failures
         if reliability is not None:

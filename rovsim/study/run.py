@@ -16,7 +16,7 @@ from rovsim.runtime.seeds import team_seed
 from rovsim.study.illustration import map_illustration, map_window_data
 from rovsim.study.main_job import run_study
 from rovsim.study.optimise import OptimisedTeams, optimise
-from rovsim.study.options import (DEFAULT_MAP_REPLICATES, DEFAULT_REPLICATES, RUN_PLANNERS, TRAVERSABILITY_SOURCES, RunError,
+from rovsim.study.options import (DEFAULT_MAP_REPLICATES, DEFAULT_MIN_COMPLETE, DEFAULT_REPLICATES, MAP_MODE_REPLICATES, RUN_PLANNERS, TRAVERSABILITY_SOURCES, RunError,
                                   RunOptions)
 from rovsim.study.results import RUN_SCHEMA, TRADESPACE_SCHEMA, RunResult, TeamResult
 from rovsim.study.simulate import plan_team, simulate_plan, team_traversability
@@ -26,6 +26,8 @@ __all__ = [
     "TRADESPACE_SCHEMA",
     "DEFAULT_REPLICATES",
     "DEFAULT_MAP_REPLICATES",
+    "DEFAULT_MIN_COMPLETE",
+    "MAP_MODE_REPLICATES",
     "RUN_PLANNERS",
     "TRAVERSABILITY_SOURCES",
     "RunError",
