@@ -36,7 +36,7 @@ own windows, in the same process:
    each window search of the leg the exact cost-to-go H* (a backward
    Dijkstra from the window's targets, each starting at its exit cost, over
    the same moves, checks and costs) is computed, and A* is re-run with
-   h = max(straight time, α H*) for α = 1, 0.9, 0.8 (each consistent:
+   h = max(straight time, α H*) for α = 1, 0.99, 0.95, 0.9, 0.8 (each consistent:
    α H* is a scaled exact distance, α <= 1).  Any coarse heuristic gives at
    most what the exact one (α = 1) gives; α < 1 shows how fast the gain falls
    when the heuristic misses a fraction of the true cost.  Reported: nodes
@@ -219,7 +219,7 @@ def _astar_h(grid, slopes, fat, model, seeds, seed_cost, hh, exit_cost):
     return best, settled
 
 
-ALPHAS = (1.0, 0.9, 0.8)
+ALPHAS = (1.0, 0.99, 0.95, 0.9, 0.8)
 
 
 # ----------------------------------------------------------------------------
