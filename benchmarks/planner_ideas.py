@@ -2,7 +2,8 @@
 
 Usage::
 
-    python benchmarks/planner_ideas.py [--quick] [--distance LENGTH_M] [--json FILE]
+    python benchmarks/planner_ideas.py [--quick] [--distance LENGTH_M] [--oracle-distance LENGTH_M]
+                                       [--tile-distance LENGTH_M] [--json FILE]
 
 Plans one full-knowledge leg (``--distance``, default 12 km; 1 km with
 ``--quick``; heading 0.3 rad, map seed 2 as ``benchmarks/map_planner.py``)
@@ -33,7 +34,8 @@ own windows, in the same process:
    and warm alternately (3 times, median), on a leg of ``--tile-distance``
    (default 1 km).
 5. **an admissible cost-to-go heuristic per window**: an oracle bound.  On
-   each window search of the leg the exact cost-to-go H* (a backward
+   each window search of a leg of ``--oracle-distance`` (default 1 km; 300 m
+   with ``--quick``) the exact cost-to-go H* (a backward
    Dijkstra from the window's targets, each starting at its exit cost, over
    the same moves, checks and costs) is computed, and A* is re-run with
    h = max(straight time, α H*) for α = 1, 0.99, 0.95, 0.9, 0.8 (each consistent:
