@@ -59,6 +59,7 @@ from dataclasses import dataclass, field
 
 from rovsim.errors import RovsimError
 from rovsim.sim.mission.executor import CERTIFICATE_KINDS, NO_CERTIFICATE, ROW_HEAD, STATUS_CODES, VERDICT_COLUMNS
+from rovsim.sim.mission.verdict_words import certificate_words, members_words, unresolved_words
 
 __all__ = ["STATUSES", "STATUS_CODES", "ROW_HEAD", "VERDICT_COLUMNS", "CERTIFICATE_KINDS", "FORMATS", "RecordFormatError",
            "CertificateSummary", "UnresolvedLeg", "ReplicateRecord", "row_format", "records_from_rows", "check_resumable"]
@@ -118,24 +119,13 @@ class CertificateSummary:
 
     @property
     def words(self) -> str:
-        """The verdict in words the certificate backs."""
-        if self.kind in ("start_covered", "goal_covered"):
-            return (f"blocked: the {'start' if self.kind == 'start_covered' else 'goal'} lies inside an obstacle "
-                    f"(certificate: {self.members} member)")
-        if self.uses_walls:
-            return f"blocked within W = {self.corridor:g} m (certificate: chain of {self.what} from wall to wall)"
-        return (f"blocked in any corridor (certificate: ring of {self.what} round the "
-                f"{'start' if self.kind == 'encloses_A' else 'goal'})")
+        """The verdict in words the certificate backs (:func:`rovsim.sim.mission.verdict_words.certificate_words`)."""
+        return certificate_words(self.kind, self.members, self.cells, self.corridor, self.uses_walls)
 
     @property
     def what(self) -> str:
         """``"12 discs"``, ``"10 discs and 2 slope cells"``: the chain's members."""
-        n = self.members - self.cells
-        discs = f"{n} disc{'s' if n != 1 else ''}"
-        if self.cells <= 0:
-            return discs
-        cells = f"{self.cells} slope cell{'s' if self.cells != 1 else ''}"
-        return f"{discs} and {cells}" if n > 0 else cells
+        return members_words(self.members, self.cells)
 
     def to_columns(self) -> dict:
         return {"cert_kind": CERTIFICATE_KINDS[self.kind], "cert_members": int(self.members),
@@ -153,8 +143,7 @@ class UnresolvedLeg:
 
     @property
     def words(self) -> str:
-        return (f"unresolved (no path on grids down to {100 * self.resolution:.2f} cm within W = {self.corridor:g} m, "
-                "no certificate)")
+        return unresolved_words(self.resolution, self.corridor)
 
     def to_columns(self) -> dict:
         return {"unresolved_resolution_m": float(self.resolution), "unresolved_corridor_m": float(self.corridor)}

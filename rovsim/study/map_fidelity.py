@@ -65,6 +65,11 @@ whole-mission robot drives through), and the terrain of neighbouring
 segments is independent.  ``validation/map_fidelity_vs_missions.py`` measures
 the difference.
 
+Where things live: the pure parts (:class:`SegmentSample`, :class:`PlanGround`,
+:func:`plan_ground`, :func:`leg_ground`, :class:`MapFidelityError`) are in
+:mod:`rovsim.sim.fidelity` (the executor with failures drives missions from a
+sample: docs/failures.md, "Failures in map fidelity") and re-exported here.
+
 Random streams: :func:`segment_seed` and :func:`compose_seed` give team r's
 roots ``SeedSequence(seed, spawn_key=(SEGMENT_STREAM, r))`` and
 ``(COMPOSE_STREAM, r)``, independent of the main job's other streams.
@@ -80,23 +85,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from rovsim.analysis.map_fidelity_stats import CompleteProbability, p_complete_from_segments, percentile_ci
-from rovsim.errors import RovsimError
 from rovsim.runtime import seeds
 from rovsim.runtime.seeds import COMPOSE_STREAM, SEGMENT_STREAM, compose_seed, segment_seed
+from rovsim.sim.fidelity.errors import MapFidelityError
+from rovsim.sim.fidelity.ground import PlanGround, leg_ground, plan_ground, site_radii
+from rovsim.sim.fidelity.segments import SEGMENT_STATUS, SegmentSample
 
 __all__ = [
     "SEGMENT_STREAM", "COMPOSE_STREAM", "MapFidelityError", "SegmentParams", "SegmentSample", "PlanGround",
     "ComposedMissions", "segment_seed", "compose_seed", "segment_replicate", "sample_segments", "plan_ground",
-    "compose_missions",
+    "compose_missions", "leg_ground", "site_radii", "SEGMENT_STATUS",
 ]
 
-_STATUS = {"ok": 0, "blocked": 2, "unresolved": 3}  # rovsim.sim.mission.executor.STATUS_CODES of the leg verdicts
-_NAMES = {v: k for k, v in _STATUS.items()}
-_REL_TOL = 1e-6  # a leg is along a path when its length matches the covered segments to this relative tolerance
-
-
-class MapFidelityError(RovsimError):
-    """Bad input to the map-fidelity model (the message says what is allowed)."""
+_STATUS = SEGMENT_STATUS  # rovsim.sim.mission.executor.STATUS_CODES of the leg verdicts
 
 
 # ----------------------------------------------------------------------------
@@ -136,7 +137,9 @@ def segment_replicate(child, params: SegmentParams) -> dict:
 
     Keys: ``status_code`` (0 ok, 2 blocked, 3 unresolved), ``time_s`` (NaN
     unless ok), ``distance_m`` (driven), ``heading_rad``, ``corridor_m`` and
-    ``resolution_m`` of the deciding attempt, and the verdict columns
+    ``resolution_m`` of the deciding attempt, ``bc`` and ``dc`` (bumps and
+    ditches crossed, the traverse's ``counts``: what immobilisation is drawn
+    from in map fidelity with failures), and the verdict columns
     :data:`rovsim.sim.mission.executor.VERDICT_COLUMNS`.
     """
     from rovsim.sim.map.agent import map_replicate
@@ -150,126 +153,10 @@ def segment_replicate(child, params: SegmentParams) -> dict:
     goal = (params.length * math.cos(h), params.length * math.sin(h))
     row = {"status_code": _STATUS[r.status], "time_s": float(r.time) if r.status == "ok" else math.nan,
            "distance_m": float(r.distance), "heading_rad": h, "corridor_m": float(info["corridor_m"]),
-           "resolution_m": float(info["resolution_m"])}
+           "resolution_m": float(info["resolution_m"]), "bc": int(r.counts["bc"]), "dc": int(r.counts["dc"])}
     lv = None if r.status == "ok" else leg_verdict_of(r, 0, (0.0, 0.0), goal)
     row.update(verdict_columns(r.status, lv))
     return row
-
-
-def _row_words(row: dict, status: str) -> str:
-    """The verdict in words the row backs (the words of the leg verdict, rebuilt from its scalar columns)."""
-    from rovsim.analysis.record import _KIND_NAMES, CertificateSummary, UnresolvedLeg
-
-    if status == "ok":
-        return f"path found on a {100 * row['resolution_m']:.2f} cm grid within W = {row['corridor_m']:g} m"
-    if status == "unresolved":
-        return UnresolvedLeg(row["unresolved_resolution_m"], row["unresolved_corridor_m"]).words
-    kind = _KIND_NAMES.get(int(row["cert_kind"]))
-    if kind is None:
-        return "blocked (no certificate recorded)"
-    return CertificateSummary(kind, int(row["cert_members"]), int(row["cert_cells"]), row["cert_x_m"], row["cert_y_m"],
-                              row["cert_t_lo_m"], row["cert_t_hi_m"], row["cert_corridor_m"],
-                              bool(row["cert_uses_walls"])).words
-
-
-@dataclass(frozen=True)
-class SegmentSample:
-    """Independent map-mode segments of one design (what :func:`compose_missions` draws from).
-
-    Attributes
-    ----------
-    length : float
-        Straight length of every segment [m] (the mission's site spacing).
-    times : tuple of float
-        Time of each segment [s]; NaN for one that did not finish.
-    statuses : tuple of str
-        ``"ok"``, ``"blocked"`` (with a certificate) or ``"unresolved"`` per segment.
-    verdict_words : tuple of str
-        What each verdict shows, in words ("path found on a 10.81 cm grid within W = 25 m",
-        "blocked within W = 100 m (certificate: chain of 12 discs from wall to wall)", ...).
-    distances : tuple of float
-        Driven distance of each segment [m].
-    headings : tuple of float
-        Heading of each segment [rad].
-    rows : tuple of dict
-        Every segment's record as :func:`segment_replicate` returned it (empty for a synthetic sample).
-    """
-
-    length: float
-    times: tuple
-    statuses: tuple
-    verdict_words: tuple = ()
-    distances: tuple = ()
-    headings: tuple = ()
-    rows: tuple = ()
-
-    def __post_init__(self):
-        n = len(self.times)
-        problems = []
-        if not (isinstance(self.length, (int, float)) and math.isfinite(self.length) and self.length > 0):
-            problems.append(f"length {self.length!r} must be a finite length > 0 [m]")
-        if n == 0:
-            problems.append("a sample needs at least one segment")
-        if len(self.statuses) != n:
-            problems.append(f"{len(self.statuses)} statuses for {n} times")
-        bad = sorted({s for s in self.statuses if s not in _STATUS})
-        if bad:
-            problems.append(f"statuses {bad} are not allowed; allowed: {', '.join(_STATUS)}")
-        elif not problems:
-            t = np.asarray(self.times, float)
-            ok = np.array([s == "ok" for s in self.statuses])
-            if not np.all(np.isfinite(t[ok]) & (t[ok] >= 0)):
-                problems.append("an ok segment must have a finite time >= 0 [s]")
-        if problems:
-            raise MapFidelityError("segment sample: " + "; ".join(problems))
-
-    @classmethod
-    def from_rows(cls, rows, length: float) -> "SegmentSample":
-        """The sample of :func:`segment_replicate` rows (in segment order)."""
-        rows = tuple(dict(r) for r in rows)
-        st = tuple(_NAMES[int(r["status_code"])] for r in rows)
-        return cls(float(length), tuple(float(r["time_s"]) for r in rows), st,
-                   tuple(_row_words(r, s) for r, s in zip(rows, st)), tuple(float(r["distance_m"]) for r in rows),
-                   tuple(float(r["heading_rad"]) for r in rows), rows)
-
-    @classmethod
-    def synthetic(cls, times, length: float, statuses=None) -> "SegmentSample":
-        """A sample of given times [s] (NaN or a status other than ok: not finished), for tests and what-ifs."""
-        t = tuple(float(x) for x in times)
-        st = tuple(statuses) if statuses is not None else tuple("ok" if math.isfinite(x) else "blocked" for x in t)
-        t = tuple(x if s == "ok" else math.nan for x, s in zip(t, st))
-        return cls(float(length), t, st, tuple("synthetic" for _ in t))
-
-    @property
-    def n(self) -> int:
-        return len(self.times)
-
-    @property
-    def time_array(self) -> np.ndarray:
-        return np.asarray(self.times, float)
-
-    @property
-    def ok(self) -> np.ndarray:
-        return np.array([s == "ok" for s in self.statuses], bool)
-
-    @property
-    def counts(self) -> dict:
-        """{status: segments}."""
-        return {s: sum(x == s for x in self.statuses) for s in _STATUS}
-
-    @property
-    def n_not_ok(self) -> int:
-        return int(self.n - self.ok.sum())
-
-    def eslv(self) -> float:
-        """Map-mode ESLV of the sample: length / mean time of the finished segments [m/s] (NaN if none)."""
-        t = self.time_array[self.ok]
-        return float(self.length / t.mean()) if t.size else math.nan
-
-    def to_dict(self) -> dict:
-        return {"length_m": self.length, "n": self.n, "counts": self.counts, "eslv_m_s": self.eslv(),
-                "times_s": [None if not math.isfinite(x) else x for x in self.times], "statuses": list(self.statuses),
-                "verdict_words": list(self.verdict_words)}
 
 
 def sample_segments(design, mission, n_segments: int, rng, *, planner=None, traversability=None, length=None,
@@ -312,124 +199,6 @@ def sample_segments(design, mission, n_segments: int, rng, *, planner=None, trav
     kw["resume"] = False
     rows = run_replicates(segment_replicate, params, rng, int(n_segments), **kw)
     return SegmentSample.from_rows(rows, L)
-
-
-# ----------------------------------------------------------------------------
-# Ground of a plan
-# ----------------------------------------------------------------------------
-@dataclass(frozen=True)
-class PlanGround:
-    """Which ground draws each robot of a plan needs, and with what weight.
-
-    Attributes
-    ----------
-    keys : tuple
-        The distinct draws, in order of first use: ``("path", p, k)`` for ground segment (p, k) (module
-        docstring), ``("cross", a, b, j)`` for draw j of the cross-country leg between end points a and b
-        (site keys ``(path, index)``, ``(-1, -1)`` for the start; a <= b).
-    weights : ndarray (robots, draws)
-        Robot j's time = Σ_g weights[j, g] × (time of draw g) + sampling[j] [-].
-    needs : ndarray of bool (robots, draws)
-        Robot j drives on draw g (it does not finish if draw g did not).
-    sampling : ndarray (robots,)
-        Sampling time of each robot [s].
-    segment_length : float
-        ℓ₀, the sampled segment length the weights refer to [m].
-    n_cross_legs : int
-        Cross-country legs of the plan (all robots) [-].
-    """
-
-    keys: tuple
-    weights: np.ndarray
-    needs: np.ndarray
-    sampling: np.ndarray
-    segment_length: float
-    n_cross_legs: int
-
-    @property
-    def n_draws(self) -> int:
-        """Distinct draws the plan needs (the n of P(complete) = (1 − p)^n)."""
-        return len(self.keys)
-
-    @property
-    def n_path_segments(self) -> int:
-        return sum(k[0] == "path" for k in self.keys)
-
-
-def plan_ground(plan, segment_length: float, sampling_time=None) -> PlanGround:
-    """The ground draws of ``plan`` (module docstring: ground indexing and the cross-country rule).
-
-    Parameters
-    ----------
-    plan : TeamPlan
-        Sites on radial paths from ``plan.start`` (the ``radial_paths`` layout).
-    segment_length : float
-        ℓ₀, the length of the sampled segments [m].
-    sampling_time : float or None
-        Time of one sample [s] replacing every site's own; None: the plan's own sampling times.
-    """
-    L0 = float(segment_length)
-    start = np.asarray(plan.start, float)
-    radius = {s.key: float(np.hypot(s.x - start[0], s.y - start[1])) for s in plan.sites}
-    by_path: dict = {}
-    for s in plan.sites:
-        by_path.setdefault(s.path, []).append(s.index)
-    for p in by_path:
-        by_path[p].sort()
-
-    def seg_len(p, k):  # ground segment (p, k): site k-1 (the start for k = 0) to site k
-        return radius[(p, k)] - (radius[(p, k - 1)] if k > 0 else 0.0)
-
-    keys: dict = {}
-    rows = []
-    n_cross = 0
-
-    def key_index(key):
-        if key not in keys:
-            keys[key] = len(keys)
-        return keys[key]
-
-    for rp in plan.robots:
-        w: dict = {}
-        ends = [None] + [s.site.key for s in rp.stops] + ([None] if rp.return_to_start and rp.stops else [])
-        legs = rp.legs()
-        if len(legs) != len(ends) - 1:
-            raise MapFidelityError(f"robot {rp.robot}: {len(legs)} legs for {len(ends)} way points")
-        for leg, a, b in zip(legs, ends[:-1], ends[1:]):
-            if leg.length <= 0.0:
-                continue  # a second visit to the same site: no driving
-            covered = None
-            pa = None if a is None else a[0]
-            pb = None if b is None else b[0]
-            if pa is None or pb is None or pa == pb:
-                p = pa if pa is not None else pb
-                if p is not None:
-                    ia = -1 if a is None else a[1]
-                    ib = -1 if b is None else b[1]
-                    lo, hi = min(ia, ib), max(ia, ib)
-                    ks = [k for k in range(lo + 1, hi + 1)]
-                    if all((p, k) in radius for k in ks):
-                        total = sum(seg_len(p, k) for k in ks)
-                        if abs(total - leg.length) <= _REL_TOL * max(1.0, leg.length):
-                            covered = [(("path", p, k), seg_len(p, k) / L0) for k in ks]
-            if covered is None:  # cross-country: m draws of its own, time per metre scaled to its length
-                n_cross += 1
-                m = max(1, int(round(leg.length / L0)))
-                ka = (-1, -1) if a is None else tuple(a)
-                kb = (-1, -1) if b is None else tuple(b)
-                ka, kb = min(ka, kb), max(ka, kb)
-                covered = [(("cross", ka, kb, j), leg.length / (m * L0)) for j in range(m)]
-            for key, wt in covered:
-                g = key_index(key)
-                w[g] = w.get(g, 0.0) + wt
-        S = rp.sampling_time if sampling_time is None else float(sum(s.samples for s in rp.stops) * float(sampling_time))
-        rows.append((w, S))
-    G, R = len(keys), len(plan.robots)
-    W = np.zeros((R, G))
-    for j, (w, _) in enumerate(rows):
-        for g, wt in w.items():
-            W[j, g] = wt
-    return PlanGround(tuple(keys), W, W > 0.0, np.array([S for _, S in rows], float), L0, n_cross)
 
 
 # ----------------------------------------------------------------------------
