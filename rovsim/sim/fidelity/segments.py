@@ -48,8 +48,9 @@ class SegmentSample:
     headings : tuple of float
         Heading of each segment [rad].
     rows : tuple of dict
-        Every segment's record as :func:`rovsim.study.map_fidelity.segment_replicate` returned it (empty for a
-        synthetic sample); rows since crossing counts are recorded hold ``bc`` and ``dc``.
+        Every segment's record as :func:`rovsim.study.map_fidelity.segment_replicate` returned it (rows since
+        crossing counts are recorded hold ``bc`` and ``dc``); for a synthetic sample empty, or only the
+        crossings given.
     """
 
     length: float
@@ -92,17 +93,21 @@ class SegmentSample:
                    tuple(float(r["heading_rad"]) for r in rows), rows)
 
     @classmethod
-    def synthetic(cls, times, length: float, statuses=None, distances=None) -> "SegmentSample":
+    def synthetic(cls, times, length: float, statuses=None, distances=None, crossings=None) -> "SegmentSample":
         """A sample of given times [s] (NaN or a status other than ok: not finished), for tests and what-ifs.
 
         ``distances``: driven distance of each segment [m] (None: not known; missions driven from the sample
-        then take the straight length ℓ₀).  A synthetic sample has no crossing counts.
+        then take the straight length ℓ₀).  ``crossings``: (bumps, ditches) crossed by each segment (None:
+        not known); its rows then hold only ``bc`` and ``dc``.
         """
         t = tuple(float(x) for x in times)
         st = tuple(statuses) if statuses is not None else tuple("ok" if math.isfinite(x) else "blocked" for x in t)
         t = tuple(x if s == "ok" else math.nan for x, s in zip(t, st))
         d = () if distances is None else tuple(float(x) for x in distances)
-        return cls(float(length), t, st, tuple("synthetic" for _ in t), d)
+        rows = () if crossings is None else tuple({"bc": int(b), "dc": int(c)} for b, c in crossings)
+        if rows and len(rows) != len(t):
+            raise MapFidelityError(f"segment sample: {len(rows)} crossing counts for {len(t)} times")
+        return cls(float(length), t, st, tuple("synthetic" for _ in t), d, (), rows)
 
     @property
     def n(self) -> int:

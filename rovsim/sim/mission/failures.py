@@ -42,7 +42,10 @@ executor does; keys 0-2 are the executor's and are used unchanged):
   (leg by leg, and map mode's tie breaks);
 * ``child + (1, j, c)`` and ``child + (5, e, j, c)``: piece c >= 1 of a whole
   route that is drawn in pieces because a failure clock runs out on it
-  (:func:`_drive`).
+  (:func:`_drive`);
+* ``child + (4, ...)``: map fidelity's ground draws, when the legs come from a
+  segment sample instead of a map (:mod:`rovsim.sim.fidelity.legs`; no map
+  ``child + (0,)`` is sampled then).
 
 With every rate zero the robots drive exactly the executor's traverses (the
 tests check it); ``rovsim run`` then uses the executor itself.
@@ -66,8 +69,8 @@ from rovsim.sim.mission.executor import (NO_CERTIFICATE, ROW_HEAD, VERDICT_COLUM
 from rovsim.sim.mission.failure_model import CrossingHazard, crossing_hazard, first_immobilisation, sample_lifetimes
 from rovsim.sim.traverse import analytic_reference, thesis_replicate, traverse_leg
 
-__all__ = ["CAUSES", "RobotOutcome", "FailureRun", "run_mission_failures", "failure_replicate", "failure_record_columns",
-           "failure_status", "failure_leg_verdict"]
+__all__ = ["CAUSES", "RobotOutcome", "FailureRun", "run_mission_failures", "failure_replicate", "failure_record",
+           "failure_record_columns", "failure_status", "failure_leg_verdict"]
 
 #: Why a robot stopped early, and the code in records (0: it did not).
 CAUSES = {"none": 0, "component_time": 1, "component_distance": 2, "immobilised": 3, "stuck": 4}
@@ -106,6 +109,9 @@ class RobotOutcome:
         unresolved: what that leg's verdict showed
         (:attr:`rovsim.sim.mission.executor.RobotRun.leg_verdict`; ``leg``
         counts the legs it drove, those appended by re-planning after its own).
+        In map fidelity (legs from a segment sample) the deciding segment's
+        verdict: ``certificate`` None, with ``segment``, ``ground`` and
+        ``verdict_columns`` (:meth:`rovsim.sim.fidelity.legs.FidelityLegs.leg_verdict`).
     """
 
     robot: int
@@ -537,7 +543,7 @@ def _append(robot: _Robot, legs, results, *, own: bool, not_before, slow_f: floa
 
 
 def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: CrossingHazard, own: bool,
-           not_before: float, slow: bool, speed: float, prior: tuple = (math.inf, math.inf)) -> None:
+           not_before: float, slow: bool, speed: float, prior: tuple = (math.inf, math.inf), leg_source=None) -> None:
     """Traverse ``legs`` (the executor's way), append their drives and samples to ``robot``, draw immobilisation.
 
     Thesis mode samples terrain only as far as the robot can get (``speed``: the design's v [m/s];
@@ -553,6 +559,11 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
     The legs not sampled are appended at v with no delays, so that their stops go back into the pool when
     the robot fails, which it does before it gets there.  A route within the reach is one traverse, as in
     the executor.
+
+    ``leg_source`` (map mode only; None: the map ``tmap``) gives each leg instead of the leg planner:
+    ``leg_source.traverse(leg)`` returns its status, time, driven distance and crossing ``counts``, and
+    ``leg_source.leg_verdict(result, k, start, goal)`` what a leg that did not finish showed
+    (:class:`rovsim.sim.fidelity.legs.FidelityLegs`).
     """
     slow_f = 2.0 if slow else 1.0
     if math.isfinite(robot.stuck_op):  # it is stuck before any of these legs: none is ever reached
@@ -566,7 +577,12 @@ def _drive(params: MissionParams, legs, robot: _Robot, tmap, *, seeds, hazard: C
         total_driven = 0.0
         for k, leg in enumerate(near):
             seed = seeds(k)
-            if params.mode == "map":
+            if leg_source is not None:
+                r = leg_source.traverse(leg)
+                if r.status != "ok" and robot.stuck_verdict is None:
+                    robot.stuck_verdict = leg_source.leg_verdict(r, robot.n_map_legs, (leg.x0, leg.y0), (leg.x1, leg.y1))
+                robot.n_map_legs += 1
+            elif params.mode == "map":
                 start = (leg.x0, leg.y0) if robot.map_pos is None else robot.map_pos
                 r = traverse_leg(params.design, params.mission, start, (leg.x1, leg.y1), tmap, params.traversability,
                                  planner=params.planner_options, fixed_start=robot.map_pos is not None)
@@ -650,7 +666,8 @@ def _planned_remaining(robot: _Robot, op: float, eslv: float) -> float:
     return t
 
 
-def run_mission_failures(params: MissionParams, child, *, replanning: bool | None = None, eslv: float | None = None) -> FailureRun:
+def run_mission_failures(params: MissionParams, child, *, replanning: bool | None = None, eslv: float | None = None,
+                         leg_source=None) -> FailureRun:
     """Simulate one replicate of ``params`` with the failures of ``params.mission.reliability``.
 
     Parameters
@@ -663,6 +680,10 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
     eslv : float, optional
         The planner's speed for re-planning [m/s]; default the plan's
         ``planned_eslv`` (its first robot's), else the analytic ESLV of the design.
+    leg_source : rovsim.sim.fidelity.legs.FidelityLegs, optional
+        Map mode: every leg (own routes and appended tails) is taken from this
+        replicate's ground draws of a segment sample instead of a map (map
+        fidelity, docs/failures.md); no map is sampled.
 
     Returns
     -------
@@ -676,10 +697,17 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
     if eslv is None:
         eslv = _plan_speed(params)
     hazard = crossing_hazard(params.design, params.mission, params.traversability)
+    if leg_source is not None:
+        if params.mode != "map" or params.window is not None:
+            raise ExecutorError(f"a leg source drives map-mode legs of whole routes: mode {params.mode!r} must be "
+                                f"'map' and window {params.window!r} None")
+        if (hazard.bump > 0.0 or hazard.ditch > 0.0) and not leg_source.has_crossings:
+            raise ExecutorError("immobilisation needs the crossing counts of the legs, and the leg source has none "
+                                "(a segment sample without bc, dc: sample the segments again)")
     v = params.nominal_velocity
     prior = _prior(params) if params.route == "whole" else (math.inf, math.inf)
     rho = _immobilisation_rate(params, hazard)
-    tmap = replicate_map(params, child) if params.mode == "map" else None
+    tmap = replicate_map(params, child) if params.mode == "map" and leg_source is None else None
     robots = []
     need = {}
     for j, rp in enumerate(params.plan.robots):
@@ -697,7 +725,7 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
         else:
             seeds = (lambda k, j=j: child_key(child, 1, j))
         _drive(params, legs, rb, tmap, seeds=seeds, hazard=hazard, own=True, not_before=0.0, slow=False, speed=v,
-               prior=prior)
+               prior=prior, leg_source=leg_source)
         rb.apply_partial()
         robots.append(rb)
 
@@ -749,7 +777,7 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
             else:
                 seeds = (lambda k, e=events, jj=b.j: child_key(child, 5, e, jj))
             _drive(params, legs, b, tmap, seeds=seeds, hazard=hazard, own=False, not_before=max(t_f, b.clock_end),
-                   slow=math.isfinite(b.slow_from), speed=v, prior=prior)
+                   slow=math.isfinite(b.slow_from), speed=v, prior=prior, leg_source=leg_source)
             b.apply_partial()
             next_failure.pop(b.j, None)
         events += 1
@@ -819,13 +847,23 @@ def _outcome(robots, own, need: dict, events: int) -> FailureRun:
 
 def failure_replicate(child, params: MissionParams) -> dict:
     """The work unit of :func:`rovsim.runtime.parallel.run_replicates` for missions with failures (keys: :func:`failure_record_columns`)."""
-    run = run_mission_failures(params, child)
-    dl = params.mission.reliability.deadline
+    return failure_record(run_mission_failures(params, child), params.mission.reliability.deadline)
+
+
+def failure_record(run: FailureRun, deadline: float) -> dict:
+    """The replicate row of ``run`` (keys: :func:`failure_record_columns`); ``deadline`` [s] (0: none).
+
+    The verdict columns are those of the first robot stopped by a leg of the replicate's status: from its
+    leg verdict's certificate, or, for a leg driven from a segment sample (map fidelity), the deciding
+    segment's own columns (``leg_verdict["verdict_columns"]``).
+    """
+    dl = deadline
     status = failure_status(run)
     who = next((r for r in run.robots if r.cause == "stuck" and r.verdict == status), None)
     rec = row_head(status, run.completion_time, sum(r.cause != "none" for r in run.robots),
                    float(sum(r.driven_distance for r in run.robots)), NO_CERTIFICATE if who is None else who.certificate_id)
-    rec.update(verdict_columns(status, None if who is None else who.leg_verdict))
+    cols = None if who is None else who.leg_verdict.get("verdict_columns")
+    rec.update(dict(cols) if cols is not None else verdict_columns(status, None if who is None else who.leg_verdict))
     rec.update({
         "end_time_s": run.end_time,
         "samples_required": run.samples_required,
