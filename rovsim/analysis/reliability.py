@@ -20,7 +20,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["TeamReliability", "team_reliability", "p_complete", "wilson_interval"]
+__all__ = ["TeamReliability", "team_reliability", "p_complete", "wilson_interval", "INCOMPLETE_CAUSES", "CompletionCauses",
+           "completion_causes"]
+
+#: The cause of an incomplete mission, by its replicate status: robot failures (``failed``: no robot survived;
+#: ``incomplete``: survivors, but samples missing), a certified blocked leg, an unresolved leg, or (thesis mode)
+#: a diverged detour cascade.
+INCOMPLETE_CAUSES = {"failed": "robot_failures", "incomplete": "robot_failures", "blocked": "blocked",
+                     "unresolved": "unresolved", "diverged": "diverged"}
 
 
 def _prop(k: int, n: int) -> tuple:
@@ -151,6 +158,72 @@ class TeamReliability:
         d["completion_times_s"] = [] if t is None else [float(x) for x in t]
         d["units"] = "times in s; probabilities and counts dimensionless; time_* over completed replicates only"
         return d
+
+
+@dataclass(frozen=True)
+class CompletionCauses:
+    """P(complete) and, separately, each cause of an incomplete mission, with 95 % Wilson intervals.
+
+    The cause of an incomplete mission is its status (:data:`INCOMPLETE_CAUSES`): a mission with a robot
+    stopped by a blocked leg is ``blocked`` even if other robots also failed
+    (:func:`rovsim.sim.mission.failures.failure_status`), one with an unresolved leg (and none blocked)
+    ``unresolved``, otherwise ``robot_failures``.  So P(complete) + Σ P(cause) = 1.
+
+    Attributes
+    ----------
+    n : int
+        Replicates.
+    complete : int
+        Replicates that completed.
+    counts : dict
+        Cause -> incomplete replicates; always holds ``robot_failures``, ``blocked`` and ``unresolved``
+        (``diverged`` only when some replicate diverged).
+    """
+
+    n: int
+    complete: int
+    counts: dict
+
+    @property
+    def p_complete(self) -> float:
+        """P(complete) [-] (NaN without replicates)."""
+        return self.complete / self.n if self.n else math.nan
+
+    def p_complete_ci95(self) -> tuple:
+        """Wilson 95 % interval of P(complete) [-]."""
+        return wilson_interval(self.complete, self.n)
+
+    def p(self, cause: str) -> float:
+        """P(the mission is incomplete for ``cause``) [-]."""
+        return self.counts[cause] / self.n if self.n else math.nan
+
+    def ci95(self, cause: str) -> tuple:
+        """Wilson 95 % interval of :meth:`p` [-]."""
+        return wilson_interval(self.counts[cause], self.n)
+
+    def to_dict(self) -> dict:
+        return {"n": self.n, "p_complete": self.p_complete, "p_complete_ci95": list(self.p_complete_ci95()),
+                "incomplete": {c: {"count": k, "p": self.p(c), "ci95": list(self.ci95(c))} for c, k in self.counts.items()},
+                "units": "probabilities dimensionless; ci95: 95 % Wilson score intervals"}
+
+
+def completion_causes(records) -> CompletionCauses:
+    """P(complete) and each cause of an incomplete mission over replicate records (:class:`CompletionCauses`).
+
+    ``records``: :class:`rovsim.analysis.record.ReplicateRecord` or flat rows.
+    """
+    from rovsim.analysis.record import ReplicateRecord
+
+    recs = [r if isinstance(r, ReplicateRecord) else ReplicateRecord.from_row(r) for r in records]
+    counts = {"robot_failures": 0, "blocked": 0, "unresolved": 0}
+    done = 0
+    for r in recs:
+        if r.finished:
+            done += 1
+            continue
+        c = INCOMPLETE_CAUSES[r.status]
+        counts[c] = counts.get(c, 0) + 1
+    return CompletionCauses(len(recs), done, counts)
 
 
 def p_complete(records) -> tuple:

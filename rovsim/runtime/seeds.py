@@ -23,6 +23,14 @@ streams can be read in one page:
   ``SeedSequence(seed, spawn_key=(SEGMENT_STREAM, r))`` (:func:`segment_seed`;
   segment i is its child ``(SEGMENT_STREAM, r, i)``) and the composition's
   bootstrap ``SeedSequence(seed, spawn_key=(COMPOSE_STREAM, r))`` (:func:`compose_seed`).
+* **failures in map fidelity of team r** (missions with failures whose legs
+  are drawn from the team's segment sample,
+  :mod:`rovsim.study.fidelity_failures`):
+  ``SeedSequence(seed, spawn_key=(FIDELITY_FAILURE_STREAM, r))``
+  (:func:`fidelity_failure_seed`); its replicate i has spawn key
+  ``(FIDELITY_FAILURE_STREAM, r, i)``, whose children are those of the
+  executor with failures (``(3, j)`` robot j's failure draws, ``(4, ...)`` the
+  ground draws: :mod:`rovsim.sim.fidelity.legs`).
 * **a sweep's tasks**: a sweep sends its root to the workers as the plain
   tuple :func:`seed_state` ``(entropy, spawn_key, pool_size)``; a worker
   rebuilds replicate i's stream from it with :func:`replicate_from_state`,
@@ -51,8 +59,10 @@ __all__ = [
     "MAP_STREAM",
     "SEGMENT_STREAM",
     "COMPOSE_STREAM",
+    "FIDELITY_FAILURE_STREAM",
     "segment_seed",
     "compose_seed",
+    "fidelity_failure_seed",
     "root_seed_sequence",
     "replicate_seeds",
     "replicate_seed",
@@ -78,6 +88,8 @@ MAP_STREAM = 1_000_002
 SEGMENT_STREAM = 1_000_003
 #: First spawn-key word of the map-fidelity composition's bootstrap (:func:`compose_seed`).
 COMPOSE_STREAM = 1_000_004
+#: First spawn-key word of the missions with failures in map fidelity (:func:`fidelity_failure_seed`).
+FIDELITY_FAILURE_STREAM = 1_000_005
 
 
 class SeedError(RovsimError, TypeError, ValueError):
@@ -177,6 +189,12 @@ def segment_seed(seed, team: int) -> np.random.SeedSequence:
 def compose_seed(seed, team: int) -> np.random.SeedSequence:
     """Root of team ``team``'s map-fidelity composition: ``SeedSequence(seed, spawn_key=(COMPOSE_STREAM, team))``."""
     return child(as_seed_sequence(seed), COMPOSE_STREAM, _check_int(team, "team size"))
+
+
+def fidelity_failure_seed(seed, team: int) -> np.random.SeedSequence:
+    """Root of team ``team``'s missions with failures in map fidelity:
+    ``SeedSequence(seed, spawn_key=(FIDELITY_FAILURE_STREAM, team))``."""
+    return child(as_seed_sequence(seed), FIDELITY_FAILURE_STREAM, _check_int(team, "team size"))
 
 
 def optimizer_rng(seed) -> np.random.Generator:
