@@ -862,8 +862,11 @@ def failure_record(run: FailureRun, deadline: float) -> dict:
     who = next((r for r in run.robots if r.cause == "stuck" and r.verdict == status), None)
     rec = row_head(status, run.completion_time, sum(r.cause != "none" for r in run.robots),
                    float(sum(r.driven_distance for r in run.robots)), NO_CERTIFICATE if who is None else who.certificate_id)
-    cols = None if who is None else who.leg_verdict.get("verdict_columns")
-    rec.update(dict(cols) if cols is not None else verdict_columns(status, None if who is None else who.leg_verdict))
+    lv = None if who is None else who.leg_verdict
+    if lv is not None and "verdict_columns" in lv:  # a segment's own columns (None: a sample without them)
+        rec.update(dict(lv["verdict_columns"]) if lv["verdict_columns"] is not None else verdict_columns(status, None))
+    else:
+        rec.update(verdict_columns(status, lv))
     rec.update({
         "end_time_s": run.end_time,
         "samples_required": run.samples_required,
