@@ -10,7 +10,10 @@
   (``agent``);
 * :mod:`rovsim.sim.mission` -- a team plan through one replicate: the
   failure-free ``executor``, the ``failure_model`` (lifetimes, immobilisation)
-  and the executor with ``failures`` and re-planning.
+  and the executor with ``failures`` and re-planning;
+* :mod:`rovsim.sim.fidelity` -- map fidelity's pure parts: a sample of
+  map-mode segments, the ground a plan's legs cover, and missions with
+  failures whose legs are drawn from the sample.
 
 Shared by both modes: ``traversability`` (the crossing limits y*),
 ``leg_params`` (one design on one terrain), ``traverse_results`` (one leg and a
