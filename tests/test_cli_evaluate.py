@@ -37,6 +37,7 @@ REQUIRED = [
     "params.delays.k_slope", "params.delays.t_star_bump", "params.delays.t_star_ditch",
     "params.model.cog_height", "params.model.bulldozing", "params.model.grouser_surcharge",
     "params.model.solar_oversizing", "params.terrain.slope_sigma", "params.soil.cohesion",
+    "covering.bump", "covering.ditch", "covering.total", "covering.area_fraction",
 ]
 
 

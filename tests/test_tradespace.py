@@ -17,6 +17,7 @@ from rovsim.model import evaluation as ev
 from rovsim.cli import main
 from rovsim.optimize.design import fixed_mass
 from rovsim.io.mission import MissionError
+from rovsim.model.covering import design_covering
 from rovsim.optimize.tradespace import CSV_COLUMNS, SCHEMA, load_tradespace, parse_teams, run_tradespace
 
 
@@ -84,6 +85,8 @@ def test_files_round_trip_and_reverify(mission, ts, tmp_path):
         assert set(entry["margins"]) == set(ev.CONSTRAINTS)
         assert all(v <= 0 for v in entry["margins"].values())
         assert entry["masses_kg"]["robot"] == pytest.approx(entry["team_mass_kg"] / r, rel=1e-12)
+        # the keep-out covering of the design (docs/connectivity.md), from the closed form
+        assert entry["covering"]["total"] == float(design_covering(t.design, mission.terrain).total)
     with open(paths["csv"], newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == list(CSV_COLUMNS)
@@ -92,6 +95,7 @@ def test_files_round_trip_and_reverify(mission, ts, tmp_path):
         assert float(row["ceslv_m_s"]) == t.ceslv  # repr() keeps every digit
         assert float(row["d_w_over_B"]) == pytest.approx(t.design.d_w / t.design.B, rel=1e-15)
         assert row["active_constraints"].split(";") == list(t.evaluation.active)
+        assert float(row["covering"]) == t.evaluation.covering["total"]
     back = load_tradespace(tmp_path, mission)
     for r, t in ts.teams.items():
         assert back.teams[r].feasible and back.teams[r].ceslv == t.ceslv
@@ -135,7 +139,8 @@ def test_cli_tradespace_writes_files_and_figures(mission_path, tmp_path, capsys)
     assert doc["schema"] == SCHEMA and doc["options"] == {"teams": [12], "starts": 1, "seed": 3}
     assert doc["mission"]["terrain"]["slope_sigma"] == pytest.approx(np.deg2rad(10.0), rel=1e-12)  # --set applied
     assert doc["mission"]["overrides"] == [["terrain.slope_sigma", "10 deg"]]
-    for name in ("tradespace.json", "tradespace.csv", "fig_4_4_ceslv.png", "fig_4_5_wheel_ratio.png", "fig_4_6_obstacles.png"):
+    for name in ("tradespace.json", "tradespace.csv", "fig_4_4_ceslv.png", "fig_4_5_wheel_ratio.png", "fig_4_6_obstacles.png",
+                 "covering.png"):
         f = out / name
         assert f.exists() and f.stat().st_size > 0, name
     assert (out / "fig_4_4_ceslv.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -63,15 +63,15 @@ def print_table(ts, file=None) -> None:
     print(f"mission {m.name}: budget {m.budget.mass_budget:.2f} kg, {ts.starts} starts per team size, seed {ts.seed}, "
           f"{ts.n_evaluations} designs evaluated in {ts.elapsed_s:.1f} s", file=out)
     print(f"{'r':>3} {'CESLV':>8} {'ESLV':>7} {'B':>6} {'d_w':>6} {'d_w/B':>6} {'th_up':>6} {'th_dn':>6} {'h':>6} {'L':>6} "
-          f"{'robot':>7} {'team':>7}  active constraints / blocking", file=out)
-    print(f"{'':>3} {'m/s':>8} {'m/s':>7} {'m':>6} {'m':>6} {'-':>6} {'deg':>6} {'deg':>6} {'m':>6} {'m':>6} {'kg':>7} {'kg':>7}", file=out)
+          f"{'robot':>7} {'team':>7} {'cover':>6}  active constraints / blocking", file=out)
+    print(f"{'':>3} {'m/s':>8} {'m/s':>7} {'m':>6} {'m':>6} {'-':>6} {'deg':>6} {'deg':>6} {'m':>6} {'m':>6} {'kg':>7} {'kg':>7} {'-':>6}", file=out)
     for r, t in ts.teams.items():
         if not t.feasible:
             print(f"{r:>3} {'infeasible':>8}  blocking: {', '.join(t.blocking) or '-'}", file=out)
             continue
         d, e = t.design, t.evaluation
         print(f"{r:>3} {e.ceslv:8.4f} {e.eslv:7.4f} {d.B:6.3f} {d.d_w:6.3f} {d.d_w / d.B:6.3f} {d.theta_up / DEG:6.1f} "
-              f"{d.theta_dn / DEG:6.1f} {d.h:6.3f} {d.L:6.3f} {e.masses['robot']:7.2f} {e.team_mass:7.1f}  {', '.join(e.active) or '-'}",
+              f"{d.theta_dn / DEG:6.1f} {d.h:6.3f} {d.L:6.3f} {e.masses['robot']:7.2f} {e.team_mass:7.1f} {e.covering['total']:6.3f}  {', '.join(e.active) or '-'}",
               file=out)
     b = ts.best
     if b is not None:

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rovsim.model import chassis as ch
+from rovsim.model import covering as cv
 from rovsim.model import eslv as es
 from rovsim.model import mechanics as mech
 from rovsim.model import robot as rb
@@ -293,6 +294,11 @@ class Evaluation:
         Whether the implicit mass loop converged.
     params : dict
         Every mission value used (SI) and the model options.
+    covering : dict
+        Covering number of the design's map-mode keep-out discs
+        (:func:`rovsim.model.covering.design_covering`, analytic limits h, L):
+        ``bump``, ``ditch``, ``total`` [-], ``area_fraction`` = 1 - e^{-total}
+        and the equal-disc percolation threshold, for comparison.
     """
 
     design: rb.RobotDesign
@@ -320,6 +326,7 @@ class Evaluation:
     params: dict = field(repr=False)
     feasibility_tol: float = 1e-6
     active_tol: float = 1e-3
+    covering: dict = field(default_factory=dict)
 
     @property
     def violated(self) -> tuple:
@@ -353,6 +360,7 @@ class Evaluation:
             "active_constraints": list(self.active),
             "violated_constraints": list(self.violated),
             "feasible": self.feasible,
+            "covering": dict(self.covering),
             "params": self.params,
         }
 
@@ -423,6 +431,7 @@ def evaluate(design: rb.RobotDesign, mission, team: int = 1, feasibility_tol: fl
         params=mission.to_dict(),
         feasibility_tol=feasibility_tol,
         active_tol=active_tol,
+        covering=cv.design_covering(design, mission.terrain).to_dict(),
     )
 
 

@@ -35,7 +35,7 @@ _UNITS = {"B": "m", "d_w": "m", "b_w": "m", "eps": "m", "h_c": "m", "b_c": "m", 
 
 #: Columns of ``tradespace.csv`` (units in the names; angles also in degrees).
 CSV_COLUMNS = (
-    ["team", "feasible", "ceslv_m_s", "eslv_m_s", "nominal_velocity_m_s", "K_c", "K_m"]
+    ["team", "feasible", "ceslv_m_s", "eslv_m_s", "nominal_velocity_m_s", "K_c", "K_m", "covering"]
     + [f"{n}_{_UNITS[n]}" for n in DESIGN_VARIABLES]
     + ["theta_up_deg", "theta_dn_deg", "d_w_over_B"]
     + [f"mass_{k}_kg" for k in ev.MASS_KEYS]
@@ -168,7 +168,7 @@ class Tradespace:
             if t.feasible:
                 e, d = t.evaluation, t.design
                 row.update(ceslv_m_s=e.ceslv, eslv_m_s=e.eslv, nominal_velocity_m_s=e.nominal_velocity,
-                           K_c=e.K_c["total"], K_m=e.K_m["total"], theta_up_deg=d.theta_up / DEG,
+                           K_c=e.K_c["total"], K_m=e.K_m["total"], covering=e.covering["total"], theta_up_deg=d.theta_up / DEG,
                            theta_dn_deg=d.theta_dn / DEG, d_w_over_B=d.d_w / d.B, robot_mass_kg=e.masses["robot"],
                            team_mass_kg=e.team_mass, drive_power_W=e.drive_power, active_constraints=";".join(e.active))
                 row.update({f"{n}_{_UNITS[n]}": getattr(d, n) for n in DESIGN_VARIABLES})

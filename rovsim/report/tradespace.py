@@ -19,6 +19,7 @@ __all__ = [
     "figure_ceslv",
     "figure_wheel_ratio",
     "figure_obstacles",
+    "figure_covering",
     "figure_masses",
     "figure_sensitivity",
     "figure_global",
@@ -127,6 +128,30 @@ def figure_obstacles(ts, title=None):
     return fig
 
 
+def figure_covering(ts, title=None):
+    """Covering number of the optimum's keep-out discs against team size, with the equal-disc threshold.
+
+    The covering number is :func:`rovsim.model.covering.design_covering` (bumps + ditches), as reported in
+    each team's ``evaluation.covering``; free space stops connecting near the threshold (docs/connectivity.md).
+    """
+    from rovsim.model.covering import EQUAL_DISC_THRESHOLD
+
+    fig, ax = _figure()
+    ax = ax[0, 0]
+    r, t = _feasible(ts)
+    ax.plot(r, [x.evaluation.covering["total"] for x in t], "o-", ms=4, label="rocks + ditches")
+    ax.plot(r, [x.evaluation.covering["bump"] for x in t], "s--", ms=3, label="rocks (bumps)")
+    ax.plot(r, [x.evaluation.covering["ditch"] for x in t], "^--", ms=3, label="ditches")
+    ax.axhline(EQUAL_DISC_THRESHOLD, color="k", lw=0.8, ls=":",
+               label=f"equal-disc percolation threshold {EQUAL_DISC_THRESHOLD:.3f}")
+    _team_axis(ax)
+    ax.set_ylabel("covering number of the keep-out discs η [-]")
+    ax.set_title(title or "How much ground the optimal design cannot enter")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
 def figure_masses(ts, title=None):
     """Subsystem masses of one robot of the optimum, stacked, against team size."""
     from rovsim.model.evaluation import MASS_KEYS
@@ -207,5 +232,6 @@ def write_tradespace_figures(ts, out_dir, prefix: str = "") -> list:
         "fig_4_5_wheel_ratio.png": figure_wheel_ratio(ts),
         "fig_4_6_obstacles.png": figure_obstacles(ts),
         "masses.png": figure_masses(ts),
+        "covering.png": figure_covering(ts),
     }
     return [save(f, out / f"{prefix}{name}") for name, f in figs.items()]
