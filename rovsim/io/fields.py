@@ -74,7 +74,7 @@ class FieldSpec:
             return text + (f", or left out ({self.unset})" if self.optional and self.unset else "")
         if self.kind == "int":
             return f"an integer {rng}"
-        return f"a finite number {rng}"
+        return f"a finite number {rng}" + (f", or left out ({self.unset})" if self.optional and self.unset else "")
 
     def _dimstr(self):
         return "see docs" if callable(self.dim) else str(self.dim)
@@ -198,6 +198,9 @@ FIELD_SPECS: dict[str, tuple[type, dict[str, FieldSpec]]] = {
             "wheel_soil": CHOICE("bekker", "wong_reece", default="bekker"),
             "wong_reece_c1": NUM(lo=0, hi=1, default=0.43),
             "wong_reece_c2": NUM(lo=0, hi=1, default=0.32),
+            # the connectivity constraint of the optimizer (rovsim.optimize.connectivity); left out: off
+            "max_covering": FieldSpec("num", lo=0, hi=10, lo_open=True, optional=True,
+                                      unset="off: no covering constraint"),
         },
     ),
     "tasks": (

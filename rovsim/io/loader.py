@@ -40,7 +40,8 @@ from rovsim.io.sections import (
     Terrain,
     same_value,
 )
-from rovsim.io.store_compat import omit_default_planner_for_store_hash, omit_unset_reliability_for_store_hash
+from rovsim.io.store_compat import (omit_default_planner_for_store_hash, omit_unset_model_for_store_hash,
+                                   omit_unset_reliability_for_store_hash)
 
 __all__ = ["MISSIONS_DIR", "Mission", "mission_from_dict", "load_mission", "duplicate_keys"]
 
@@ -180,6 +181,7 @@ class Mission:
         """
         d = omit_unset_reliability_for_store_hash(asdict(self), self.reliability)
         d = omit_default_planner_for_store_hash(d, self.planner)
+        d = omit_unset_model_for_store_hash(d, self.model)  # [model] max_covering only when set
         # each plan as the table it was written as (the plain tuple's fields named)
         d["plans"] = [{"team": team, "robots": robots, "name": name} for team, name, robots in self.plans]
         d["budget"]["team_sizes"] = list(self.budget.team_sizes)

@@ -112,6 +112,7 @@ class ModelOptions:
     wheel_soil: str = "bekker"  #: wheel-soil layer: "bekker" (App. A closed forms) or "wong_reece" (stress integration)
     wong_reece_c1: float = 0.43  #: θ_m = (c1 + c2 s) θ1, Wong & Reece (1967) [-]
     wong_reece_c2: float = 0.32  #: [-]
+    max_covering: float | None = None  #: optimizer constraint covering(design) <= this [-] (docs/connectivity.md); None: off
 
 
 @dataclass(frozen=True)

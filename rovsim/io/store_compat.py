@@ -17,7 +17,11 @@ applies it itself, at which point ``Mission.to_dict()`` can return every field.
 
 from __future__ import annotations
 
-__all__ = ["RELIABILITY_PHYSICS_FIELDS", "omit_unset_reliability_for_store_hash", "omit_default_planner_for_store_hash"]
+__all__ = ["RELIABILITY_PHYSICS_FIELDS", "omit_unset_reliability_for_store_hash", "omit_default_planner_for_store_hash",
+           "omit_unset_model_for_store_hash", "MODEL_OPTIONAL_FIELDS"]
+
+#: ``[model]`` fields added after result stores had been written, written only when set (not None).
+MODEL_OPTIONAL_FIELDS = ("max_covering",)
 
 #: The ``[reliability]`` fields of the physics-derived immobilisation, added after the rest of the section.
 RELIABILITY_PHYSICS_FIELDS = ("immobilisation", "physics_cohesion_range", "physics_friction_angle_range",
@@ -68,4 +72,25 @@ def omit_default_planner_for_store_hash(d: dict, planner) -> dict:
     """
     if planner == type(planner)():
         d.pop("planner", None)
+    return d
+
+
+def omit_unset_model_for_store_hash(d: dict, model) -> dict:
+    """Drop the ``[model]`` values of :data:`MODEL_OPTIONAL_FIELDS` that are None (off) from ``to_dict()`` output, in place.
+
+    Parameters
+    ----------
+    d : dict
+        ``dataclasses.asdict`` of a :class:`~rovsim.io.mission.Mission`.
+    model : rovsim.io.sections.ModelOptions
+        The mission's ``[model]`` section.
+
+    Returns
+    -------
+    dict
+        ``d``: a mission without ``max_covering`` keeps the dictionary (and the store hash) it had before the field.
+    """
+    for name in MODEL_OPTIONAL_FIELDS:
+        if getattr(model, name, None) is None:
+            d["model"].pop(name, None)
     return d

@@ -39,6 +39,10 @@ over the ten Table 3.1 variables x = (B = C, d_w, b_w, ε, h_c, b_c, θ_up, θ_d
   evaluation rounds (:data:`WARM_REQUESTS` for a warm start).  A stopped or
   failed SLSQP is restarted up to :data:`RESTARTS` times.  Each start returns
   the best feasible design it evaluated.
+* **Connectivity** (``[model] max_covering``, off by default): the covering
+  number of the keep-out discs η(x) <= η_max is one more constraint, with its
+  analytic gradient (:mod:`rovsim.optimize.connectivity`), and is part of the
+  re-verification.  Without the key the problem is exactly the one above.
 * **NaN margins** (a design where App. B's geometry is undefined) count as a
   violation of :data:`NAN_VIOLATION` normalised units; their finite-difference
   derivatives are set to zero.
@@ -59,6 +63,7 @@ import numpy as np
 
 from rovsim.model import evaluation as ev
 from rovsim.model import robot as rb
+from rovsim.optimize import connectivity as cn
 from rovsim.io.mission import MissionError
 from rovsim.errors import RovsimError
 from rovsim.io.units import DEG, LBM
@@ -307,6 +312,7 @@ class DesignJob:
     objective: str = "ceslv"  # or "eslv_per_mass"
     scenario: int = 0
     budget: int = 0  # evaluation requests allowed; 0 = MAX_REQUESTS
+    covering: object = None  # CoveringConstraint (``[model] max_covering``) or None: off
 
 
 @dataclass
@@ -398,6 +404,10 @@ def solve_start(job: DesignJob, request) -> StartResult:
         f, g = request((job, U))
         res.n_rows += len(U)
         c = _violation(g)
+        ok_g = np.isfinite(g[:, _KEEP])
+        if job.covering is not None:  # the connectivity constraint, one more column (analytic, never NaN)
+            c = np.hstack([c, (job.covering.values(U) + FEASIBILITY_MARGIN)[:, None]])
+            ok_g = np.hstack([ok_g, np.ones((len(U), 1), bool)])
         cmax = c.max(axis=1)
         ff = np.where(np.isfinite(f), f, np.inf)
         # Track the best feasible point and the least-violating point over every evaluated row.
@@ -411,7 +421,7 @@ def solve_start(job: DesignJob, request) -> StartResult:
         i = int(np.argmin(cmax))
         if cmax[i] < res.v_least:
             res.v_least, res.u_least, res.g_least = float(cmax[i]), U[i].copy(), g[i].copy()
-        return ff, c, np.isfinite(g[:, _KEEP])
+        return ff, c, ok_g
 
     point_cache, grad_cache = {}, {}
 
@@ -433,6 +443,8 @@ def solve_start(job: DesignJob, request) -> StartResult:
             df = np.where(ok_f[1:] & ok_f[0], (f[1:] - f[0]) / step, 0.0)
             # NaN-mapped entries have no derivative.
             dc = np.where(ok_c[1:] & ok_c[0], (c[1:] - c[0]) / step[:, None], 0.0).T  # (m, n)
+            if job.covering is not None:
+                dc[-1] = job.covering.gradient(u)  # analytic, in place of the difference quotient
             grad_cache.clear()
             grad_cache[key] = (df, dc)
         return grad_cache[key]
@@ -551,8 +563,9 @@ def _mass_floor_message(mission, team):
 
 
 def team_design(mission, key, results, space, objective, n_extra=0) -> TeamDesign:
-    """Aggregate a team's starts into a verified :class:`TeamDesign`."""
+    """Aggregate a team's starts into a verified :class:`TeamDesign` (``[model] max_covering`` included)."""
     team = key
+    cov = cn.covering_constraint(mission, space)
     n_rows = sum(r.n_rows for r in results) + n_extra
     feasible_starts = [r for r in results if r.u_best is not None]
     ranked = sorted(range(len(results)), key=lambda i: (results[i].f_best, i))
@@ -563,10 +576,12 @@ def team_design(mission, key, results, space, objective, n_extra=0) -> TeamDesig
         design = space.to_design(r.u_best)
         e = ev.evaluate(design, mission, team=team, feasibility_tol=VERIFY_TOL)
         n_rows += 1
-        if e.feasible:
+        if e.feasible and (cov is None or cov.satisfied(design)):
             what = "ESLV per unit mass" if objective == "eslv_per_mass" else "CESLV"
             msg = (f"team of {team}: {what} optimum, CESLV {e.ceslv:.4f} m/s (ESLV {e.eslv:.4f} m/s), "
                    f"robot {e.masses['robot']:.2f} kg, team {e.team_mass:.1f} kg; active: {', '.join(e.active) or '-'}")
+            if cov is not None:
+                msg += f"; covering {e.covering['total']:.4f} (max_covering {cov.max_covering:g})"
             return TeamDesign(team=team, feasible=True, design=design, evaluation=e, ceslv=e.ceslv, eslv=e.eslv, blocking=(),
                               n_evaluations=n_rows, message=msg, n_starts=len(results), n_feasible_starts=len(feasible_starts),
                               best_start=r.job.origin, objective=objective)
@@ -578,6 +593,10 @@ def team_design(mission, key, results, space, objective, n_extra=0) -> TeamDesig
     g = least.g_least
     viol = [(ev.CONSTRAINTS[j], (NAN_VIOLATION if not np.isfinite(g[j]) else float(g[j]))) for j in range(len(g))
             if not (np.isfinite(g[j]) and g[j] <= 0.0)]
+    if cov is not None:
+        c_cov = float(cov.values(least.u_least[None, :])[0])
+        if c_cov > 0.0:
+            viol.append((cn.NAME, c_cov))
     viol.sort(key=lambda t: -t[1])
     blocking = tuple(n for n, _ in viol)
     detail = ", ".join(f"{n} ({v:+.3g})" for n, v in viol)
@@ -617,6 +636,7 @@ class _Multistart:
         self.n_chains = 0
         self.seeded_done, self.chain_done, self.warm_started = set(), set(), set()
         self.best_before = {}
+        self.covering = None  # CoveringConstraint of the jobs ([model] max_covering), set by optimize_teams
 
     def _grow(self, k):
         bar = self.progress
@@ -677,7 +697,8 @@ class _Multistart:
                 if b is None or (r, b.u_best.tobytes()) in self.tried:
                     continue
                 self.tried.add((r, b.u_best.tobytes()))
-                jobs.append(((w, 1 + p, len(jobs), 0), DesignJob(r, b.u_best, f"warm r={nb}", self.objective, budget=WARM_REQUESTS)))
+                jobs.append(((w, 1 + p, len(jobs), 0), DesignJob(r, b.u_best, f"warm r={nb}", self.objective, budget=WARM_REQUESTS,
+                                                                 covering=self.covering)))
         if jobs:
             self._add(("W", w, p), jobs)
         return bool(jobs)
@@ -720,12 +741,14 @@ def optimize_teams(mission, teams, *, starts: int = 16, seed=0, warm_starts=(), 
         ws = [_warm_u(space, w) for w in warm_starts]
         user = {r: ws for r in live}
     sob = sobol_starts(starts, seed)
+    cov = cn.covering_constraint(mission, space)  # None unless [model] max_covering is set
     chains = []
     for w0 in range(0, max(starts, 1), WAVE):
-        jobs = [DesignJob(r, u, f"user {i}", objective) for r in live for i, u in enumerate(user[r])] if w0 == 0 else []
-        jobs += [DesignJob(r, sob[i], f"sobol {i}", objective) for r in live for i in range(w0, min(w0 + WAVE, starts))]
+        jobs = [DesignJob(r, u, f"user {i}", objective, covering=cov) for r in live for i, u in enumerate(user[r])] if w0 == 0 else []
+        jobs += [DesignJob(r, sob[i], f"sobol {i}", objective, covering=cov) for r in live for i in range(w0, min(w0 + WAVE, starts))]
         chains.append(jobs)
     ms = _Multistart(RoundEvaluator(mission, space), live, objective, neighbours, progress, max_active)
+    ms.covering = cov
     for r in live:
         ms.tried.update((r, u.tobytes()) for u in user[r])
     results = ms.run(chains)

@@ -386,6 +386,13 @@ def _set_optima(mission, keys, values, teams, warm, bar, cache, max_active=None)
     """
     from rovsim.optimize import lockstep
 
+    def _covering(m, ks, row, sp):  # [model] max_covering on the scenario's own terrain, or None
+        from rovsim.optimize.connectivity import covering_constraint
+
+        if m.model.max_covering is None:
+            return None
+        return covering_constraint(m.replace(**{k: float(v) for k, v in zip(ks, row)}), sp)
+
     n_sets = len(values)
     space = ds.DEFAULT_SPACE
     warm_u = {r: space.from_design_array(warm[r].to_array()) for r in teams}
@@ -407,7 +414,9 @@ def _set_optima(mission, keys, values, teams, warm, bar, cache, max_active=None)
             out[idx] = np.array(data["values"])
             infeasible[idx] = np.array(data["infeasible"], bool)
             continue
-        jobs = [_job for s in idx for _job in (ds.DesignJob(r, warm_u[r], f"nominal r={r}", scenario=s, budget=ds.MAX_REQUESTS) for r in teams)]
+        jobs = [_job for s in idx for _job in (ds.DesignJob(r, warm_u[r], f"nominal r={r}", scenario=s, budget=ds.MAX_REQUESTS,
+                                                            covering=_covering(mission, keys, values[s], space))
+                                               for r in teams)]
         todo[c] = (idx, jobs, f)
         engine.add_group(c, [lambda request, j=j: ds.solve_start(j, request) for j in jobs])
     if bar is not None and hasattr(bar, "total"):
