@@ -74,6 +74,9 @@ SHAPES = {
 FULL_BOXES = ((5.0, 10.0), (10.0, 20.0), (20.0, 40.0), (10.0, 100.0), (25.0, 100.0), (25.0, 400.0))
 QUICK_BOXES = ((5.0, 10.0), (5.0, 40.0))
 FULL_ETAS = tuple(np.round(np.arange(0.70, 1.501, 0.05), 3))
+#: The map-mode leg of the Mars mission: 400 m between sites (missions/mars_viking1.toml) in the default
+#: corridor of half-width 25 m ([planner] corridor), Table 4.3 sizes, more replicates below the threshold.
+LEG = {"shape": "table_4_3", "W": 25.0, "D": 400.0, "etas": (0.80, 0.85, 0.90, 0.95, 1.00), "replicates": 500}
 QUICK_ETAS = (0.8, 1.1, 1.4)
 
 
@@ -295,6 +298,25 @@ def _fmt(x):
     return "-" if x is None else f"{x:.3f}"
 
 
+def leg_case(seed, quick):
+    """P(a Mars leg connects) just below the threshold, and the blocking rate per km -ln(P)/D (Wilson bounds)."""
+    shape = SHAPES[LEG["shape"]]
+    W, D = LEG["W"], LEG["D"]
+    n = 30 if quick else LEG["replicates"]
+    etas = LEG["etas"][1::2] if quick else LEG["etas"]
+    rows = []
+    for ei, eta in enumerate(etas):
+        ss = np.random.SeedSequence(seed, spawn_key=(99, ei))
+        k = sum(not blocked(*sample_discs(shape, eta, W, D, np.random.default_rng(ch)), W) for ch in ss.spawn(n))
+        lo, hi = wilson(k, n)
+        per_km = [max(0.0, -math.log(p) / D * 1000.0) if p > 0 else None for p in (hi, k / n, lo)]
+        rows.append({"eta": float(eta), "n": n, "connected": int(k), "p": k / n, "ci95": [lo, hi],
+                     "blocking_per_km": per_km[1], "blocking_per_km_ci95": [per_km[0], per_km[2]]})
+        print(f"leg W={W:g} D={D:g} eta={eta:.2f}: P(connect) = {k}/{n} = {k / n:.3f} [{lo:.3f}, {hi:.3f}]; "
+              f"blocked per km {per_km[1]:.3f} [{per_km[0]:.3f}, {_fmt(per_km[2])}]", flush=True)
+    return {"shape": LEG["shape"], "W": W, "D": D, "points": rows}
+
+
 def figure(cases, path):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -336,11 +358,12 @@ def main(argv=None) -> int:
     n_cert = a.certificates if a.certificates is not None else (3 if a.quick else 10)
     t0 = time.perf_counter()
     cases, cert = run(SHAPES, boxes, etas, n_rep, a.seed, n_cert)
+    leg = leg_case(a.seed, a.quick)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     doc = {"schema": "rovsim.connectivity_curve/1", "quick": a.quick, "seed": a.seed, "replicates": n_rep,
            "size_parameter_1_m": S_VIKING, "shapes": SHAPES, "equal_disc_threshold": 1.12808737,
-           "cases": cases, "certificate_check": cert, "elapsed_s": time.perf_counter() - t0}
+           "cases": cases, "leg": leg, "certificate_check": cert, "elapsed_s": time.perf_counter() - t0}
     (out / "connectivity_curve.json").write_text(json.dumps(doc, indent=2) + "\n")
     figure(cases, out / "connectivity_curve.png")
     print(f"certificate cross-check: {cert['agree']} of {cert['checked']} agree, {cert['verified']} verified; "
