@@ -57,7 +57,10 @@ def main(argv=None) -> int:
             else:
                 row[label] = None
         f, c = row["free"], row["capped"]
-        row["changed"] = bool(f and c and (abs(f["ceslv_m_s"] - c["ceslv_m_s"]) > 1e-9 * f["ceslv_m_s"]))
+        # an inactive extra constraint perturbs SLSQP's path at the level of its own tolerance (~1e-8 relative):
+        # a design "changed" when its CESLV moved by more than 1e-6 relative
+        row["changed"] = bool(f and c and (abs(f["ceslv_m_s"] - c["ceslv_m_s"]) > 1e-6 * f["ceslv_m_s"]))
+        row["ceslv_rel_change"] = (c["ceslv_m_s"] / f["ceslv_m_s"] - 1.0) if (f and c) else None
         row["ceslv_given_up"] = (1.0 - c["ceslv_m_s"] / f["ceslv_m_s"]) if (f and c) else None
         rows.append(row)
     doc = {"schema": "rovsim.max_covering_tradespace/1", "max_covering": a.max_covering, "teams": a.teams,
