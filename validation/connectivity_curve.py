@@ -262,8 +262,10 @@ def run(shapes, boxes, etas, n_rep, seed, n_cert):
     root = root_seed_sequence(seed)
     cases = []
     cert_stats = {"checked": 0, "agree": 0, "verified": 0, "disagreements": []}
-    for si, (sname, shape) in enumerate(shapes.items()):
-        for bi, (W, D) in enumerate(boxes):
+    for sname, shape in shapes.items():
+        si = list(SHAPES).index(sname)  # streams keyed by the full lists' indices: a subset run gives the same numbers
+        for W, D in boxes:
+            bi = (FULL_BOXES + QUICK_BOXES).index((W, D))
             rows = []
             for ei, eta in enumerate(etas):
                 ss = np.random.SeedSequence(root.entropy, spawn_key=(si, bi, ei))  # one stream per point
@@ -273,7 +275,7 @@ def run(shapes, boxes, etas, n_rep, seed, n_cert):
                     c, R = sample_discs(shape, eta, W, D, rng)
                     b = blocked(c, R, W)
                     k += not b
-                    if rep < n_cert and bi == 0:
+                    if rep < n_cert and (W, D) == boxes[0]:
                         kind, ok = certificate_verdict(c, R, W, D)
                         cert_stats["checked"] += 1
                         cert_stats["verified"] += bool(ok)
@@ -351,14 +353,20 @@ def main(argv=None) -> int:
     ap.add_argument("--certificates", type=int, default=None,
                     help="replicates per point of the first box also checked by the certificate (default 10; 3 quick)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--shapes", default=None, help="comma list of shapes to run (default all)")
+    ap.add_argument("--boxes", default=None, help="comma list WxD of the full boxes to run, e.g. 5x10,10x20 (default all)")
+    ap.add_argument("--no-leg", action="store_true", help="skip the Mars leg case")
     a = ap.parse_args(argv)
     boxes = QUICK_BOXES if a.quick else FULL_BOXES
     etas = QUICK_ETAS if a.quick else FULL_ETAS
     n_rep = a.replicates or (20 if a.quick else 120)
     n_cert = a.certificates if a.certificates is not None else (3 if a.quick else 10)
     t0 = time.perf_counter()
-    cases, cert = run(SHAPES, boxes, etas, n_rep, a.seed, n_cert)
-    leg = leg_case(a.seed, a.quick)
+    shapes = SHAPES if a.shapes is None else {k: SHAPES[k] for k in a.shapes.split(",")}
+    if a.boxes is not None:
+        boxes = tuple(tuple(float(v) for v in b.split("x")) for b in a.boxes.split(","))
+    cases, cert = run(shapes, boxes, etas, n_rep, a.seed, n_cert)
+    leg = None if a.no_leg else leg_case(a.seed, a.quick)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     doc = {"schema": "rovsim.connectivity_curve/1", "quick": a.quick, "seed": a.seed, "replicates": n_rep,
