@@ -40,7 +40,9 @@ from rovsim.io.sections import (
     Terrain,
     same_value,
 )
-from rovsim.io.store_compat import omit_default_planner_for_store_hash, omit_unset_reliability_for_store_hash
+from rovsim.io.store_compat import (omit_default_planner_for_store_hash, omit_empty_team_for_store_hash,
+                                   omit_unset_reliability_for_store_hash)
+from rovsim.io.team_types import RobotType, read_plan_types, read_team_types, team_types_to_raw
 
 __all__ = ["MISSIONS_DIR", "Mission", "mission_from_dict", "load_mission", "duplicate_keys"]
 
@@ -50,7 +52,7 @@ MISSIONS_DIR = Path(__file__).resolve().parents[1] / "_missions"  # the top-leve
 #: Top-level Mission fields that :meth:`Mission.replace` sets without recording a change (where it came from, not what it is).
 _META_FIELDS = ("name", "source", "path")
 #: Optional top-level keys besides the sections and the strings in TOP_KEYS.
-_EXTRA_KEYS = ("plans",)
+_EXTRA_KEYS = ("plans", "team")
 
 
 @dataclass(frozen=True)
@@ -75,6 +77,11 @@ class Mission:
     reliability: Reliability = field(default_factory=Reliability)  #: ``[reliability]`` (default: robots never fail)
     #: ``[planner]``: the map-mode leg planner's corridor, grid and site options (default: PlannerOptions' defaults)
     planner: Planner = field(default_factory=Planner)
+    #: ``[[team.types]]``: the robot types of a mixed team, :class:`rovsim.io.team_types.RobotType` in file order
+    #: (empty: the thesis's homogeneous team, exactly as before; docs/mixed-teams.md)
+    team_types: tuple = ()
+    #: the ``types`` of explicit plans, ``(team, names)`` pairs with ``names[i]`` robot i's type (empty: none)
+    plan_types: tuple = ()
     #: every value changed after the file was read (:class:`FieldChange`: field, old -> new, origin), oldest first;
     #: provenance only, so it takes no part in equality
     changes: tuple = field(default=(), compare=False)
@@ -87,8 +94,10 @@ class Mission:
         Keys: ``"section.field"``, a whole section (``delays=Delays(...)``),
         ``plans`` (a tuple of plain ``(team, name, robots)`` tuples, as
         :attr:`plans` holds them; ``ExplicitPlan.data`` gives one from a plan
-        object of :mod:`rovsim.planning.explicit`), or ``name``, ``source``,
-        ``path``.  The copy goes through the loader's checks
+        object of :mod:`rovsim.planning.explicit`), ``team_types`` (a tuple
+        of :class:`~rovsim.io.team_types.RobotType`), or ``name``, ``source``,
+        ``path``.  The robot types named by explicit plans
+        (:attr:`plan_types`) stay with the plan of the same team size.  The copy goes through the loader's checks
         (:func:`mission_from_dict`, ranges, choices, cross-field checks and
         the plans against the tasks); every problem is reported at once in one
         :class:`MissionError`.  Each value that differs is appended to
@@ -126,14 +135,24 @@ class Mission:
                     problems.extend(shape)
                     continue
                 raw["plans"] = plans_to_raw(val)
+                _attach_plan_types(raw["plans"], self.plan_types)
                 requested.append("plans")
+            elif key == "team_types":
+                if not isinstance(val, (tuple, list)) or not all(isinstance(t, RobotType) for t in val):
+                    problems.append((key, f"{val!r} must be a tuple of rovsim.io.team_types.RobotType"))
+                    continue
+                if val:
+                    raw["team"] = team_types_to_raw(val)
+                else:
+                    raw.pop("team", None)
+                requested.append("team_types")
             elif key in _META_FIELDS:
                 if not isinstance(val, str):
                     problems.append((key, f"{val!r} must be a string"))
                     continue
                 meta[key] = val
             else:
-                problems.append((key, f"unknown field (allowed: {', '.join(_META_FIELDS)}, plans, a section "
+                problems.append((key, f"unknown field (allowed: {', '.join(_META_FIELDS)}, plans, team_types, a section "
                                       f"({', '.join(FIELD_SPECS)}) or SECTION.FIELD)"))
         for key in ("name", "source"):
             if key in meta:
@@ -149,6 +168,10 @@ class Mission:
             if key == "plans":
                 old_v, new_v = tuple(p[0] for p in self.plans), tuple(p[0] for p in new.plans)
                 if self.plans == new.plans:
+                    continue
+            elif key == "team_types":
+                old_v, new_v = tuple(t.name for t in self.team_types), tuple(t.name for t in new.team_types)
+                if self.team_types == new.team_types:
                     continue
             else:
                 sec, name = key.split(".", 1)
@@ -166,6 +189,9 @@ class Mission:
             raw[sec] = {f.name: getattr(section, f.name) for f in fields(section)}
         if self.plans:
             raw["plans"] = plans_to_raw(self.plans)
+            _attach_plan_types(raw["plans"], self.plan_types)
+        if self.team_types:
+            raw["team"] = team_types_to_raw(self.team_types)
         return raw
 
     def to_dict(self) -> dict:
@@ -176,12 +202,20 @@ class Mission:
         which keeps the results store's hash of older missions), nor is a
         ``[planner]`` section at its defaults
         (:func:`~rovsim.io.store_compat.omit_default_planner_for_store_hash`);
-        each plan is written as a ``{"team", "robots", "name"}`` table.
+        each plan is written as a ``{"team", "robots", "name"}`` table.  The
+        robot types are written (``"team"``, and ``"types"`` in the plans that
+        name them) only when the mission has them
+        (:func:`~rovsim.io.store_compat.omit_empty_team_for_store_hash`).
         """
         d = omit_unset_reliability_for_store_hash(asdict(self), self.reliability)
         d = omit_default_planner_for_store_hash(d, self.planner)
+        d = omit_empty_team_for_store_hash(d, self.team_types, self.plan_types)
         # each plan as the table it was written as (the plain tuple's fields named)
         d["plans"] = [{"team": team, "robots": robots, "name": name} for team, name, robots in self.plans]
+        for plan in d["plans"]:
+            names = dict(self.plan_types).get(plan["team"])
+            if names is not None:
+                plan["types"] = list(names)
         d["budget"]["team_sizes"] = list(self.budget.team_sizes)
         d["overrides"] = [list(p) for p in self.overrides]
         d["changes"] = [c.to_dict() for c in self.changes]
@@ -357,6 +391,8 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=(), si: bo
     _physics_bounds(sections.get("reliability"), sections.get("soil"), c, problems)
     _planner_bounds(sections.get("planner"), problems)
     plans = read_plans(raw.get("plans"), sections.get("tasks"), problems)
+    team_types = read_team_types(raw.get("team"), problems, si=si)
+    plan_types = read_plan_types(raw.get("plans"), plans, team_types, problems)
     if problems:
         raise MissionError(source, problems)
     built = {sec: FIELD_SPECS[sec][0](**vals) for sec, vals in sections.items()}
@@ -366,8 +402,18 @@ def mission_from_dict(raw: dict, source: str = "<mission>", overrides=(), si: bo
         path=source,
         overrides=tuple(overrides),
         plans=plans,
+        team_types=team_types,
+        plan_types=plan_types,
         **built,
     )
+
+
+def _attach_plan_types(raw_plans: list, plan_types: tuple) -> None:
+    """Write each plan's robot types (``(team, names)`` pairs) into the raw ``[[plans]]`` table of the same team size."""
+    names = dict(plan_types)
+    for table in raw_plans:
+        if table["team"] in names:
+            table["types"] = list(names[table["team"]])
 
 
 def _planner_bounds(pl, problems: list) -> None:

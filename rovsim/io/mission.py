@@ -5,7 +5,8 @@ statistics (Table 4.2), the design constants (Table E.1), the mass budget, the
 two delay parameters the thesis never gives (k and t*), the model readings
 (``[model]``), the robots' reliability (``[reliability]``), the map-mode leg
 planner's options (``[planner]``), the mission's tasks and, optionally,
-explicit team plans (``[[plans]]``).  Every dimensional value
+explicit team plans (``[[plans]]``) and the robot types of a mixed team
+(``[[team.types]]``, docs/mixed-teams.md).  Every dimensional value
 carries its unit, either as a string (``cohesion = "0.3 psi"``) or under a
 unit-suffixed key (``cohesion_psi = 0.3``).  The loader converts to SI once and
 reports *every* problem in one :class:`MissionError` naming file, field, value
@@ -22,6 +23,7 @@ topic each:
 * :mod:`rovsim.io.fields`: what every field accepts (:data:`FIELD_SPECS`),
   :func:`parse_team_sizes`;
 * :mod:`rovsim.io.plans`: ``[[plans]]``, read into plain tuples;
+* :mod:`rovsim.io.team_types`: ``[[team.types]]`` and the ``types`` of explicit plans;
 * :mod:`rovsim.io.overrides`: ``--set`` parsing;
 * :mod:`rovsim.io.loader`: :class:`Mission`, :func:`mission_from_dict`,
   :func:`load_mission`;
@@ -36,6 +38,7 @@ from rovsim.io.fields import FIELD_SPECS, check_range, parse_team_sizes
 from rovsim.io.loader import MISSIONS_DIR, Mission, duplicate_keys, load_mission, mission_from_dict
 from rovsim.io.overrides import parse_override
 from rovsim.io.sections import Budget, Constants, Delays, FieldChange, ModelOptions, Planner, Reliability, Soil, Tasks, Terrain
+from rovsim.io.team_types import CAPABILITIES, RobotType
 
 __all__ = [
     "Soil",
@@ -58,4 +61,6 @@ __all__ = [
     "MISSIONS_DIR",
     "FIELD_SPECS",
     "check_range",
+    "RobotType",
+    "CAPABILITIES",
 ]

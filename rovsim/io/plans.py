@@ -33,8 +33,9 @@ import re
 
 __all__ = ["PLAN_KEYS", "read_plans", "plans_to_raw", "check_plan_data"]
 
-#: Keys of one ``[[plans]]`` table.
-PLAN_KEYS = ("team", "name", "robots")
+#: Keys of one ``[[plans]]`` table (``types``, the robot type of every robot, is read by
+#: :func:`rovsim.io.team_types.read_plan_types`).
+PLAN_KEYS = ("team", "name", "robots", "types")
 
 _STOP = re.compile(r"^\s*(\d+)\s*:\s*(\d+)(?:\s*-\s*(\d+))?(?:\s*:\s*(\d+))?\s*$")
 

@@ -8,7 +8,9 @@ written; :func:`omit_unset_reliability_for_store_hash` leaves them out of the
 dictionary while they hold their defaults, so missions without failures (and
 failure missions without the physics model) keep the hash they had before.
 ``[planner]`` came later still: :func:`omit_default_planner_for_store_hash`
-leaves it out while it holds its defaults.
+leaves it out while it holds its defaults.  The robot types of a mixed team
+(``[[team.types]]`` and the ``types`` of explicit plans) came last:
+:func:`omit_empty_team_for_store_hash` writes them only when a mission has them.
 
 This is a property of the store's hash, not of the mission, and belongs in
 :func:`rovsim.runtime.store.mission_content`; it lives here until the store
@@ -17,7 +19,8 @@ applies it itself, at which point ``Mission.to_dict()`` can return every field.
 
 from __future__ import annotations
 
-__all__ = ["RELIABILITY_PHYSICS_FIELDS", "omit_unset_reliability_for_store_hash", "omit_default_planner_for_store_hash"]
+__all__ = ["RELIABILITY_PHYSICS_FIELDS", "omit_unset_reliability_for_store_hash", "omit_default_planner_for_store_hash",
+           "omit_empty_team_for_store_hash"]
 
 #: The ``[reliability]`` fields of the physics-derived immobilisation, added after the rest of the section.
 RELIABILITY_PHYSICS_FIELDS = ("immobilisation", "physics_cohesion_range", "physics_friction_angle_range",
@@ -68,4 +71,30 @@ def omit_default_planner_for_store_hash(d: dict, planner) -> dict:
     """
     if planner == type(planner)():
         d.pop("planner", None)
+    return d
+
+
+def omit_empty_team_for_store_hash(d: dict, team_types: tuple, plan_types: tuple) -> dict:
+    """Replace the mission's robot-type fields in its ``to_dict()`` output by a ``"team"`` entry, in place.
+
+    Parameters
+    ----------
+    d : dict
+        ``dataclasses.asdict`` of a :class:`~rovsim.io.mission.Mission`.
+    team_types : tuple of rovsim.io.team_types.RobotType
+        The mission's ``[[team.types]]`` (empty: a homogeneous team).
+    plan_types : tuple
+        The ``(team, names)`` robot types of its explicit plans (written into the plans by ``to_dict``).
+
+    Returns
+    -------
+    dict
+        ``d`` without ``"team_types"`` and ``"plan_types"``; with ``"team": {"types": [...]}`` (each type's
+        ``to_dict()``) when the mission has types, otherwise nothing added, so its hash is the one it had before
+        types existed.
+    """
+    d.pop("team_types", None)
+    d.pop("plan_types", None)
+    if team_types:
+        d["team"] = {"types": [t.to_dict() for t in team_types]}
     return d
