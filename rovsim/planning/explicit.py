@@ -4,7 +4,11 @@ The loader validates ``[[plans]]`` completely (:mod:`rovsim.io.plans`) and
 keeps them on the mission as plain ``(team, name, robots)`` tuples;
 :func:`explicit_plans` turns them into :class:`ExplicitPlan` objects and
 :func:`rovsim.planning.plan.explicit_plan` into the :class:`TeamPlan` of one
-team size (docs/planning.md).
+team size (docs/planning.md).  A plan of a mission with robot types may
+name the type of every robot (``types = [...]`` in the file, kept on the
+mission as ``Mission.plan_types``); :attr:`ExplicitPlan.types` holds them and
+the loader has checked that no robot unable to core has a stop
+(:func:`rovsim.io.team_types.read_plan_types`, docs/mixed-teams.md).
 """
 
 from __future__ import annotations
@@ -27,12 +31,13 @@ class ExplicitPlan:
     team: int  #: team size r the plan is for
     robots: tuple  #: per robot, a tuple of (path, site, samples)
     name: str = ""
+    types: tuple = ()  #: per robot, its type name (``[[team.types]]``); empty: not named
 
     @classmethod
-    def from_data(cls, data) -> "ExplicitPlan":
-        """The plan of one plain ``(team, name, robots)`` tuple, as ``Mission.plans`` holds it."""
+    def from_data(cls, data, types=()) -> "ExplicitPlan":
+        """The plan of one plain ``(team, name, robots)`` tuple, as ``Mission.plans`` holds it, with its robots' types."""
         team, name, robots = data
-        return cls(team=team, robots=robots, name=name)
+        return cls(team=team, robots=robots, name=name, types=tuple(types))
 
     @property
     def data(self) -> tuple:
@@ -42,4 +47,5 @@ class ExplicitPlan:
 
 def explicit_plans(mission) -> tuple[ExplicitPlan, ...]:
     """The mission's ``[[plans]]`` as :class:`ExplicitPlan` objects, in file order (none: an empty tuple)."""
-    return tuple(ExplicitPlan.from_data(p) for p in getattr(mission, "plans", ()))
+    types = dict(getattr(mission, "plan_types", ()))
+    return tuple(ExplicitPlan.from_data(p, types.get(p[0], ())) for p in getattr(mission, "plans", ()))

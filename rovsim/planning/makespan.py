@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from rovsim.planning.capabilities import plan_capable
 from rovsim.planning.natural import chunk_routes, natural_routes, serpentine
 from rovsim.planning.tasks import PlanError, TeamPlan, plan_score, prepare
 
@@ -240,7 +241,7 @@ class _LocalSearch:
 
 
 def makespan_plan(tasks, team: int, eslv, *, rng=None, return_to_start: bool = False,
-                  restarts: int = 6, max_moves: int | None = None) -> TeamPlan:
+                  restarts: int = 6, max_moves: int | None = None, robot_types=None) -> TeamPlan:
     """A plan minimising the planned makespan max_i(D_i / v_esl,i + S_i).
 
     Parameters
@@ -259,6 +260,11 @@ def makespan_plan(tasks, team: int, eslv, *, rng=None, return_to_start: bool = F
         Random perturbation + local search rounds after the first descent.
     max_moves : int, optional
         Cap on improving moves per descent (default 20 x (sites + r)).
+    robot_types : sequence of rovsim.io.team_types.RobotType, optional
+        A mixed team: the type of every robot.  Tasks go only to robots whose
+        type can core (every task needs ``"core"``); the others get no stops
+        (:func:`rovsim.planning.capabilities.plan_capable`).  None: the
+        homogeneous team (every robot can core), exactly as before.
 
     Notes
     -----
@@ -269,8 +275,19 @@ def makespan_plan(tasks, team: int, eslv, *, rng=None, return_to_start: bool = F
     or-opt in its route, and moves of a whole stop or of some samples to
     another robot (cheapest insertion).  It starts from the best construction
     and from :func:`natural_plan`; the best result is kept, so the plan is
-    never worse than the natural plan.  Same ``rng`` -> same plan.
+    never worse than the natural plan.  Same ``rng`` -> same plan.  A mixed
+    team is planned as the team of its capable robots, each at its own ESLV;
+    when every robot is capable the plan is the homogeneous one.
     """
+    options = dict(rng=rng, return_to_start=return_to_start, restarts=restarts, max_moves=max_moves)
+    if robot_types is not None:
+        return plan_capable(_makespan_plan, tasks, team, eslv, robot_types, **options)
+    return _makespan_plan(tasks, team, eslv, **options)
+
+
+def _makespan_plan(tasks, team: int, eslv, *, rng=None, return_to_start: bool = False,
+                   restarts: int = 6, max_moves: int | None = None) -> TeamPlan:
+    """:func:`makespan_plan` of a team whose every robot can take samples."""
     team, geo, v = prepare(tasks, team, eslv)
     gen = np.random.default_rng(rng)
     restarts = int(restarts)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from rovsim.planning.capabilities import plan_capable
 from rovsim.planning.tasks import NATURAL_VARIANTS, PlanError, TeamPlan, plan_score, prepare
 
 __all__ = ["natural_plan", "natural_routes", "serpentine", "chunk_routes"]
@@ -120,7 +121,8 @@ def natural_routes(geo, team, v, variant, ret):
     return best, cands[best]
 
 
-def natural_plan(tasks, team: int, eslv, *, variant: str = "auto", return_to_start: bool = False) -> TeamPlan:
+def natural_plan(tasks, team: int, eslv, *, variant: str = "auto", return_to_start: bool = False,
+                 robot_types=None) -> TeamPlan:
     """The thesis's natural plan (§4.2) for a team of ``team`` robots.
 
     Parameters
@@ -136,6 +138,10 @@ def natural_plan(tasks, team: int, eslv, *, variant: str = "auto", return_to_sta
         ``"auto"`` (the rule for r below) or one of :data:`NATURAL_VARIANTS`.
     return_to_start : bool
         Add a last leg back to the start (default False: robots stay out).
+    robot_types : sequence of rovsim.io.team_types.RobotType, optional
+        A mixed team: the type of every robot; only robots that can core get
+        stops, and the natural plan is that of the team of those robots
+        (:func:`rovsim.planning.capabilities.plan_capable`).  None: every robot can core.
 
     Notes
     -----
@@ -151,6 +157,8 @@ def natural_plan(tasks, team: int, eslv, *, variant: str = "auto", return_to_sta
     (``"split_sites"``), compared with ``"split_samples"`` (both robots visit
     every site and take half its samples).
     """
+    if robot_types is not None:
+        return plan_capable(natural_plan, tasks, team, eslv, robot_types, variant=variant, return_to_start=return_to_start)
     team, geo, v = prepare(tasks, team, eslv)
     name, routes = natural_routes(geo, team, v, variant, return_to_start)
     return geo.to_plan(routes, return_to_start, "natural", name, v)

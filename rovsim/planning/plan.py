@@ -21,6 +21,10 @@ Planners (any team size r >= 1; docs/planning.md says exactly what they do):
 * :func:`explicit_plan`: a plan written in the mission file (``[[plans]]``,
   read by :mod:`rovsim.planning.explicit`).
 
+A mixed team (``robot_types=``, one :class:`rovsim.io.team_types.RobotType`
+per robot) gets tasks only on robots able to core, each at its own ESLV
+(:mod:`rovsim.planning.capabilities`, docs/mixed-teams.md).
+
 Planned travel time uses Eq. (3.9), E[T] = D / v_esl, for each leg.  All
 lengths are in m, times in s, speeds in m/s.
 """
@@ -86,14 +90,17 @@ def explicit_plan(mission, team: int, *, return_to_start: bool = False) -> TeamP
     by_key = {s.key: s for s in sites}
     robots = tuple(RobotPlan(i, tuple(Stop(by_key[(p, k)], q) for p, k, q in stops), start, return_to_start)
                    for i, stops in enumerate(match[0].robots))
-    return validate_plan(TeamPlan(robots, sites, start, return_to_start, "explicit", match[0].name))
+    return validate_plan(TeamPlan(robots, sites, start, return_to_start, "explicit", match[0].name,
+                                  robot_types=match[0].types))
 
 
 def make_plan(mission, team: int, eslv=None, planner: str = "natural", *, rng=None, **options) -> TeamPlan:
     """Dispatch to :func:`natural_plan`, :func:`makespan_plan` or :func:`explicit_plan`.
 
     ``eslv`` [m/s] is required by the natural and makespan planners; extra
-    keyword ``options`` go to the planner.
+    keyword ``options`` go to the planner (``robot_types=`` plans a mixed
+    team with the natural or makespan planner, docs/mixed-teams.md; an
+    explicit plan carries the types its file names).
     """
     if planner not in PLANNERS:
         raise PlanError([("planner", f"{planner!r}; allowed: " + ", ".join(repr(p) for p in PLANNERS))])

@@ -195,6 +195,9 @@ class TeamPlan:
         The plan's shape (e.g. ``"crossover"``); see docs/planning.md.
     planned_eslv : tuple of float
         Per-robot ESLV [m/s] the planner used (empty if it used none).
+    robot_types : tuple of str
+        The robot type (``[[team.types]]`` name) of every robot of a mixed
+        team; empty for the homogeneous team (docs/mixed-teams.md).
     """
 
     robots: tuple
@@ -204,6 +207,7 @@ class TeamPlan:
     planner: str = ""
     variant: str = ""
     planned_eslv: tuple = ()
+    robot_types: tuple = ()
 
     @property
     def team(self) -> int:
@@ -261,6 +265,10 @@ class TeamPlan:
             "total_sampling_time_s": self.total_sampling_time,
             "robots": [r.to_dict() for r in self.robots],
         }
+        if self.robot_types:  # a mixed team only, so a homogeneous plan's JSON is what it was
+            d["robot_types"] = list(self.robot_types)
+            for r, name in zip(d["robots"], self.robot_types):
+                r["type"] = name
         if eslv is not None:
             fin = self.finish_times(eslv)
             for r, t in zip(d["robots"], fin):
@@ -343,6 +351,9 @@ def validate_plan(plan: TeamPlan, sites=None) -> TeamPlan:
     problems = []
     if not plan.robots:
         problems.append(("robots", "a plan needs at least one robot"))
+    if plan.robot_types and len(plan.robot_types) != len(plan.robots):
+        problems.append(("robot_types", f"names {len(plan.robot_types)} type(s) for {len(plan.robots)} robot(s); "
+                                        "give one per robot"))
     for i, r in enumerate(plan.robots):
         if r.robot != i:
             problems.append((f"robots[{i}].robot", f"is {r.robot!r}, expected {i}"))
