@@ -607,7 +607,9 @@ def test_unfinished_replicates_are_reported_as_such(study, tmp_path):
     none = CompletionStats.from_times([math.inf] * 4, ["diverged"] * 4)
     teams = {r: dataclasses.replace(t, stats=none) for r, t in res.teams.items()}
     fake = dataclasses.replace(res, teams=teams, best_team=best_simulated_team(teams))
-    assert fake.best_team is None and not fake.any_finished
+    assert fake.best_team is None and fake.any_finished  # map fidelity finished: something did
+    fake = dataclasses.replace(fake, fidelity={}, recommendation=None)  # and without it, nothing
+    assert not fake.any_finished
     write_summary(fake, tmp_path / "none.md")
     text = (tmp_path / "none.md").read_text()
     assert "**No replicate of any team finished**" in text
