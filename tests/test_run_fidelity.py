@@ -108,3 +108,30 @@ def test_bad_options_name_the_field(kw, words):
 
 def test_segments_default_to_the_replicates():
     assert RunOptions(replicates=7).fidelity_segments == 7 and RunOptions(replicates=7, segments=3).fidelity_segments == 3
+
+
+def test_with_failures_map_fidelity_counts_robot_failures_and_blocking_separately(tmp_path, mission_path):
+    from rovsim.io.mission import MISSIONS_DIR, load_mission
+
+    # the failures mission on the sparse two-path ground, with a distance clock of 1 per 2 km: a robot that drives
+    # D metres survives with probability exp(-D / 2000), so most 4-robot missions lose a robot
+    m = load_mission(MISSIONS_DIR / "mars_viking1_failures.toml",
+                     overrides=[("tasks.n_paths", 2), ("tasks.sites_per_path", 3), ("terrain.bump_L", "0.05 1/m^2"),
+                                ("terrain.ditch_L", "0.05 1/m^2"), ("terrain.slope_sigma", "10 deg"),
+                                ("reliability.failure_rate_distance", "0.5 1/km")])
+    res = run_study(m, RunOptions(teams=(2,), replicates=30, segments=4, starts=1, seed=SEED, figures=False),
+                    out=tmp_path / "o", executor=SERIAL, progress=False)
+    f = res.fidelity[2]
+    assert f.failures is not None and f.failures.n == 30
+    c = f.causes
+    # every mission is complete or incomplete for exactly one cause; every segment finished, so only robot failures
+    assert c.complete + sum(c.counts.values()) == 30 and c.counts["blocked"] == c.counts["unresolved"] == 0
+    assert c.counts["robot_failures"] > 0 and f.p_complete == c.complete / 30 < 0.95
+    assert (tmp_path / "o" / "sim_fidelity_failures" / "team_02").is_dir()
+    doc = json.loads((tmp_path / "o" / "run.json").read_text())
+    e = _entry(doc, 2)["map_fidelity"]
+    assert e["p_complete"] == f.p_complete and e["incomplete_causes"]["incomplete"]["robot_failures"]["count"] > 0
+    assert e["blocking_only"]["p_complete"] == 1.0  # without failures, the segments alone complete every mission
+    text = (tmp_path / "o" / "summary.md").read_text()
+    assert "incomplete over 30 missions with failures: robot failures" in text
+    assert res.recommendation.team is None and res.recommendation.most_likely == 2

@@ -45,12 +45,34 @@ def fidelity_method_words(result) -> str:
     fid = result.fidelity
     driven = sum(f.segments.n for f in fid.values())
     missions = next(iter(fid.values())).composed.n if fid else 0
+    fails = any(f.failures is not None for f in fid.values())
+    tail = (f" With failures ([reliability]): {o.replicates} missions with failures per team, every leg drawn "
+            "from the team's segments (robots on the same ground share a draw); P(complete) and the completion "
+            "time (Student t over the completed missions) are theirs, and each cause of an incomplete mission is "
+            "given separately." if fails else "")
     return (f"Map fidelity: up to {o.fidelity_segments} certified map-mode segments of {m.tasks.site_spacing:g} m per team "
             f"({driven} driven in all; planner corridor W = {m.planner.corridor:g} m, widening to "
             f"{m.planner.max_corridor:g} m, on_blocked = {m.planner.on_blocked}), composed into {missions} missions of "
             "each team's own plan, robots on the same ground sharing its draw; 95 % CIs from a bootstrap over the "
             "segments; a team stops early once the 95 % upper bound of its P(complete) is below "
-            f"min_complete = {o.min_complete:g}.")
+            f"min_complete = {o.min_complete:g}." + tail)
+
+
+def _causes(f) -> str:
+    """With failures: P(incomplete) by cause with Wilson 95 % intervals (empty without failures)."""
+    c = f.causes
+    if c is None:
+        return ""
+    parts = []
+    for key, words in (("robot_failures", "robot failures"), ("blocked", "blocked ground"), ("unresolved", "unresolved ground")):
+        lo, hi = c.ci95(key)
+        parts.append(f"{words} {_p(c.p(key))} ({_p(lo)}–{_p(hi)})")
+    return f"incomplete over {c.n} missions with failures: " + ", ".join(parts)
+
+
+def _why_incomplete(f) -> str:
+    """Why a team's missions do not all complete: the causes with failures, else the segment verdicts."""
+    return _causes(f) if f.causes is not None else f"segments not finished: {_not_finished(f)}"
 
 
 def _not_finished(f) -> str:
@@ -71,14 +93,15 @@ def fidelity_answer_lines(result, out_name: str) -> list:
         L.append(f"- **No team reaches P(complete) ≥ {thr:g} on real paths (map fidelity)**, so none is recommended. "
                  f"The most likely to complete is team {lk}: P(complete) {_p(f.p_complete)} (95 % CI "
                  f"{_p(f.p_complete_ci95[0])}–{_p(f.p_complete_ci95[1])}), mean completion time {_h(f.mean)} h over the "
-                 f"composed missions that finished; its segments that did not finish: {_not_finished(f)}.")
+                 f"missions that finished; {_why_incomplete(f)}.")
     else:
         b = rec.team
         f = fid[b]
         L.append(f"- **Recommended: team {b}**, the fastest on real paths (map fidelity) among the teams with "
                  f"P(complete) ≥ {thr:g}: mean completion time **{_h(f.mean, 3)} h** (95 % CI {_ci(*f.ci95, 3)} h), "
                  f"P(complete) {_p(f.p_complete)} (95 % CI {_p(f.p_complete_ci95[0])}–{_p(f.p_complete_ci95[1])}; "
-                 f"{f.segments.n - f.segments.n_not_ok} of {f.segments.n} segments finished).")
+                 f"{f.segments.n - f.segments.n_not_ok} of {f.segments.n} segments finished"
+                 + (f"; {_causes(f)}" if f.causes is not None else "") + ").")
         L.append(f"- Its design: `designs/team_{b:02d}.toml` (`--design {out_name}/designs/team_{b:02d}.toml` or "
                  f"`--design {out_name}:{b}`).")
         if rec.runner_up is not None:
@@ -103,11 +126,11 @@ def fidelity_answer_lines(result, out_name: str) -> list:
                      f"slower than team {rec.team} in map fidelity: it does not stand.")
         else:
             L.append(f"- CESLV's pick, team {cb}, does not reach the threshold in map fidelity: P(complete) "
-                     f"{_p(fid[cb].p_complete)} ({_not_finished(fid[cb])}).")
+                     f"{_p(fid[cb].p_complete)} ({_why_incomplete(fid[cb])}).")
     sb = result.best_team
     if sb is not None and sb in fid and sb != rec.team and sb != cb:
         f = fid[sb]
-        why = (f"P(complete) {_p(f.p_complete)}, below the threshold ({_not_finished(f)})" if not f.qualifies(thr)
+        why = (f"P(complete) {_p(f.p_complete)}, below the threshold ({_why_incomplete(f)})" if not f.qualifies(thr)
                else f"{_h(f.mean - fid[rec.team].mean, 3)} h slower than team {rec.team}" if rec.team is not None else "")
         L.append(f"- The {result.options.mode}-mode simulation's fastest team, {sb}, on real paths: {why}.")
     below = [r for r in sorted(fid) if not fid[r].qualifies(thr)]
@@ -143,6 +166,8 @@ def fidelity_section(result) -> list:
             note.append(f"stopped early after {f.segments.n} of {f.requested} segments")
         if f.segments.n_not_ok:
             note.append(_not_finished(f))
+        if f.causes is not None:
+            note.append(_causes(f))
         L.append(f"| {r} | {c['ok']}/{c['blocked']}/{c['unresolved']} | {f'{eslv:.4f}' if math.isfinite(eslv) else '–'} | {_h(f.mean, 3)} | {_ci(*f.ci95, 3)} "
                  f"| {_p(f.p_complete)} | {_p(f.p_complete_ci95[0])}–{_p(f.p_complete_ci95[1])} | {_h(th, 3)} "
                  f"| {_rel(th, f.mean)} | {_rel(pa, f.mean)} | {_rel(pb, f.mean)} | {'; '.join(note)} |")

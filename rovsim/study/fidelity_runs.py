@@ -97,26 +97,47 @@ class TeamFidelity:
     min_complete: float
     seconds: float
     store: str | None = None
+    failures: object = None
 
     @property
     def mean(self) -> float:
-        """Mean completion time of the composed missions that finished [s] (NaN if none)."""
+        """Mean completion time [s] (NaN if none finished): of the composed missions, or with failures of the
+        completed missions with failures."""
+        if self.failures is not None:
+            return float(self.failures.mean)
         return float(self.composed.mean)
 
     @property
     def ci95(self) -> tuple:
-        """95 % CI of the expected completion time [s] (NaN, NaN when undefined)."""
+        """95 % CI of the expected completion time [s] (NaN, NaN when undefined): the bootstrap over the
+        segments, or with failures Student t over the completed missions."""
+        if self.failures is not None:
+            from rovsim.analysis.completion import CompletionStats
+
+            st = CompletionStats.from_records(self.failures.records)
+            return float(st.ci95_low), float(st.ci95_high)
         return float(self.composed.ci95_low), float(self.composed.ci95_high)
 
     @property
     def p_complete(self) -> float:
-        """P(complete) point estimate (1 − p̂)^n [-]."""
+        """P(complete) [-]: (1 − p̂)^n from the segments, or with failures the fraction of missions with
+        failures that completed (robot failures and blocking both count)."""
+        if self.failures is not None:
+            return float(self.failures.p_complete)
         return float(self.composed.p_complete.p_complete)
 
     @property
     def p_complete_ci95(self) -> tuple:
+        if self.failures is not None:
+            lo, hi = self.failures.p_complete_ci95
+            return float(lo), float(hi)
         pc = self.composed.p_complete
         return float(pc.p_complete_low), float(pc.p_complete_high)
+
+    @property
+    def causes(self):
+        """With failures: :class:`rovsim.analysis.reliability.CompletionCauses` (None without)."""
+        return None if self.failures is None else self.failures.causes
 
     @property
     def defined(self) -> bool:
@@ -141,6 +162,21 @@ class TeamFidelity:
         return ", ".join(parts) if parts else "none"
 
     def to_dict(self) -> dict:
+        d = self._blocking_dict()
+        if self.failures is None:
+            return d
+        # with failures the headline numbers are the missions with failures; the composition stays beside them
+        lo, hi = self.ci95
+        blocking = {k: d[k] for k in ("completion_time_s", "p_complete", "p_complete_ci95", "missions",
+                                      "mission_statuses", "p_finished_composed")}
+        d.update({"completion_time_s": {"mean": self.mean, "ci95": [lo, hi],
+                                        "over": "completed missions with failures (Student t)"},
+                  "p_complete": self.p_complete, "p_complete_ci95": list(self.p_complete_ci95),
+                  "incomplete_causes": self.failures.causes.to_dict(), "failures": self.failures.to_dict(),
+                  "blocking_only": blocking})
+        return d
+
+    def _blocking_dict(self) -> dict:
         seg, com = self.segments, self.composed
         pc = com.p_complete
         return {"method": "leg-level model (rovsim.study.map_fidelity): certified map-mode segments composed into "

@@ -200,6 +200,20 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
                 fidelity[r] = run_team_fidelity(mission, results[r], segments=n_seg, seed=options.seed,
                                                 min_complete=options.min_complete, out=out, executor=ex_opts, bar=bar)
         seconds["map_fidelity"] = time.perf_counter() - t0
+        if mission.reliability.active:  # the missions with failures, every leg drawn from the team's segments
+            from rovsim.study.fidelity_failures import run_team_fidelity_failures
+
+            t0 = time.perf_counter()
+            _say(f"[map fidelity] failures: {options.replicates} missions with failures per team, legs drawn from "
+                 "each team's segments", show)
+            with parallel.executor_session(executor) as ex_opts, progress_bar(
+                    len(feasible), desc="map fidelity, failures", unit="team", quiet=not show) as bar:
+                for r in feasible:
+                    ff = run_team_fidelity_failures(mission, results[r], fidelity[r], replicates=options.replicates,
+                                                    seed=options.seed, out=out, executor=ex_opts)
+                    fidelity[r] = dataclasses.replace(fidelity[r], failures=ff)
+                    bar.update(1)
+            seconds["map_fidelity_failures"] = time.perf_counter() - t0
     recommendation = fidelity_recommendation(fidelity, options.min_complete) if fidelity else None
     if recommendation is not None and recommendation.team is None:
         lk = recommendation.most_likely
