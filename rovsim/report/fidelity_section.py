@@ -70,6 +70,14 @@ def _causes(f) -> str:
     return f"incomplete over {c.n} missions with failures: " + ", ".join(parts)
 
 
+def _eta(result, r) -> str:
+    """The team's covering number η (total) from its evaluation, or "–"."""
+    td = result.tradespace.teams.get(r)
+    ev = getattr(td, "evaluation", None)
+    eta = (getattr(ev, "covering", None) or {}).get("total")
+    return f"{eta:.3f}" if isinstance(eta, float) and math.isfinite(eta) else "–"
+
+
 def _why_incomplete(f) -> str:
     """Why a team's missions do not all complete: the causes with failures, else the segment verdicts."""
     return _causes(f) if f.causes is not None else f"segments not finished: {_not_finished(f)}"
@@ -148,9 +156,11 @@ def fidelity_section(result) -> list:
     rec = result.recommendation
     L = ["## Map fidelity: every team on real paths", "", fidelity_method_words(result), "",
          "Errors are (prediction − map-fidelity mean) / map-fidelity mean. Times in hours.", "",
-         "| r | segments (ok/blocked/unresolved) | segment ESLV [m/s] | mean | 95 % CI | P(complete) | 95 % CI "
+         "η is the covering number of the design's keep-out discs (closed form, docs/connectivity.md; the free "
+         "space of a 400 m × 50 m corridor stops connecting near η = 1.02).", "",
+         "| r | η | segments (ok/blocked/unresolved) | segment ESLV [m/s] | mean | 95 % CI | P(complete) | 95 % CI "
          f"| {result.options.mode} mode | err | (a) err | (b) err | notes |",
-         "|---:|---|---:|---:|---|---:|---|---:|---:|---:|---:|---|"]
+         "|---:|---:|---|---:|---:|---|---:|---|---:|---:|---:|---:|---|"]
     for r in sorted(fid):
         f = fid[r]
         c = f.segments.counts
@@ -168,7 +178,7 @@ def fidelity_section(result) -> list:
             note.append(_not_finished(f))
         if f.causes is not None:
             note.append(_causes(f))
-        L.append(f"| {r} | {c['ok']}/{c['blocked']}/{c['unresolved']} | {f'{eslv:.4f}' if math.isfinite(eslv) else '–'} | {_h(f.mean, 3)} | {_ci(*f.ci95, 3)} "
+        L.append(f"| {r} | {_eta(result, r)} | {c['ok']}/{c['blocked']}/{c['unresolved']} | {f'{eslv:.4f}' if math.isfinite(eslv) else '–'} | {_h(f.mean, 3)} | {_ci(*f.ci95, 3)} "
                  f"| {_p(f.p_complete)} | {_p(f.p_complete_ci95[0])}–{_p(f.p_complete_ci95[1])} | {_h(th, 3)} "
                  f"| {_rel(th, f.mean)} | {_rel(pa, f.mean)} | {_rel(pb, f.mean)} | {'; '.join(note)} |")
     L.append("")
