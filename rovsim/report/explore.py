@@ -1,7 +1,9 @@
 """The tradespace explorer: one self-contained HTML page from one or more results directories.
 
 The page is the web form of the thesis's GUI (§3.3.2, Fig. 3.3): a history of
-CESLV against team size for every loaded run, the detail of any design
+CESLV against team size for every loaded run, led (for ``rovsim run`` results
+with map fidelity) by the map-fidelity recommendation and the mean completion
+time on real paths with its 95 % CI, the detail of any design
 (decision variables, every Table 3.2 margin, subsystem masses, ESLV by
 obstacle class), the terrain and soil inputs of each run, a side-by-side
 comparison of two designs and the trends of Figs. 4.5-4.6.
@@ -245,6 +247,9 @@ def _check(data) -> list[str]:
         elif schema.split("/", 1)[1] != _SCHEMA_MAJOR:
             problems.append(f"schema {schema!r} has a version this rovsim does not read; allowed: "
                             + ", ".join(p + _SCHEMA_MAJOR for p in _SCHEMA_PREFIXES))
+    rec = data.get("recommendation")
+    if rec is not None and not isinstance(rec, dict):
+        problems.append(f"'recommendation' must be an object or null, got {_short(rec)}")
     teams = data.get("teams")
     if not isinstance(teams, list):
         problems.append(f"'teams' must be a list of team entries, got {_short(teams)}")
@@ -261,7 +266,7 @@ def _check(data) -> list[str]:
         if r in seen:
             problems.append(f"teams[{i}].team = {r}: team size given twice")
         seen.add(r)
-        for key in ("design", "margins", "masses_kg", "K_c", "K_m", "N_per_m", "T_hat_s", "simulation"):
+        for key in ("design", "margins", "masses_kg", "K_c", "K_m", "N_per_m", "T_hat_s", "simulation", "map_fidelity"):
             if entry.get(key) is not None and not isinstance(entry[key], dict):
                 problems.append(f"teams[{i}].{key} must be an object or null, got {_short(entry[key])}")
     return problems

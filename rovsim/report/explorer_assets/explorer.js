@@ -146,9 +146,14 @@
     });
     return best ? best.team : null;
   }
-  /** The team a run opens on: its simulated best team, else its highest CESLV. */
-  function headlineTeam(run) { var s = simBestTeam(run); return s !== null ? s : bestTeam(run); }
-  /** Hours with enough significant digits that lo and hi differ (4 at least, 10 at most). */
+  /** The team a run opens on: its map-fidelity recommendation, else (no map fidelity, or no team reaches
+   *  P(complete) >= min_complete) its simulated best team, else its highest CESLV (as RunResult.headline_team). */
+  function headlineTeam(run) {
+    var fr = fidRec(run);
+    if (fr && fr.team !== null) return fr.team;
+    var s = simBestTeam(run);
+    return s !== null ? s : bestTeam(run);
+  }
   /** Decimals (in hours) that make a CI's two ends differ: 3 at least, 8 at most. */
   function ciDecimals(lo, hi) {
     var d = 3;
@@ -161,6 +166,93 @@
     var n = 4;
     while (n < 10 && sig(lo / 3600, n) === sig(hi / 3600, n)) n++;
     return sig(lo / 3600, n) + "–" + sig(hi / 3600, n) + " h";
+  }
+  // ------------------------------------------------------------------ map fidelity (real paths)
+  /** A team's map_fidelity block (run.json of a run with map fidelity), or null. */
+  function fidOf(t) { var f = t && t.map_fidelity; return f && typeof f === "object" ? f : null; }
+  function fidMean(f) { return get(f, ["completion_time_s", "mean"]); }
+  function pair(x) { return Array.isArray(x) ? [x[0], x[1]] : [null, null]; }
+  function fidCI(f) { return pair(get(f, ["completion_time_s", "ci95"])); }
+  /** The run's threshold on P(complete): the recommendation's, else a team block's, else 0.95 (rovsim's default). */
+  function minComplete(run) {
+    var rec = get(run, ["data", "recommendation"]);
+    if (rec && isNum(rec.min_complete)) return rec.min_complete;
+    var ts = teamsOf(run);
+    for (var k = 0; k < ts.length; k++) { var f = fidOf(ts[k]); if (f && isNum(f.min_complete)) return f.min_complete; }
+    return 0.95;
+  }
+  /** A team qualifies when a completion time exists and P(complete) >= the threshold (rovsim.analysis.best_team). */
+  function qualifies(f, thr) { return !!f && isNum(fidMean(f)) && isNum(f.p_complete) && f.p_complete >= thr; }
+  /** The map-fidelity recommendation of a run: run.json's "recommendation" read tolerantly; when the key is missing
+   *  but teams carry map_fidelity blocks, the same rule applied to them (no margin CI then); null when the run has
+   *  no map fidelity (the key is null, or nothing to read). */
+  function fidRec(run) {
+    var d = (run && run.data) || {}, thr = minComplete(run);
+    var has = Object.prototype.hasOwnProperty.call(d, "recommendation");
+    var rec = d.recommendation;
+    if (has && (!rec || typeof rec !== "object")) return null;
+    var num = function (x) { return typeof x === "number" ? x : null; };
+    if (has) {
+      return { team: num(rec.team), mostLikely: num(rec.most_likely), runnerUp: num(rec.runner_up), thr: thr,
+        qualifying: Array.isArray(rec.qualifying) ? rec.qualifying : [], margin: rec.margin_s, marginCI: pair(rec.margin_ci95_s),
+        significant: rec.margin_significant === true, fromFile: true };
+    }
+    var ts = teamsOf(run).filter(function (t) { return !!fidOf(t); });
+    if (!ts.length) return null;
+    var ok = ts.filter(function (t) { return qualifies(fidOf(t), thr); })
+      .sort(function (a, b) { return fidMean(fidOf(a)) - fidMean(fidOf(b)) || a.team - b.team; });
+    var likely = null;
+    ts.forEach(function (t) {
+      var f = fidOf(t), p = isNum(f.p_complete) ? f.p_complete : -1, m = isNum(fidMean(f)) ? fidMean(f) : Infinity;
+      if (!likely || p > likely.p || (p === likely.p && m < likely.m)) likely = { team: t.team, p: p, m: m };
+    });
+    var best = ok.length ? ok[0].team : null, second = ok.length > 1 ? ok[1] : null;
+    return { team: best, mostLikely: likely ? likely.team : null, runnerUp: second ? second.team : null, thr: thr,
+      qualifying: ok.map(function (t) { return t.team; }),
+      margin: second ? fidMean(fidOf(second)) - fidMean(fidOf(ok[0])) : null, marginCI: [null, null], significant: false, fromFile: false };
+  }
+  function hasFidelity(run) { return fidRec(run) !== null; }
+  /** A threshold as written (0.95, not 0.950). */
+  function thrText(x) { return isNum(x) ? String(+x.toPrecision(6)) : "—"; }
+  function pctCI(ci) { return isNum(ci[0]) && isNum(ci[1]) ? pct(ci[0]) + "–" + pct(ci[1]) : "undefined"; }
+  function hoursOrUndef(x, n) { return isNum(x) ? sig(x / 3600, n || 4) + " h" : "undefined"; }
+  /** "mean completion time 1.063 h (95 % CI ...), P(complete) 100 % (95 % CI ...)" of one map_fidelity block. */
+  function fidSummaryText(f) {
+    var m = fidMean(f), ci = fidCI(f);
+    return "mean completion time " + (isNum(m) ? sig(m / 3600, 4) + " h (95 % CI " + ciText(ci[0], ci[1]) + ")" : "undefined (no composed mission finished)") +
+      ", P(complete) " + pct(f.p_complete) + " (95 % CI " + pctCI(pair(f.p_complete_ci95)) + ")";
+  }
+  /** The sentence that heads a run in History: the map-fidelity recommendation, else the simulated or CESLV pick. */
+  function headlineText(i) {
+    var run = RUNS[i], fr = fidRec(run);
+    if (fr) {
+      var thr = thrText(fr.thr);
+      if (fr.team !== null) {
+        var f = fidOf(findTeam(i, fr.team)), s = "Recommended: team " + fr.team + " (map fidelity), the fastest on real paths among the teams with P(complete) ≥ " + thr;
+        if (f) s += ": " + fidSummaryText(f);
+        if (fr.runnerUp !== null) {
+          s += "; runner-up team " + fr.runnerUp + ", " + hoursOrUndef(fr.margin) + " slower";
+          if (isNum(fr.marginCI[0]) && isNum(fr.marginCI[1])) s += " (95 % CI of the difference " + ciText(fr.marginCI[0], fr.marginCI[1]) + "; " + (fr.significant ? "significant" : "not significant") + " at 95 %)";
+        } else s += "; no runner-up (no other team reaches the threshold)";
+        return { team: fr.team, source: "map fidelity", text: s + "." };
+      }
+      var s2 = "No team reaches P(complete) ≥ " + thr + " (map fidelity), so none is recommended";
+      if (fr.mostLikely !== null) {
+        var fl = fidOf(findTeam(i, fr.mostLikely));
+        s2 += "; most likely team " + fr.mostLikely + (fl ? ": " + fidSummaryText(fl) : "");
+      }
+      var sb = simBestTeam(run);
+      if (sb !== null) s2 += ". The page opens on the fastest simulated team, " + sb;
+      return { team: null, source: "map fidelity", text: s2 + "." };
+    }
+    var sbt = simBestTeam(run);
+    if (sbt !== null) {
+      var ct = get(findTeam(i, sbt), ["simulation", "completion_time_s"]) || {};
+      return { team: sbt, source: "simulation", text: "No map fidelity in this run; fastest simulated team: " + sbt +
+        (isNum(ct.mean) ? ", mean completion time " + sig(ct.mean / 3600, 4) + " h (95 % CI " + ciText(ct.ci95_low, ct.ci95_high) + ")" : "") + "." };
+    }
+    var b = bestTeam(run);
+    return { team: b, source: "ceslv", text: b !== null ? "No simulated completion times in this run; highest CESLV: team " + b + "." : "No feasible team in this run." };
   }
   function missionOf(run) {
     var m = get(run, ["data", "mission"]);
@@ -267,11 +359,12 @@
       (s.points || []).forEach(function (p) {
         // Infeasible teams sit on the axis, one row per series so that runs do not hide each other.
         var y = p.infeasible || !isNum(p.y) ? mt + ph - 7 - 11 * sIdx : Y(p.y);
-        var attrs = { "class": "point" + (p.infeasible ? " infeasible" : ""), "data-x": siAttr(p.x), "data-y": siAttr(p.y) };
+        var attrs = { "class": "point" + (p.infeasible ? " infeasible" : "") + (p.below ? " below" : ""), "data-x": siAttr(p.x), "data-y": siAttr(p.y) };
         var tip = p.tip || (s.name + ": " + p.x + ", " + sig(p.y, 4));
         if (p.run !== undefined) { attrs["data-run"] = p.run; attrs["data-team"] = p.team; }
         if (p.run !== undefined && !s.noClick) { attrs.tabindex = 0; attrs.role = "button"; attrs["aria-label"] = tip; }
         var m = marker(p.infeasible ? "cross" : (s.marker || "circle"), X(p.x), y, p.infeasible ? 4.5 : 4.2, s.color, attrs);
+        if (p.below && !p.infeasible) { m.setAttribute("fill", "#fff"); m.setAttribute("stroke", s.color); m.setAttribute("stroke-width", 2); }  // hollow
         m.appendChild(sv("title", { text: tip }));
         if (p.run !== undefined && !s.noClick) {
           m.addEventListener("click", function () { select(p.run, p.team, true); });
@@ -281,6 +374,7 @@
         }
         g.appendChild(m);
         if (p.simBest && !p.infeasible) g.appendChild(sv("circle", { cx: X(p.x), cy: y, r: 9, "class": "best-ring sim", "data-team": p.team, "data-run": p.run }));
+        if (p.fidBest && !p.infeasible) g.appendChild(sv("circle", { cx: X(p.x), cy: y, r: 9, "class": "best-ring fid", "data-team": p.team, "data-run": p.run }));
         if (p.best && !p.infeasible) g.appendChild(sv("circle", { cx: X(p.x), cy: y, r: p.simBest ? 12.5 : 8, "class": "best-ring ceslv", "data-team": p.team, "data-run": p.run }));
       });
       svg.appendChild(g);
@@ -354,9 +448,10 @@
   function renderRuns() {
     var box = clear(byId("runs-table"));
     if (!RUNS.length) { box.appendChild(el("p", { "class": "warn", text: "No runs in this page." })); return; }
-    var thead = el("thead", null, el("tr", null, ["show", "run", "kind", "mission", "overrides", "teams (feasible / total)", "fastest simulated team", "its mean completion time", "highest-CESLV team", "best CESLV", "unfinished replicates", "rovsim", "file"].map(function (h) { return el("th", { text: h }); })));
+    var thead = el("thead", null, el("tr", null, ["show", "run", "kind", "mission", "overrides", "teams (feasible / total)", "recommended (map fidelity)", "fastest simulated team", "its mean completion time", "highest-CESLV team", "best CESLV", "unfinished replicates", "rovsim", "file"].map(function (h) { return el("th", { text: h }); })));
     var tbody = el("tbody");
     RUNS.forEach(function (run, i) {
+      var fr = fidRec(run);
       var ts = teamsOf(run), feas = ts.filter(isFeasible).length, b = bestTeam(run), bt = b !== null ? findTeam(i, b) : null;
       var sb = simBestTeam(run), sbt = sb !== null ? findTeam(i, sb) : null, sbm = get(sbt, ["simulation", "completion_time_s"]) || {};
       var unf = ts.filter(function (t) { return nUnfinished(t.simulation) > 0; }).map(function (t) { return "team " + t.team + ": " + nUnfinished(t.simulation) + " of " + t.simulation.replicates + (reasonsText(t.simulation) ? " (" + reasonsText(t.simulation) + ")" : ""); });
@@ -370,6 +465,7 @@
         el("td", { text: m.name || "—" }),
         el("td", { text: ov || "—" }),
         el("td", { "class": "num", text: feas + " / " + ts.length }),
+        el("td", { "class": "num fid-rec", "data-team": fr && fr.team !== null ? fr.team : null, text: !fr ? "— (no map fidelity)" : fr.team !== null ? "team " + fr.team : "none reaches P(complete) ≥ " + thrText(fr.thr) + (fr.mostLikely !== null ? "; most likely team " + fr.mostLikely : "") }),
         el("td", { "class": "num sim-best", "data-team": sb !== null ? sb : null, text: sb !== null ? String(sb) : (hasSimulation(run) ? "none (no team finished every replicate)" : "—") }),
         el("td", { "class": "num sim-best-time", "data-si": siAttr(sbm.mean), text: isNum(sbm.mean) ? sig(sbm.mean / 3600, 4) + " h (95% CI " + ciText(sbm.ci95_low, sbm.ci95_high) + ")" : "—" }),
         el("td", { "class": "num ceslv-best", "data-team": b !== null ? b : null, text: b !== null ? String(b) : "—" }),
@@ -392,7 +488,48 @@
   }
   function visibleRuns() { return RUNS.map(function (r, i) { return i; }).filter(function (i) { return state.visible[i]; }); }
 
+  /** History's lead: one sentence per visible run (the map-fidelity recommendation when the run has it) and the
+   *  map-fidelity mean completion time with its 95 % CI against team size. */
+  function renderFidelityHistory() {
+    var hbox = clear(byId("history-headline"));
+    visibleRuns().forEach(function (i) {
+      var h = headlineText(i);
+      hbox.appendChild(el("p", { "class": "headline", "data-run": i, "data-team": h.team !== null ? h.team : null, "data-source": h.source },
+        [el("span", { "class": "swatch", style: "background:" + runColor(i) }), RUNS.length > 1 ? runName(i) + ": " : "", el("span", { "class": "headline-text", text: h.text })]));
+    });
+    var series = [], thrs = [];
+    visibleRuns().forEach(function (i) {
+      var fr = fidRec(RUNS[i]);
+      if (!fr) return;
+      if (thrs.indexOf(fr.thr) < 0) thrs.push(fr.thr);
+      var pts = [], band = [];
+      teamsOf(RUNS[i]).forEach(function (t) {
+        var f = fidOf(t);
+        if (!f) return;
+        var m = fidMean(f), ci = fidCI(f), ok = qualifies(f, fr.thr);
+        var c = f.segment_counts || {};
+        var tip = runName(i) + ", r = " + t.team + ": map fidelity " + fidSummaryText(f) +
+          (isNum(f.segments) ? ", " + (isNum(c.ok) ? c.ok + " of " : "") + f.segments + " segments finished" : "") +
+          (ok ? "" : "; below P(complete) ≥ " + thrText(fr.thr) + ", not recommended");
+        pts.push({ x: t.team, y: isNum(m) ? m / 3600 : null, infeasible: !isNum(m), below: !ok, fidBest: t.team === fr.team, run: i, team: t.team, tip: tip });
+        if (isNum(ci[0]) && isNum(ci[1])) band.push({ x: t.team, lo: ci[0] / 3600, hi: ci[1] / 3600 });
+      });
+      if (pts.length) series.push({ name: runName(i) + ": map fidelity mean, 95% CI", color: runColor(i), cls: "trace", attrs: { "data-run": i, "data-series": "map_fidelity" }, points: pts, band: band });
+    });
+    var box = clear(byId("chart-history-fidelity"));
+    if (series.length) {
+      var thr = thrs.length === 1 ? thrText(thrs[0]) : "min_complete";
+      box.appendChild(lineChart({ id: "history-fidelity", title: "Map fidelity (real paths): mean completion time against team size", xLabel: "team size r [robots]", yLabel: "completion time [h]", xInteger: true, series: series,
+        legendNote: ["◎ ring: recommended team", "○ hollow: P(complete) < " + thr + ",", "   not recommended", "× no composed mission finished", "   (time undefined)"] }));
+    } else if (RUNS.some(hasFidelity)) {
+      box.appendChild(el("p", { "class": "hint", id: "history-fidelity-hidden", text: "The runs with map fidelity are hidden: tick them under Loaded runs to show them." }));
+    } else {
+      box.appendChild(el("p", { "class": "hint", id: "history-fidelity-none", text: "No loaded run has map fidelity (rovsim run computes it unless --segments 0)." }));
+    }
+  }
+
   function renderHistory() {
+    renderFidelityHistory();
     var series = visibleRuns().map(function (i) {
       var b = bestTeam(RUNS[i]), sb = simBestTeam(RUNS[i]);
       return {
@@ -731,6 +868,70 @@
     return el("div", null, [el("p", { id: "detail-eslv-equation", text: eq }), el("div", { "class": "detail-grid" }, [table, el("div", { "class": "chart" }, chart)])]);
   }
 
+  /** Detail's "Map fidelity (real paths)" block of team t of run i (null when the run has no map fidelity). */
+  function fidelityBlock(i, t) {
+    var fr = fidRec(RUNS[i]), f = fidOf(t);
+    if (!fr && !f) return null;
+    var wrap = el("div", { id: "detail-fidelity" }, el("h3", { text: "Map fidelity (real paths)" }));
+    if (!f) { wrap.appendChild(el("p", { "class": "hint", id: "detail-fidelity-none", text: "Map fidelity was not run for this team." })); return wrap; }
+    var thr = fr ? fr.thr : (isNum(f.min_complete) ? f.min_complete : 0.95), ok = qualifies(f, thr);
+    var status = fr && fr.team === t.team ? "recommended (the fastest team with P(complete) ≥ " + thrText(thr) + ")"
+      : ok ? "reaches P(complete) ≥ " + thrText(thr) + (fr && fr.team !== null ? "; not the fastest (team " + fr.team + " is)" : "")
+        : "below P(complete) ≥ " + thrText(thr) + ": not recommended" + (fr && fr.mostLikely === t.team && fr.team === null ? " (the most likely team of the run)" : "");
+    wrap.appendChild(el("p", { id: "detail-fidelity-status", "class": ok ? null : "fid-below", "data-qualifies": ok ? "1" : "0", text: status + "." }));
+    if (f.method) wrap.appendChild(el("p", { "class": "hint", text: String(f.method) }));
+    var m = fidMean(f), ci = fidCI(f), mc = pair(get(f, ["completion_time_s", "mc_ci95"])), pci = pair(f.p_complete_ci95), sci = pair(f.p_segment_not_finished_ci95);
+    var nd = ciDecimals(ci[0], ci[1]), c = f.segment_counts || {};
+    function tr(key, label, si, text, extra) {
+      return el("tr", { "data-key": key }, [el("th", { text: label }), el("td", Object.assign({ "class": "num val", "data-si": si === null ? null : siAttr(si), text: text }, extra || {}))]);
+    }
+    function ciCell(key, label, p, text) { return tr(key, label, null, text, { "data-lo": siAttr(p[0]), "data-hi": siAttr(p[1]) }); }
+    var cnt = function (x) { return isNum(x) ? String(x) : "—"; };
+    var rows = [
+      tr("completion_time_s.mean", "mean completion time", m, isNum(m) ? (m / 3600).toFixed(nd) + " h" : "undefined (no composed mission finished)"),
+      ciCell("completion_time_s.ci95", "95% CI (bootstrap over the segments)", ci, ciText(ci[0], ci[1])),
+      ciCell("completion_time_s.mc_ci95", "95% CI, composition Monte Carlo only", mc, ciText(mc[0], mc[1])),
+      tr("p_complete", "P(complete)", f.p_complete, pct(f.p_complete)),
+      ciCell("p_complete_ci95", "P(complete), 95% CI", pci, pctCI(pci)),
+      tr("p_segment_not_finished", "P(a segment does not finish)", f.p_segment_not_finished, pct(f.p_segment_not_finished)),
+      ciCell("p_segment_not_finished_ci95", "P(a segment does not finish), 95% CI", sci, pctCI(sci)),
+      tr("p_finished_composed", "composed missions that finished", f.p_finished_composed, pct(f.p_finished_composed)),
+      tr("segments", "segments driven", f.segments, cnt(f.segments) + " of " + cnt(f.segments_requested) + " requested" + (isNum(f.segment_length_m) ? ", " + sig(f.segment_length_m, 4) + " m each" : ""),
+        { "data-requested": siAttr(f.segments_requested) }),
+      tr("segment_counts", "segments ok / blocked / unresolved", null, cnt(c.ok) + " ok, " + cnt(c.blocked) + " blocked, " + cnt(c.unresolved) + " unresolved",
+        { "data-ok": siAttr(c.ok), "data-blocked": siAttr(c.blocked), "data-unresolved": siAttr(c.unresolved) }),
+      tr("stopped", "stopped early", null, typeof f.stopped === "string" && f.stopped ? f.stopped : "no: every requested segment was driven"),
+      tr("segment_eslv_m_s", "ESLV over the finished segments", f.segment_eslv_m_s, isNum(f.segment_eslv_m_s) ? sig(f.segment_eslv_m_s, 4) + " m/s" : "undefined"),
+      tr("missions", "composed missions", f.missions, cnt(f.missions) + (f.mission_statuses && typeof f.mission_statuses === "object" ? " (" + Object.keys(f.mission_statuses).map(function (k) { return f.mission_statuses[k] + " " + k; }).join(", ") + ")" : "")),
+      tr("n_draws", "ground draws of the plan (path segments + cross legs)", f.n_draws, cnt(f.n_draws) + " (" + cnt(f.n_path_segments) + " + " + cnt(f.n_cross_legs) + ")")
+    ];
+    wrap.appendChild(el("table", { id: "detail-fidelity-table" }, el("tbody", null, rows)));
+    var nf = Array.isArray(f.not_finished_segments) ? f.not_finished_segments : [];
+    wrap.appendChild(el("h3", { text: "Segments that did not finish" }));
+    if (!nf.length) wrap.appendChild(el("p", { id: "detail-fidelity-unfinished-none", text: isNum(f.segments) ? "None: every segment driven finished." : "—" }));
+    else wrap.appendChild(el("table", { id: "detail-fidelity-unfinished" }, [
+      el("thead", null, el("tr", null, ["segment", "status", "verdict"].map(function (h) { return el("th", { text: h }); }))),
+      el("tbody", null, nf.map(function (s) {
+        return el("tr", { "data-segment": isNum(s.segment) ? s.segment : null }, [el("td", { "class": "num", text: isNum(s.segment) ? String(s.segment) : "—" }), el("td", { "class": "status", text: s.status || "—" }), el("td", { "class": "verdict", text: s.verdict || "—" })]);
+      }))]));
+    var pr = f.predictions && typeof f.predictions === "object" ? f.predictions : null;
+    wrap.appendChild(el("h3", { text: "Predictions against map fidelity (error = prediction − map-fidelity mean)" }));
+    if (!pr) { wrap.appendChild(el("p", { "class": "hint", id: "detail-fidelity-predictions-none", text: "No predictions in the results file." })); return wrap; }
+    var mode = get(t, ["simulation", "mode"]) || "thesis";
+    var labels = { thesis_mode: "(c) " + mode + "-mode simulation", ceslv: "(a) CESLV estimate", plan: "(b) plan-aware estimate" };
+    var keys = ["thesis_mode", "ceslv", "plan"].concat(Object.keys(pr).filter(function (k) { return ["thesis_mode", "ceslv", "plan"].indexOf(k) < 0; }));
+    wrap.appendChild(el("table", { id: "detail-fidelity-predictions" }, [
+      el("thead", null, el("tr", null, ["prediction", "value", "error", "relative error"].map(function (h, k) { return el("th", { "class": k ? "num" : null, text: h }); }))),
+      el("tbody", null, keys.filter(function (k) { return pr[k] && typeof pr[k] === "object"; }).map(function (k) {
+        var p = pr[k];
+        return el("tr", { "data-key": k }, [el("th", { text: labels[k] || k }),
+          el("td", { "class": "num value", "data-si": siAttr(p.value_s), text: hoursOrUndef(p.value_s) }),
+          el("td", { "class": "num error", "data-si": siAttr(p.error_s), text: isNum(p.error_s) ? signed(p.error_s / 3600, 4) + " h" : "undefined (no map-fidelity mean)" }),
+          el("td", { "class": "num relative", "data-si": siAttr(p.relative), text: isNum(p.relative) ? signed(100 * p.relative, 3) + " %" : "undefined" })]);
+      }))]));
+    return wrap;
+  }
+
   function optimizerLine(t) {
     var parts = [];
     if (typeof t.message === "string" && t.message) parts.push(t.message);
@@ -781,6 +982,8 @@
       card("team_mass_kg", "team mass", t.team_mass_kg, fmt.mass(t.team_mass_kg)),
       card("drive_power_W", "drive power", t.drive_power_W, isNum(t.drive_power_W) ? sig(t.drive_power_W, 4) + " W" : "—")
     ]));
+    var fb = fidelityBlock(i, t);
+    if (fb) box.appendChild(fb);
     var left = el("div", null, [el("h3", { text: "Decision variables (Table 3.1)" }), designTable(t), el("h3", { text: "Subsystem masses" }), massChart(t)]);
     var right = el("div", null, [el("h3", { text: "Constraint margins (Table 3.2); active highlighted" }), marginsTable(t)]);
     box.appendChild(el("div", { "class": "detail-grid" }, [left, right]));
@@ -874,6 +1077,27 @@
     rows.push(row("K_m", "K_m", get(A, ["K_m", "total"]), get(B, ["K_m", "total"]), function (x) { return sig(x, 4); }));
     rows.push(row("team_mass_kg", "team mass", A.team_mass_kg, B.team_mass_kg, fmt.mass));
     rows.push(row("drive_power_W", "drive power", A.drive_power_W, B.drive_power_W, function (x) { return isNum(x) ? sig(x, 4) + " W" : "—"; }));
+    var fA = fidOf(A), fB = fidOf(B);
+    if (fA || fB) {
+      var ma = fA ? fidMean(fA) : null, mb = fB ? fidMean(fB) : null, cia = fA ? fidCI(fA) : [null, null], cib = fB ? fidCI(fB) : [null, null];
+      var pa = fA ? pair(fA.p_complete_ci95) : [null, null], pb = fB ? pair(fB.p_complete_ci95) : [null, null];
+      var nf = 4;
+      [cia, cib].forEach(function (p) { if (isNum(p[0]) && isNum(p[1])) { var k = 4; while (k < 10 && sig(p[0] / 3600, k) === sig(p[1] / 3600, k)) k++; nf = Math.max(nf, k); } });
+      var fh = function (x) { return isNum(x) ? sig(x / 3600, nf) + " h" : "undefined"; };
+      var cnt = function (x) { return isNum(x) ? String(x) : "—"; };
+      var sc = function (f, k) { return f ? get(f, ["segment_counts", k]) : null; };
+      rows.push(group("Map fidelity (real paths; P(complete) differences in percentage points)"));
+      rows.push(row("map_fidelity.mean", "mean completion time", ma, mb, fh));
+      rows.push(row("map_fidelity.ci95_low", "95% CI, low", cia[0], cib[0], fh));
+      rows.push(row("map_fidelity.ci95_high", "95% CI, high", cia[1], cib[1], fh));
+      rows.push(row("map_fidelity.p_complete", "P(complete)", fA ? fA.p_complete : null, fB ? fB.p_complete : null, pct, true));
+      rows.push(row("map_fidelity.p_complete_ci95_low", "P(complete), 95% CI low", pa[0], pb[0], pct, true));
+      rows.push(row("map_fidelity.p_complete_ci95_high", "P(complete), 95% CI high", pa[1], pb[1], pct, true));
+      rows.push(row("map_fidelity.segments", "segments driven", fA ? fA.segments : null, fB ? fB.segments : null, cnt, true));
+      ["ok", "blocked", "unresolved"].forEach(function (k) { rows.push(row("map_fidelity.segments_" + k, "segments " + k, sc(fA, k), sc(fB, k), cnt, true)); });
+      var st = function (f) { return !f ? "not run" : (typeof f.stopped === "string" && f.stopped ? "stopped early" : "no"); };
+      rows.push(el("tr", { "data-key": "map_fidelity.stopped" }, [el("th", { text: "stopped early" }), el("td", { "class": "num a", title: fA && fA.stopped || null, text: st(fA) }), el("td", { "class": "num b", title: fB && fB.stopped || null, text: st(fB) }), el("td", { "class": "num d", text: "" })]));
+    }
     if (A.simulation || B.simulation) {
       var sa = A.simulation || {}, sb = B.simulation || {}, ca = sa.completion_time_s || {}, cb = sb.completion_time_s || {};
       var lo = [ca.ci95_low, cb.ci95_low].filter(isNum), hi = [ca.ci95_high, cb.ci95_high].filter(isNum);
