@@ -875,9 +875,9 @@
     var wrap = el("div", { id: "detail-fidelity" }, el("h3", { text: "Map fidelity (real paths)" }));
     if (!f) { wrap.appendChild(el("p", { "class": "hint", id: "detail-fidelity-none", text: "Map fidelity was not run for this team." })); return wrap; }
     var thr = fr ? fr.thr : (isNum(f.min_complete) ? f.min_complete : 0.95), ok = qualifies(f, thr);
-    var status = fr && fr.team === t.team ? "recommended (the fastest team with P(complete) ≥ " + thrText(thr) + ")"
-      : ok ? "reaches P(complete) ≥ " + thrText(thr) + (fr && fr.team !== null ? "; not the fastest (team " + fr.team + " is)" : "")
-        : "below P(complete) ≥ " + thrText(thr) + ": not recommended" + (fr && fr.mostLikely === t.team && fr.team === null ? " (the most likely team of the run)" : "");
+    var status = fr && fr.team === t.team ? "Recommended: the fastest team with P(complete) ≥ " + thrText(thr)
+      : ok ? "Reaches P(complete) ≥ " + thrText(thr) + (fr && fr.team !== null ? "; not the fastest (team " + fr.team + " is)" : "")
+        : "Not recommended: below P(complete) ≥ " + thrText(thr) + (fr && fr.mostLikely === t.team && fr.team === null ? " (the most likely team of the run)" : "");
     wrap.appendChild(el("p", { id: "detail-fidelity-status", "class": ok ? null : "fid-below", "data-qualifies": ok ? "1" : "0", text: status + "." }));
     if (f.method) wrap.appendChild(el("p", { "class": "hint", text: String(f.method) }));
     var m = fidMean(f), ci = fidCI(f), mc = pair(get(f, ["completion_time_s", "mc_ci95"])), pci = pair(f.p_complete_ci95), sci = pair(f.p_segment_not_finished_ci95);
