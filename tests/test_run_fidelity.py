@@ -107,7 +107,11 @@ def test_bad_options_name_the_field(kw, words):
 
 
 def test_segments_default_to_the_replicates():
+    from rovsim.study.options import MAX_DEFAULT_SEGMENTS
+
     assert RunOptions(replicates=7).fidelity_segments == 7 and RunOptions(replicates=7, segments=3).fidelity_segments == 3
+    assert RunOptions().fidelity_segments == MAX_DEFAULT_SEGMENTS == 64  # the default run: 100 replicates, 64 segments
+    assert RunOptions(replicates=100, segments=100).fidelity_segments == 100
 
 
 def test_with_failures_map_fidelity_counts_robot_failures_and_blocking_separately(tmp_path, mission_path):

@@ -94,7 +94,7 @@ def add_arguments(p) -> None:
                    help="teams of the map-mode comparison (default: the highest-CESLV team and the simulated best team)")
     p.add_argument("--segments", type=_count, default=None, metavar="N",
                    help="map fidelity (the headline): certified map-mode segments of the site spacing per team, composed "
-                        "into missions of the team's plan (default: --replicates; a team that cannot reach --min-complete "
+                        "into missions of the team's plan (default: --replicates, at most 64; a team that cannot reach --min-complete "
                         "stops early; 0 leaves map fidelity out)")
     p.add_argument("--min-complete", type=_probability, default=DEFAULT_MIN_COMPLETE, metavar="P",
                    help=f"the recommended team is the fastest in map fidelity among the teams with P(complete) >= P "

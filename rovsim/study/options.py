@@ -13,7 +13,7 @@ import numpy as np
 from rovsim.errors import RovsimError
 from rovsim.io.fields import FIELD_SPECS
 
-__all__ = ["DEFAULT_REPLICATES", "DEFAULT_MAP_REPLICATES", "MAP_MODE_REPLICATES", "DEFAULT_MIN_COMPLETE", "RUN_PLANNERS", "TRAVERSABILITY_SOURCES", "PLANNER_ON_BLOCKED",
+__all__ = ["DEFAULT_REPLICATES", "DEFAULT_MAP_REPLICATES", "MAP_MODE_REPLICATES", "DEFAULT_MIN_COMPLETE", "MAX_DEFAULT_SEGMENTS", "RUN_PLANNERS", "TRAVERSABILITY_SOURCES", "PLANNER_ON_BLOCKED",
            "RunError", "RunOptions"]
 
 #: Replicates per team of ``rovsim run`` (the defaults finish in < 5 min on 2 cores: docs/mission-simulator.md).
@@ -25,6 +25,9 @@ DEFAULT_MAP_REPLICATES = 0
 MAP_MODE_REPLICATES = 5
 #: The headline's threshold on P(complete) (``--min-complete``).
 DEFAULT_MIN_COMPLETE = 0.95
+#: Map-fidelity segments per team when ``--segments`` is not given: ``--replicates``, at most this many (64
+#: segments of every Mars team cost about 3.5 min of the default run on 2 cores; docs/mission-simulator.md).
+MAX_DEFAULT_SEGMENTS = 64
 #: Planners the run can simulate (``explicit`` needs ``[[plans]]`` in the mission for every team).
 RUN_PLANNERS = ("makespan", "natural", "explicit")
 #: Where the crossing limits come from: the design's own (Table 3.1) or the pymunk side-view model.
@@ -91,7 +94,7 @@ class RunOptions:
     segments : int or None
         Map fidelity (:mod:`rovsim.study.fidelity_runs`): certified map-mode
         segments per team (at most; a team that cannot reach ``min_complete``
-        stops early); None: ``replicates``; 0 leaves map fidelity out (the
+        stops early); None: ``replicates``, at most :data:`MAX_DEFAULT_SEGMENTS`; 0 leaves map fidelity out (the
         headline then comes from the simulation, with a note).
     min_complete : float
         The headline team is the fastest in map fidelity among the teams with
@@ -125,8 +128,9 @@ class RunOptions:
 
     @property
     def fidelity_segments(self) -> int:
-        """Map-fidelity segments per team: :attr:`segments`, or :attr:`replicates` when it is None."""
-        return self.replicates if self.segments is None else int(self.segments)
+        """Map-fidelity segments per team: :attr:`segments`, or when it is None :attr:`replicates` capped at
+        :data:`MAX_DEFAULT_SEGMENTS`."""
+        return min(self.replicates, MAX_DEFAULT_SEGMENTS) if self.segments is None else int(self.segments)
 
     def __post_init__(self):
         from rovsim.sim.mission.executor import MODES, ROUTES
