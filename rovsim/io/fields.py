@@ -201,6 +201,8 @@ FIELD_SPECS: dict[str, tuple[type, dict[str, FieldSpec]]] = {
             # the connectivity constraint of the optimizer (rovsim.optimize.connectivity); left out: off
             "max_covering": FieldSpec("num", lo=0, hi=10, lo_open=True, optional=True,
                                       unset="off: no covering constraint"),
+            # the ESLV the model reports and the optimizer maximises (rovsim.model.eslv_calibrated)
+            "eslv": CHOICE("thesis", "map_calibrated", default="thesis"),
         },
     ),
     "tasks": (

@@ -113,6 +113,7 @@ class ModelOptions:
     wong_reece_c1: float = 0.43  #: θ_m = (c1 + c2 s) θ1, Wong & Reece (1967) [-]
     wong_reece_c2: float = 0.32  #: [-]
     max_covering: float | None = None  #: optimizer constraint covering(design) <= this [-] (docs/connectivity.md); None: off
+    eslv: str = "thesis"  #: ESLV of evaluate / the optimizer: "thesis" (Eq. 3.15) or "map_calibrated" (rovsim.model.eslv_calibrated)
 
 
 @dataclass(frozen=True)

@@ -20,10 +20,13 @@ applies it itself, at which point ``Mission.to_dict()`` can return every field.
 from __future__ import annotations
 
 __all__ = ["RELIABILITY_PHYSICS_FIELDS", "omit_unset_reliability_for_store_hash", "omit_default_planner_for_store_hash",
-           "omit_unset_model_for_store_hash", "MODEL_OPTIONAL_FIELDS", "omit_empty_team_for_store_hash"]
+           "omit_unset_model_for_store_hash", "MODEL_OPTIONAL_FIELDS", "MODEL_DEFAULTED_FIELDS", "omit_empty_team_for_store_hash"]
 
 #: ``[model]`` fields added after result stores had been written, written only when set (not None).
 MODEL_OPTIONAL_FIELDS = ("max_covering",)
+
+#: ``[model]`` fields added after result stores had been written, written only when they differ from this default.
+MODEL_DEFAULTED_FIELDS = {"eslv": "thesis"}
 
 #: The ``[reliability]`` fields of the physics-derived immobilisation, added after the rest of the section.
 RELIABILITY_PHYSICS_FIELDS = ("immobilisation", "physics_cohesion_range", "physics_friction_angle_range",
@@ -90,10 +93,14 @@ def omit_unset_model_for_store_hash(d: dict, model) -> dict:
     Returns
     -------
     dict
-        ``d``: a mission without ``max_covering`` keeps the dictionary (and the store hash) it had before the field.
+        ``d``: a mission without ``max_covering`` keeps the dictionary (and the store hash) it had before the field;
+        likewise ``eslv`` (:data:`MODEL_DEFAULTED_FIELDS`) while it is ``"thesis"``.
     """
     for name in MODEL_OPTIONAL_FIELDS:
         if getattr(model, name, None) is None:
+            d["model"].pop(name, None)
+    for name, default in MODEL_DEFAULTED_FIELDS.items():
+        if getattr(model, name, default) == default:
             d["model"].pop(name, None)
     return d
 

@@ -21,6 +21,7 @@ import numpy as np
 from rovsim.model import chassis as ch
 from rovsim.model import covering as cv
 from rovsim.model import eslv as es
+from rovsim.model import eslv_calibrated as ec
 from rovsim.model import mechanics as mech
 from rovsim.model import robot as rb
 from rovsim.model import terrain as tr
@@ -223,7 +224,11 @@ def _core(d: rb.RobotDesign, mission, max_iter: int = 100, rtol: float = 1e-12) 
         k_slope=mission.delays.k_slope, t_star_bump=mission.delays.t_star_bump,
         t_star_ditch=mission.delays.t_star_ditch, slope_mean=terr.slope_mean,
     )
-    res = es.eslv(v, cls)
+    if getattr(mission.model, "eslv", "thesis") == "map_calibrated":  # [model] eslv: the map-calibrated ESLV
+        eta = cv.design_covering(d, terr).total
+        res = ec.calibrated_result(v, cls, eta)  # K_c, K_m stay Table 3.4's
+    else:
+        res = es.eslv(v, cls)  # Eq. (3.15)
     masses = {
         "payload": k.payload_mass + np.zeros(np.shape(m)),  # not 0 * m: that is NaN for an infinite mass
         "electronics": k.electronics_mass + np.zeros(np.shape(m)),
@@ -392,6 +397,9 @@ def evaluate(design: rb.RobotDesign, mission, team: int = 1, feasibility_tol: fl
         raise MissionError("design", [(n, "must be finite") for n in bad])
     c = _core(design, mission)
     r = c["eslv"]
+    covering = cv.design_covering(design, mission.terrain)
+    if getattr(mission.model, "eslv", "thesis") == "map_calibrated":  # warn outside the calibration's fitted range
+        ec.check_fitted_range(design, mission, float(covering.total), action="warn", what=f"the design (team of {team})")
     team_mass = team * _f(c["masses"]["robot"])
     margins = {n: _f(c["margins"][n]) for n in CONSTRAINTS if n != "mass"}
     margins = {"mass": team_mass - mission.budget.mass_budget, **margins}
@@ -431,7 +439,7 @@ def evaluate(design: rb.RobotDesign, mission, team: int = 1, feasibility_tol: fl
         params=mission.to_dict(),
         feasibility_tol=feasibility_tol,
         active_tol=active_tol,
-        covering=cv.design_covering(design, mission.terrain).to_dict(),
+        covering=covering.to_dict(),
     )
 
 

@@ -62,6 +62,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rovsim.model import evaluation as ev
+from rovsim.model import eslv_calibrated as ec
 from rovsim.model import robot as rb
 from rovsim.optimize import connectivity as cn
 from rovsim.io.mission import MissionError
@@ -582,6 +583,9 @@ def team_design(mission, key, results, space, objective, n_extra=0) -> TeamDesig
                    f"robot {e.masses['robot']:.2f} kg, team {e.team_mass:.1f} kg; active: {', '.join(e.active) or '-'}")
             if cov is not None:
                 msg += f"; covering {e.covering['total']:.4f} (max_covering {cov.max_covering:g})"
+            if getattr(mission.model, "eslv", "thesis") == "map_calibrated":
+                bad = ec.range_violations(design, mission, e.covering["total"])
+                msg += "; calibrated ESLV" + (f" outside its fitted range ({', '.join(n for n, *_ in bad)})" if bad else " in its fitted range")
             return TeamDesign(team=team, feasible=True, design=design, evaluation=e, ceslv=e.ceslv, eslv=e.eslv, blocking=(),
                               n_evaluations=n_rows, message=msg, n_starts=len(results), n_feasible_starts=len(feasible_starts),
                               best_start=r.job.origin, objective=objective)
