@@ -61,7 +61,8 @@ from rovsim.model import eslv as es
 
 __all__ = ["COEFFICIENTS", "FITTED_RANGE", "CROSS_CORRECTED", "CalibratedESLV", "calibrated_eslv", "tortuosity",
            "crossing_factors", "range_violations", "check_fitted_range", "CalibrationRangeWarning",
-           "CalibrationRangeError", "REFIT_COMMAND"]
+           "CalibrationRangeError", "REFIT_COMMAND", "continued_eslv", "objective_eslv", "calibrated_result",
+           "CONTINUATION_FRACTION"]
 
 #: The command that refits :data:`COEFFICIENTS` and :data:`FITTED_RANGE` (it prints both blocks).
 REFIT_COMMAND = "python validation/eslv_calibration.py OUTDIR"
@@ -184,6 +185,33 @@ def calibrated_eslv(v, K: dict, eta, coefficients=None) -> CalibratedESLV:
     return CalibratedESLV(eslv=value, finite=finite, tortuosity=tau, crossing=cross, covering=eta)
 
 
+#: Fraction of η_c up to which the optimizer's continued ESLV equals the calibrated one (beyond it, linear).
+CONTINUATION_FRACTION = 0.98
+
+
+def continued_eslv(v, K: dict, eta, coefficients=None):
+    r"""The calibrated ESLV continued smoothly past η_c, for the optimizer's objective [m/s].
+
+    Equal to :func:`calibrated_eslv` for η <= η_s = 0.98 η_c; beyond, the
+    percolation term a η/(η_c - η) is replaced by its tangent at η_s (value and
+    slope continuous), so the objective keeps falling with η and SLSQP's finite
+    differences point back into the connected regime instead of meeting the flat
+    0 of :func:`calibrated_eslv` (the role Eq. 3.15's own continuation for
+    K_m >= 1 plays for the thesis's ESLV).
+    """
+    c = COEFFICIENTS if coefficients is None else coefficients
+    eta = np.asanyarray(eta, dtype=float)
+    ec_, a = c["eta_c"], c["a_keepout"]
+    es_ = CONTINUATION_FRACTION * ec_
+    lin = a * es_ / (ec_ - es_) + a * ec_ / (ec_ - es_) ** 2 * (eta - es_)  # tangent of a η/(η_c - η) at η_s
+    safe = np.minimum(eta, es_)
+    perc = np.where(eta <= es_, a * safe / (ec_ - safe), lin)
+    tau = 1.0 + c["alpha_usm"] * np.asanyarray(K["usm"]) + c["alpha_dsm"] * np.asanyarray(K["dsm"]) + perc
+    b = crossing_factors(eta, c)
+    cross = 1.0 + sum(b[k] * np.asanyarray(K[k]) for k in CROSS_CORRECTED)
+    return np.asanyarray(v) / (tau * cross)
+
+
 def calibrated_result(v, classes: es.ObstacleClasses, eta) -> es.ESLVResult:
     """An :class:`rovsim.model.eslv.ESLVResult` whose ``eslv``/``finite`` are the calibrated ones.
 
@@ -192,6 +220,11 @@ def calibrated_result(v, classes: es.ObstacleClasses, eta) -> es.ESLVResult:
     ref = es.eslv(v, classes)
     cal = calibrated_eslv(v, ref.K, eta)
     return es.ESLVResult(cal.eslv, cal.finite, ref.K_c, ref.K_m, ref.K, classes)
+
+
+def objective_eslv(v, classes: es.ObstacleClasses, eta):
+    """:func:`continued_eslv` from Table 3.4's classes [m/s] (the optimizer's objective under ``map_calibrated``)."""
+    return continued_eslv(v, classes.K(v), eta)
 
 
 def _quantities(design, mission, eta):

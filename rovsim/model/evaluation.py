@@ -227,8 +227,10 @@ def _core(d: rb.RobotDesign, mission, max_iter: int = 100, rtol: float = 1e-12) 
     if getattr(mission.model, "eslv", "thesis") == "map_calibrated":  # [model] eslv: the map-calibrated ESLV
         eta = cv.design_covering(d, terr).total
         res = ec.calibrated_result(v, cls, eta)  # K_c, K_m stay Table 3.4's
+        objective = ec.objective_eslv(v, cls, eta)  # continued past η_c for the optimizer
     else:
         res = es.eslv(v, cls)  # Eq. (3.15)
+        objective = None  # the optimizer continues Eq. (3.15) itself
     masses = {
         "payload": k.payload_mass + np.zeros(np.shape(m)),  # not 0 * m: that is NaN for an infinite mass
         "electronics": k.electronics_mass + np.zeros(np.shape(m)),
@@ -243,7 +245,7 @@ def _core(d: rb.RobotDesign, mission, max_iter: int = 100, rtol: float = 1e-12) 
         "robot": m,
     }
     return dict(
-        v=v, z_cg=z_cg, z_chassis=z_ch, margins=mg, masses=masses, eslv=res, mass_converged=converged,
+        v=v, z_cg=z_cg, z_chassis=z_ch, margins=mg, masses=masses, eslv=res, eslv_objective=objective, mass_converged=converged,
         drive_power=P_drive, total_power=P, mean_slope=theta_bar, level=level, weight=W,
         bump_front=bf, bump_rear=br, ditch_front=df, ditch_rear=dr,
     )
@@ -459,6 +461,7 @@ class BatchEvaluation:
     K_c: np.ndarray
     K_m: np.ndarray
     nominal_velocity: np.ndarray
+    eslv_objective: np.ndarray | None = None  #: [model] eslv = "map_calibrated": the ESLV continued past η_c (else None)
 
 
 def evaluate_batch(X, mission, team: int = 1) -> BatchEvaluation:
@@ -479,4 +482,5 @@ def evaluate_batch(X, mission, team: int = 1) -> BatchEvaluation:
         eslv=np.array(e), ceslv=team * np.array(e), robot_mass=np.array(m), margins=margins, normalized=normalized,
         K_c=np.broadcast_to(r.K_c, (n,)).copy(), K_m=np.broadcast_to(r.K_m, (n,)).copy(),
         nominal_velocity=np.broadcast_to(c["v"], (n,)).copy(),
+        eslv_objective=None if c["eslv_objective"] is None else np.broadcast_to(c["eslv_objective"], (n,)).copy(),
     )

@@ -333,7 +333,9 @@ class RoundEvaluator:
 
     ``f`` is the objective to minimise (-ESLV in m/s, or -ESLV·m_fixed/m_robot),
     with the Eq. (3.15) form v(1-K_m)/(1+K_c) continued below zero for K_m >= 1
-    so that SLSQP has a slope to follow; ``g`` are the normalised margins
+    so that SLSQP has a slope to follow (under ``[model] eslv = "map_calibrated"``
+    the calibrated ESLV, continued past its η_c:
+    :func:`rovsim.model.eslv_calibrated.continued_eslv`); ``g`` are the normalised margins
     (NaN where undefined).  ``scenarios`` (optional) maps mission keys
     ("terrain.bump_s", ...) to arrays; job.scenario picks the row.
     """
@@ -357,7 +359,10 @@ class RoundEvaluator:
             mission = mission.replace(**{k: v[idx] for k, v in self.scenarios.items()})
         b = ev.evaluate_batch(X, mission, team=teams)
         with np.errstate(all="ignore"):
-            eslv_ext = b.nominal_velocity * (1.0 - b.K_m) / (1.0 + b.K_c)  # Eq. (3.15), continued for K_m >= 1
+            if b.eslv_objective is None:
+                eslv_ext = b.nominal_velocity * (1.0 - b.K_m) / (1.0 + b.K_c)  # Eq. (3.15), continued for K_m >= 1
+            else:  # [model] eslv = "map_calibrated", continued past η_c (rovsim.model.eslv_calibrated.continued_eslv)
+                eslv_ext = b.eslv_objective
             per_mass = eslv_ext * self.m_ref / b.robot_mass
         is_pm = np.repeat(np.array([j.objective == "eslv_per_mass" for j in jobs]), sizes)
         f = -np.where(is_pm, per_mass, eslv_ext)
