@@ -73,6 +73,7 @@ __all__ = [
     "BOUNDS",
     "VariableSpace",
     "DEFAULT_SPACE",
+    "calibrated_space",
     "TeamDesign",
     "StrategyB",
     "optimize_team",
@@ -189,6 +190,29 @@ class VariableSpace:
 
 
 DEFAULT_SPACE = VariableSpace()
+
+
+def calibrated_space(mission, space: VariableSpace) -> VariableSpace:
+    """``space`` with θ_up, θ_dn kept inside the calibrated ESLV's fitted range under ``[model] eslv = "map_calibrated"``.
+
+    The calibration (:mod:`rovsim.model.eslv_calibrated`) saw slope limits only
+    in :data:`~rovsim.model.eslv_calibrated.FITTED_RANGE`; below it, its cheap
+    avoided-slope term (α_usm K_usm) would reward a robot that cannot climb at
+    all (θ_up -> 0), a design map mode never drove.  The optimizer therefore
+    refuses to leave that range in the two slope limits (the bounds are
+    intersected); every other quantity outside the range only warns.  Unchanged
+    under ``"thesis"``.
+    """
+    if getattr(mission.model, "eslv", "thesis") != "map_calibrated":
+        return space
+    lo, hi = list(space.lower), list(space.upper)
+    for i, name in ((6, "theta_up"), (7, "theta_dn")):
+        flo, fhi = ec.FITTED_RANGE[name]
+        lo[i], hi[i] = max(lo[i], flo), min(hi[i], fhi)
+        if not lo[i] < hi[i]:
+            raise RovsimError(f"[model] eslv = \"map_calibrated\": the design bounds of {name} [{space.lower[i]:.4g}, "
+                              f"{space.upper[i]:.4g}] rad miss the calibration's fitted range [{flo:.4g}, {fhi:.4g}] rad")
+    return VariableSpace(lower=tuple(lo), upper=tuple(hi), log=space.log)
 
 
 def sobol_starts(n: int, seed=0) -> np.ndarray:
@@ -739,6 +763,7 @@ def optimize_teams(mission, teams, *, starts: int = 16, seed=0, warm_starts=(), 
     """
     teams = sorted({_check_team(t) for t in teams})
     starts = _check_starts(starts)
+    space = calibrated_space(mission, space)
     if objective not in ("ceslv", "eslv_per_mass"):
         raise ValueError(f"objective must be 'ceslv' or 'eslv_per_mass', got {objective!r}")
     budget, m0 = mission.budget.mass_budget, fixed_mass(mission)
