@@ -147,3 +147,7 @@ def test_calibrated_objective_changes_the_design(mars, cal):
         assert c.ceslv >= evaluate(t.design, cal, 12).ceslv * (1 - 1e-6)
         assert t.ceslv >= evaluate(c.design, mars, 12).ceslv * (1 - 1e-6)
         assert math.isfinite(c.ceslv) and "calibrated ESLV" in c.message
+        # the slope limits stay inside the fitted range (refused outside it), the thesis's need not
+        for name in ("theta_up", "theta_dn"):
+            lo, hi = ec.FITTED_RANGE[name]
+            assert lo * (1 - 1e-9) <= getattr(c.design, name) <= hi * (1 + 1e-9)
