@@ -62,6 +62,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rovsim.model import evaluation as ev
+from rovsim.model import eslv_calibrated as ec
 from rovsim.model import robot as rb
 from rovsim.optimize import connectivity as cn
 from rovsim.io.mission import MissionError
@@ -72,6 +73,7 @@ __all__ = [
     "BOUNDS",
     "VariableSpace",
     "DEFAULT_SPACE",
+    "calibrated_space",
     "TeamDesign",
     "StrategyB",
     "optimize_team",
@@ -188,6 +190,29 @@ class VariableSpace:
 
 
 DEFAULT_SPACE = VariableSpace()
+
+
+def calibrated_space(mission, space: VariableSpace) -> VariableSpace:
+    """``space`` with θ_up, θ_dn kept inside the calibrated ESLV's fitted range under ``[model] eslv = "map_calibrated"``.
+
+    The calibration (:mod:`rovsim.model.eslv_calibrated`) saw slope limits only
+    in :data:`~rovsim.model.eslv_calibrated.FITTED_RANGE`; below it, its cheap
+    avoided-slope term (α_usm K_usm) would reward a robot that cannot climb at
+    all (θ_up -> 0), a design map mode never drove.  The optimizer therefore
+    refuses to leave that range in the two slope limits (the bounds are
+    intersected); every other quantity outside the range only warns.  Unchanged
+    under ``"thesis"``.
+    """
+    if getattr(mission.model, "eslv", "thesis") != "map_calibrated":
+        return space
+    lo, hi = list(space.lower), list(space.upper)
+    for i, name in ((6, "theta_up"), (7, "theta_dn")):
+        flo, fhi = ec.FITTED_RANGE[name]
+        lo[i], hi[i] = max(lo[i], flo), min(hi[i], fhi)
+        if not lo[i] < hi[i]:
+            raise RovsimError(f"[model] eslv = \"map_calibrated\": the design bounds of {name} [{space.lower[i]:.4g}, "
+                              f"{space.upper[i]:.4g}] rad miss the calibration's fitted range [{flo:.4g}, {fhi:.4g}] rad")
+    return VariableSpace(lower=tuple(lo), upper=tuple(hi), log=space.log)
 
 
 def sobol_starts(n: int, seed=0) -> np.ndarray:
@@ -332,7 +357,9 @@ class RoundEvaluator:
 
     ``f`` is the objective to minimise (-ESLV in m/s, or -ESLV·m_fixed/m_robot),
     with the Eq. (3.15) form v(1-K_m)/(1+K_c) continued below zero for K_m >= 1
-    so that SLSQP has a slope to follow; ``g`` are the normalised margins
+    so that SLSQP has a slope to follow (under ``[model] eslv = "map_calibrated"``
+    the calibrated ESLV, continued past its η_c:
+    :func:`rovsim.model.eslv_calibrated.continued_eslv`); ``g`` are the normalised margins
     (NaN where undefined).  ``scenarios`` (optional) maps mission keys
     ("terrain.bump_s", ...) to arrays; job.scenario picks the row.
     """
@@ -356,7 +383,10 @@ class RoundEvaluator:
             mission = mission.replace(**{k: v[idx] for k, v in self.scenarios.items()})
         b = ev.evaluate_batch(X, mission, team=teams)
         with np.errstate(all="ignore"):
-            eslv_ext = b.nominal_velocity * (1.0 - b.K_m) / (1.0 + b.K_c)  # Eq. (3.15), continued for K_m >= 1
+            if b.eslv_objective is None:
+                eslv_ext = b.nominal_velocity * (1.0 - b.K_m) / (1.0 + b.K_c)  # Eq. (3.15), continued for K_m >= 1
+            else:  # [model] eslv = "map_calibrated", continued past η_c (rovsim.model.eslv_calibrated.continued_eslv)
+                eslv_ext = b.eslv_objective
             per_mass = eslv_ext * self.m_ref / b.robot_mass
         is_pm = np.repeat(np.array([j.objective == "eslv_per_mass" for j in jobs]), sizes)
         f = -np.where(is_pm, per_mass, eslv_ext)
@@ -582,6 +612,9 @@ def team_design(mission, key, results, space, objective, n_extra=0) -> TeamDesig
                    f"robot {e.masses['robot']:.2f} kg, team {e.team_mass:.1f} kg; active: {', '.join(e.active) or '-'}")
             if cov is not None:
                 msg += f"; covering {e.covering['total']:.4f} (max_covering {cov.max_covering:g})"
+            if getattr(mission.model, "eslv", "thesis") == "map_calibrated":
+                bad = ec.range_violations(design, mission, e.covering["total"])
+                msg += "; calibrated ESLV" + (f" outside its fitted range ({', '.join(n for n, *_ in bad)})" if bad else " in its fitted range")
             return TeamDesign(team=team, feasible=True, design=design, evaluation=e, ceslv=e.ceslv, eslv=e.eslv, blocking=(),
                               n_evaluations=n_rows, message=msg, n_starts=len(results), n_feasible_starts=len(feasible_starts),
                               best_start=r.job.origin, objective=objective)
@@ -730,6 +763,7 @@ def optimize_teams(mission, teams, *, starts: int = 16, seed=0, warm_starts=(), 
     """
     teams = sorted({_check_team(t) for t in teams})
     starts = _check_starts(starts)
+    space = calibrated_space(mission, space)
     if objective not in ("ceslv", "eslv_per_mass"):
         raise ValueError(f"objective must be 'ceslv' or 'eslv_per_mass', got {objective!r}")
     budget, m0 = mission.budget.mass_budget, fixed_mass(mission)
