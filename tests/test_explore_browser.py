@@ -146,6 +146,8 @@ def test_clicking_a_point_shows_that_design(tab, site):
     assert float(cards["eslv_m_s"]) == truth["eslv_m_s"]
     assert float(cards["K_c"]) == truth["K_c"]["total"] and float(cards["K_m"]) == truth["K_m"]["total"]
     assert float(cards["robot_mass_kg"]) == truth["masses_kg"]["robot"]
+    # the closed-form covering number of the keep-out discs (docs/connectivity.md)
+    assert float(cards["covering"]) == truth["covering"]["total"]
     shown = _num(p.text_content('#detail-cards .card[data-key="ceslv_m_s"] .v'))
     assert shown == pytest.approx(truth["ceslv_m_s"], rel=DISPLAY_RTOL)
     # Decision variables: every one, exactly; B displayed in cm and in inches.

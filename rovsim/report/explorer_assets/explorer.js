@@ -980,7 +980,10 @@
       card("K_m", "K_m", get(t, ["K_m", "total"]), sig(get(t, ["K_m", "total"]), 4)),
       card("robot_mass_kg", "robot mass", m.robot, fmt.mass(m.robot)),
       card("team_mass_kg", "team mass", t.team_mass_kg, fmt.mass(t.team_mass_kg)),
-      card("drive_power_W", "drive power", t.drive_power_W, isNum(t.drive_power_W) ? sig(t.drive_power_W, 4) + " W" : "—")
+      card("drive_power_W", "drive power", t.drive_power_W, isNum(t.drive_power_W) ? sig(t.drive_power_W, 4) + " W" : "—"),
+      card("covering", "covering number η (keep-out discs)", get(t, ["covering", "total"]),
+           isNum(get(t, ["covering", "total"])) ? sig(get(t, ["covering", "total"]), 3) + " (" +
+             sig(100 * get(t, ["covering", "area_fraction"]), 3) + " % of the ground)" : "—")
     ]));
     var fb = fidelityBlock(i, t);
     if (fb) box.appendChild(fb);
