@@ -275,14 +275,61 @@ def _compose(ground: PlanGround, t_ok, ok, blocked, idx):
     return robot, times, done, hit_blocked
 
 
-def compose_missions(plan, segments: SegmentSample, n_missions: int, rng, *, sampling_time=None, n_boot: int = 200,
+def _type_rows(plan, samples: dict) -> list:
+    """For a mixed team: (sample, robot indices) per type name of ``plan.robot_types``, in ``samples`` order."""
+    names = tuple(plan.robot_types)
+    if len(names) != len(plan.robots):
+        raise MapFidelityError(f"a mixed team's segments (one sample per type {sorted(samples)!r}) need the plan's "
+                               f"robot_types, one per robot (got {len(names)} for {len(plan.robots)} robots)")
+    missing = sorted(set(names) - set(samples))
+    if missing:
+        raise MapFidelityError(f"segments: no sample for robot type(s) {missing!r} (samples for {sorted(samples)!r})")
+    out = []
+    for name, smp in samples.items():
+        rows = np.array([j for j, n in enumerate(names) if n == name], int)
+        out.append((smp, rows))
+    return out
+
+
+def _compose_mixed(ground: PlanGround, parts, idx):
+    """:func:`_compose` for a mixed team: robot j's draws from its own type's sample, at the same indices ``idx``.
+
+    ``parts``: (t_ok (K,), ok (K,), blocked (K,), robot rows) per type.
+    """
+    M, R = idx.shape[0], ground.weights.shape[0]
+    robot = np.zeros((M, R))
+    bad = np.zeros((M, R), bool)
+    hit = np.zeros((M, R), bool)
+    for t_ok, ok, blocked, rows in parts:
+        if rows.size == 0:
+            continue
+        W = ground.weights[rows]
+        needs = ground.needs[rows].T.astype(float)
+        robot[:, rows] = t_ok[idx] @ W.T + ground.sampling[rows][None, :]
+        bad[:, rows] = (~ok[idx]).astype(float) @ needs > 0.0
+        hit[:, rows] = blocked[idx].astype(float) @ needs > 0.0
+    if R == 0:
+        z = np.zeros(M)
+        return robot, z, np.ones(M, bool), np.zeros(M, bool)
+    robot = np.where(bad, np.nan, robot)
+    done = ~bad.any(axis=1)
+    times = np.where(done, robot.max(axis=1), np.nan)
+    return robot, times, done, hit.any(axis=1)
+
+
+def compose_missions(plan, segments, n_missions: int, rng, *, sampling_time=None, n_boot: int = 200,
                      n_missions_boot: int = 200) -> ComposedMissions:
     """Compose ``n_missions`` missions of ``plan`` from ``segments`` (module docstring) and summarise them.
 
     Parameters
     ----------
     plan : TeamPlan
-    segments : SegmentSample
+    segments : SegmentSample or dict
+        The team's sample; for a mixed team (``plan.robot_types`` set) a dict {type name: SegmentSample}, one
+        sample per type (each type's design), all of the same size and length.  Robot j's draws are taken
+        from its own type's sample **at the same indices** as every other robot's: segment i of every type
+        was driven on the same map and heading (the same segment stream, :func:`segment_seed`), so robots of
+        different types on the same ground meet the same terrain, each with its own design.
     n_missions : int
         Composed missions (>= 1).
     rng : int, SeedSequence, Generator or None
@@ -298,7 +345,20 @@ def compose_missions(plan, segments: SegmentSample, n_missions: int, rng, *, sam
 
     if isinstance(n_missions, bool) or not isinstance(n_missions, (int, np.integer)) or n_missions < 1:
         raise MapFidelityError(f"n_missions={n_missions!r} must be an integer >= 1")
-    if not isinstance(segments, SegmentSample):
+    mixed = isinstance(segments, dict)
+    if mixed:
+        if not segments or not all(isinstance(v, SegmentSample) for v in segments.values()):
+            raise MapFidelityError("segments: a mixed team's segments must be a non-empty dict {type name: SegmentSample}")
+        first = next(iter(segments.values()))
+        if len({(v.n, v.length) for v in segments.values()}) != 1:
+            raise MapFidelityError("segments: every type's sample must have the same number of segments and length "
+                                   f"(got {[(k, v.n, v.length) for k, v in segments.items()]})")
+        type_rows = _type_rows(plan, segments)
+        parts = [(np.where(sm.ok, sm.time_array, 0.0), sm.ok, np.array([x == "blocked" for x in sm.statuses], bool),
+                  rows) for sm, rows in type_rows]
+        used = [sm for sm, rows in type_rows if rows.size]
+        segments = first
+    elif not isinstance(segments, SegmentSample):
         raise MapFidelityError(f"segments must be a SegmentSample, not {type(segments).__name__}")
     ground = plan_ground(plan, segments.length, sampling_time)
     if isinstance(rng, np.random.Generator):
@@ -311,7 +371,13 @@ def compose_missions(plan, segments: SegmentSample, n_missions: int, rng, *, sam
     blocked = np.array([s == "blocked" for s in segments.statuses], bool)
     t_ok = np.where(ok, segments.time_array, 0.0)
     idx = g_main.integers(0, K, size=(int(n_missions), G))
-    robot, times, done, hit_blocked = _compose(ground, t_ok, ok, blocked, idx)
+    if mixed:
+        def comp(sub):
+            return _compose_mixed(ground, parts, sub)
+    else:
+        def comp(sub):
+            return _compose(ground, t_ok, ok, blocked, sub)
+    robot, times, done, hit_blocked = comp(idx)
     statuses = tuple("ok" if d else ("blocked" if b else "unresolved") for d, b in zip(done, hit_blocked))
     st = CompletionStats.from_times(times, statuses)
     lo = hi = math.nan
@@ -320,12 +386,16 @@ def compose_missions(plan, segments: SegmentSample, n_missions: int, rng, *, sam
         for b in range(int(n_boot)):
             pick = g_boot.integers(0, K, size=K)  # a resample of the segment sample
             sub = pick[g_boot.integers(0, K, size=(int(n_missions_boot), G))]
-            _, tb, db, _ = _compose(ground, t_ok, ok, blocked, sub)
+            _, tb, db, _ = comp(sub)
             if db.any():
                 means[b] = tb[db].mean()
         lo, hi = percentile_ci(means)
     if not math.isfinite(st.mean):  # no composed mission finished: no completion time, and no interval for one
         lo = hi = math.nan
-    pc = p_complete_from_segments(segments.n_not_ok, K, G)
+    if mixed:  # a segment index is bad when any used type's segment there did not finish (a conservative p̂)
+        n_bad = int(np.logical_or.reduce([~sm.ok for sm in used]).sum()) if used else 0
+        pc = p_complete_from_segments(n_bad, K, G)
+    else:
+        pc = p_complete_from_segments(segments.n_not_ok, K, G)
     return ComposedMissions(times, statuses, robot, idx, ground, st.mean, lo, hi, st.ci95_low, st.ci95_high,
                             float(done.mean()), pc)

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 from rovsim.runtime.seeds import as_seed_sequence
 from rovsim.sim.fidelity.errors import MapFidelityError
-from rovsim.sim.fidelity.legs import FidelityLegs
+from rovsim.sim.fidelity.legs import FidelityLegs, MixedFidelityLegs
 from rovsim.sim.fidelity.segments import SegmentSample
 from rovsim.sim.mission.executor import MissionParams
 from rovsim.sim.mission.failures import FailureRun, failure_record, run_mission_failures
@@ -50,8 +50,10 @@ class FidelityFailureParams:
     mission : MissionParams
         The plan, design, mission (its ``[reliability]`` section) and traversability; ``mode`` must be
         ``"map"`` (the legs are map-mode legs) and ``window`` None.
-    segments : SegmentSample
-        The design's segments; with immobilisation on, a sample with crossing counts (``bc``, ``dc``).
+    segments : SegmentSample or dict
+        The design's segments; with immobilisation on, a sample with crossing counts (``bc``, ``dc``).  A
+        mixed team (``mission.designs`` and ``plan.robot_types`` set): {type name: SegmentSample}, robot j's
+        legs from its own type's sample (:class:`~rovsim.sim.fidelity.legs.MixedFidelityLegs`).
     """
 
     mission: MissionParams
@@ -64,7 +66,10 @@ class FidelityFailureParams:
         elif self.mission.mode != "map" or self.mission.window is not None:
             problems.append(f"mission.mode {self.mission.mode!r} must be 'map' and mission.window "
                             f"{self.mission.window!r} None (legs of whole routes from map-mode segments)")
-        if not isinstance(self.segments, SegmentSample):
+        if isinstance(self.segments, dict):
+            if not self.segments or not all(isinstance(v, SegmentSample) for v in self.segments.values()):
+                problems.append("segments: a mixed team's segments must be a non-empty dict {type name: SegmentSample}")
+        elif not isinstance(self.segments, SegmentSample):
             problems.append(f"segments must be a rovsim.sim.fidelity.segments.SegmentSample, not "
                             f"{type(self.segments).__name__}")
         if problems:
@@ -80,7 +85,10 @@ def run_fidelity_failures(params: FidelityFailureParams, child, *, replanning: b
     if not isinstance(params, FidelityFailureParams):
         raise MapFidelityError(f"params must be a FidelityFailureParams, not {type(params).__name__}")
     child = as_seed_sequence(child, "child")
-    legs = FidelityLegs(params.mission.plan, params.segments, child)
+    if isinstance(params.segments, dict):
+        legs = MixedFidelityLegs(params.mission.plan, params.segments, child)
+    else:
+        legs = FidelityLegs(params.mission.plan, params.segments, child)
     return run_mission_failures(params.mission, child, replanning=replanning, leg_source=legs)
 
 

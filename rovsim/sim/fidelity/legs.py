@@ -45,7 +45,7 @@ from rovsim.sim.fidelity.ground import START_KEY, leg_ground, site_radii
 from rovsim.sim.fidelity.segments import SegmentSample
 from rovsim.sim.mission.executor import VERDICT_COLUMNS
 
-__all__ = ["GROUND_KEY", "LegDraw", "FidelityLegs"]
+__all__ = ["GROUND_KEY", "LegDraw", "FidelityLegs", "MixedFidelityLegs"]
 
 #: The first spawn-key word (after the replicate's own key) of the ground draws of a replicate.
 GROUND_KEY = 4
@@ -188,3 +188,44 @@ class FidelityLegs:
                 "verdict": result.status, "words": words, "certificate": None, "segment": i,
                 "ground": [key[0], *[list(x) if isinstance(x, tuple) else x for x in key[1:]]],
                 "verdict_columns": cols}
+
+
+class MixedFidelityLegs:
+    """A mixed team's ground draws: robot j drives from its own type's sample (:meth:`for_robot`).
+
+    One :class:`FidelityLegs` per type, all on the replicate's ``child``, so every type draws the **same
+    sample index** for the same piece of ground (its own stream ``child + (4, ...)``): segment i of every
+    type's sample was driven on the same map and heading (the same segment stream), so robots of different
+    types on the same ground meet the same terrain, each with its own design (docs/mixed-teams.md).
+
+    Parameters
+    ----------
+    plan : TeamPlan
+        With ``robot_types`` (one type name per robot).
+    samples : dict
+        {type name: SegmentSample}, every sample of the same size and length.
+    child : numpy.random.SeedSequence or int
+    """
+
+    def __init__(self, plan, samples: dict, child):
+        if not isinstance(samples, dict) or not samples or not all(isinstance(v, SegmentSample) for v in samples.values()):
+            raise MapFidelityError("samples must be a non-empty dict {type name: SegmentSample}")
+        if len({(v.n, v.length) for v in samples.values()}) != 1:
+            raise MapFidelityError("samples: every type's sample must have the same size and length")
+        names = tuple(plan.robot_types)
+        if len(names) != len(plan.robots) or not set(names) <= set(samples):
+            raise MapFidelityError(f"plan.robot_types {names!r} must name a sample ({sorted(samples)!r}) for each of "
+                                   f"the plan's {len(plan.robots)} robots")
+        self.names = names
+        self.by_type = {k: FidelityLegs(plan, v, child) for k, v in samples.items()}
+        shared: dict = {}
+        for legs in self.by_type.values():
+            legs.index = shared  # one draw per piece of ground for every type (the same index either way)
+
+    @property
+    def has_crossings(self) -> bool:
+        return all(legs.has_crossings for legs in self.by_type.values())
+
+    def for_robot(self, j: int) -> FidelityLegs:
+        """Robot j's leg source: its type's :class:`FidelityLegs`."""
+        return self.by_type[self.names[j]]

@@ -61,6 +61,7 @@ Units: lengths [m], times [s], speeds [m/s].
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -220,7 +221,8 @@ class MissionParams:
     plan : TeamPlan
         Who drives where and samples what (:mod:`rovsim.planning.plan`).
     design : RobotDesign
-        The design of every robot of the (homogeneous) team.
+        The design of every robot of the (homogeneous) team; with ``designs``, the team's reference design
+        (the one map mode binds the replicate map's slope cell to, and :attr:`nominal_velocity`'s).
     mission : Mission
         Terrain statistics, delays (k, t*) and the velocity factor.
     mode : {"thesis", "map"}
@@ -241,6 +243,11 @@ class MissionParams:
         leg planner (:mod:`rovsim.sim.map.path_planner`); None: the mission's
         ``[planner]`` section (:attr:`planner_options`; without the section,
         the planner's defaults).
+    designs : tuple of RobotDesign or None
+        A mixed team (docs/mixed-teams.md): one design per robot of the plan, robot j driving with
+        ``designs[j]`` (its own v, limits and delays; its own stream as in a homogeneous team).  None: every
+        robot has ``design`` (the homogeneous team, exactly as before ``designs`` existed).  With
+        ``designs``, ``traversability`` must be None (each robot's own analytic limits).
     """
 
     plan: TeamPlan
@@ -252,11 +259,21 @@ class MissionParams:
     window: float | None = None
     max_extra_factor: float = 100.0
     planner: PlannerOptions | None = None
+    designs: tuple | None = None
 
     def __post_init__(self):
         problems = []
         if not isinstance(self.plan, TeamPlan):
             problems.append(f"plan must be a rovsim.planning.plan.TeamPlan, not {type(self.plan).__name__}")
+        if self.designs is not None:
+            if not isinstance(self.designs, tuple) or not all(isinstance(d, RobotDesign) for d in self.designs):
+                problems.append("designs must be None or a tuple of rovsim.RobotDesign (one per robot)")
+            elif isinstance(self.plan, TeamPlan) and len(self.designs) != len(self.plan.robots):
+                problems.append(f"designs: {len(self.designs)} design(s) for the plan's {len(self.plan.robots)} robots")
+            elif not all(np.all(np.isfinite(d.to_array())) and d.to_array().ndim == 1 for d in self.designs):
+                problems.append("designs: every variable of every design must be a finite scalar")
+            if self.traversability is not None:
+                problems.append("traversability must be None with designs (each robot drives with its own limits)")
         if not isinstance(self.design, RobotDesign):
             problems.append(f"design must be a rovsim.RobotDesign, not {type(self.design).__name__}")
         elif not np.all(np.isfinite(self.design.to_array())) or self.design.to_array().ndim != 1:
@@ -287,6 +304,23 @@ class MissionParams:
     def team(self) -> int:
         """Team size r."""
         return self.plan.team
+
+    def to_dict(self) -> dict:
+        """Every field by name (what the results manifest records); ``designs`` only when given, so that a
+        homogeneous team's manifest is the one it was before ``designs`` existed."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                if not (f.name == "designs" and self.designs is None)}
+
+    def design_of(self, j: int) -> RobotDesign:
+        """Robot j's design: ``designs[j]``, or ``design`` for a homogeneous team."""
+        return self.design if self.designs is None else self.designs[j]
+
+    def for_robot(self, j: int) -> "MissionParams":
+        """The parameters robot j drives with: ``self`` for a homogeneous team, else the same with
+        ``design = designs[j]`` and no ``designs``."""
+        if self.designs is None:
+            return self
+        return dataclasses.replace(self, design=self.designs[j], designs=None)
 
     @property
     def planner_options(self) -> PlannerOptions:
@@ -670,6 +704,7 @@ def run_mission(params: MissionParams, child, *, record_tracks: bool = False) ->
 def _robot(params: MissionParams, j: int, child, tmap, record_tracks: bool) -> RobotRun:
     """Robot j's run: its legs one by one (map mode, thesis legs) or its whole route as one traverse."""
     legs = route_legs(params.plan.robots[j], params.window)
+    params = params.for_robot(j)  # a mixed team: robot j's own design (the same map and streams)
     if params.mode == "map" or params.route == "legs":
         return _leg_by_leg(params, j, legs, child, tmap, record_tracks)
     return _whole_route(params, j, legs, child)

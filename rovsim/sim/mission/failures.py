@@ -696,17 +696,28 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
     replanning = rel.replanning if replanning is None else bool(replanning)
     if eslv is None:
         eslv = _plan_speed(params)
-    hazard = crossing_hazard(params.design, params.mission, params.traversability)
+    n_rob = len(params.plan.robots)
+    per = [params.for_robot(j) for j in range(n_rob)]  # a mixed team: each robot's own design
+    if params.designs is None:  # a homogeneous team: one design, computed once
+        hazards = [crossing_hazard(params.design, params.mission, params.traversability)] * n_rob
+    else:
+        hazards = [crossing_hazard(p.design, p.mission, p.traversability) for p in per]
     if leg_source is not None:
         if params.mode != "map" or params.window is not None:
             raise ExecutorError(f"a leg source drives map-mode legs of whole routes: mode {params.mode!r} must be "
                                 f"'map' and window {params.window!r} None")
-        if (hazard.bump > 0.0 or hazard.ditch > 0.0) and not leg_source.has_crossings:
+        if any(h.bump > 0.0 or h.ditch > 0.0 for h in hazards) and not leg_source.has_crossings:
             raise ExecutorError("immobilisation needs the crossing counts of the legs, and the leg source has none "
                                 "(a segment sample without bc, dc: sample the segments again)")
-    v = params.nominal_velocity
-    prior = _prior(params) if params.route == "whole" else (math.inf, math.inf)
-    rho = _immobilisation_rate(params, hazard)
+    if params.designs is None:
+        speeds = [params.nominal_velocity] * n_rob
+        priors = [_prior(params) if params.route == "whole" else (math.inf, math.inf)] * n_rob
+        rhos = [_immobilisation_rate(params, hazards[0])] * n_rob if n_rob else []
+    else:
+        speeds = [p.nominal_velocity for p in per]
+        priors = [_prior(p) if params.route == "whole" else (math.inf, math.inf) for p in per]
+        rhos = [_immobilisation_rate(p, h) for p, h in zip(per, hazards)]
+    capable = [_can_core(params, j) for j in range(len(per))]
     tmap = replicate_map(params, child) if params.mode == "map" and leg_source is None else None
     robots = []
     need = {}
@@ -714,8 +725,8 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
         gen = np.random.default_rng(child_key(child, 3, j))
         rb = _Robot(j, tuple(rp.start), sample_lifetimes(rel, gen), gen)
         e_immob = float(gen.standard_exponential())  # always drawn: the stream stays aligned
-        if rho > 0.0:
-            rb.immob = e_immob / rho  # driven distance to the first immobilising crossing [m]
+        if rhos[j] > 0.0:
+            rb.immob = e_immob / rhos[j]  # driven distance to the first immobilising crossing [m]
         legs = route_legs(rp, params.window)
         for leg in legs:
             if leg.stop is not None:
@@ -724,8 +735,8 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
             seeds = (lambda k, j=j: child_key(child, 2, j, k))
         else:
             seeds = (lambda k, j=j: child_key(child, 1, j))
-        _drive(params, legs, rb, tmap, seeds=seeds, hazard=hazard, own=True, not_before=0.0, slow=False, speed=v,
-               prior=prior, leg_source=leg_source)
+        _drive(per[j], legs, rb, tmap, seeds=seeds, hazard=hazards[j], own=True, not_before=0.0, slow=False,
+               speed=speeds[j], prior=priors[j], leg_source=_robot_source(leg_source, j))
         rb.apply_partial()
         robots.append(rb)
 
@@ -754,13 +765,14 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
         rb = robots[j]
         rb.failed = (cause, t_f, op_f)
         orphans = rb.remaining_stops(op_f)
-        survivors = [b for b in robots if b.failed is None]
+        survivors = [b for b in robots if b.failed is None and capable[b.j]]  # orphaned samples go to corers only
         if not (replanning and orphans and survivors):
             continue
         surv = []
         for b in survivors:
             op_b = _op_at_clock(b, t_f)
-            speed = eslv / 2.0 if op_b >= b.slow_from else eslv  # the planner knows of a partial failure once it happened
+            e_b = eslv if params.designs is None else _robot_eslv(params, b.j)  # a mixed team: each at its own ESLV
+            speed = e_b / 2.0 if op_b >= b.slow_from else e_b  # the planner knows of a partial failure once it happened
             x, y = b.end_xy()
             surv.append(Survivor(b.j, x, y, t_f + _planned_remaining(b, op_b, speed), speed))
         try:
@@ -776,8 +788,9 @@ def run_mission_failures(params: MissionParams, child, *, replanning: bool | Non
                 seeds = (lambda k, e=events, jj=b.j: child_key(child, 6, e, jj, k))
             else:
                 seeds = (lambda k, e=events, jj=b.j: child_key(child, 5, e, jj))
-            _drive(params, legs, b, tmap, seeds=seeds, hazard=hazard, own=False, not_before=max(t_f, b.clock_end),
-                   slow=math.isfinite(b.slow_from), speed=v, prior=prior, leg_source=leg_source)
+            _drive(per[b.j], legs, b, tmap, seeds=seeds, hazard=hazards[b.j], own=False,
+                   not_before=max(t_f, b.clock_end), slow=math.isfinite(b.slow_from), speed=speeds[b.j],
+                   prior=priors[b.j], leg_source=_robot_source(leg_source, b.j))
             b.apply_partial()
             next_failure.pop(b.j, None)
         events += 1
@@ -790,6 +803,36 @@ def _op_at_clock(rb: _Robot, t: float) -> float:
         if a.clock0 + a.dur > t:
             return a.op0 + max(t - a.clock0, 0.0)
     return rb.op_end
+
+
+def _can_core(params: MissionParams, j: int) -> bool:
+    """Whether robot j may take samples (re-planned stops go only to such robots): always in a homogeneous
+    team; in a mixed team when its type (``plan.robot_types[j]``, a name of ``mission.team_types``) can core."""
+    names = params.plan.robot_types
+    if not names:
+        return True
+    from rovsim.io.team_types import TASK_CAPABILITY
+
+    kinds = {t.name: t for t in params.mission.team_types}
+    t = kinds.get(names[j])
+    return True if t is None else bool(t.can(TASK_CAPABILITY))
+
+
+def _robot_eslv(params: MissionParams, j: int) -> float:
+    """Robot j's planning speed [m/s]: the plan's ``planned_eslv[j]``, else the analytic ESLV of its design."""
+    if len(params.plan.planned_eslv) > j:
+        return float(params.plan.planned_eslv[j])
+    from rovsim.model.evaluation import evaluate
+
+    return float(evaluate(params.design_of(j), params.mission).eslv)
+
+
+def _robot_source(leg_source, j: int):
+    """The leg source robot j drives from: ``leg_source`` itself, or its ``for_robot(j)`` (a mixed team's
+    :class:`rovsim.sim.fidelity.legs.MixedFidelityLegs`: robot j's legs from its own type's sample)."""
+    if leg_source is None or not hasattr(leg_source, "for_robot"):
+        return leg_source
+    return leg_source.for_robot(j)
 
 
 def _plan_speed(params: MissionParams) -> float:
