@@ -124,3 +124,26 @@ def test_failures_in_map_fidelity_with_a_sample_per_type():
     b = run_fidelity_failures(FidelityFailureParams(MissionParams(plan, D1, m, mode="map"), s1), replicate_seed(2, 0))
     # robot 0 and the scout have design D1 in both; the same draws, so the same outcome
     assert a.robots[0] == b.robots[0] and a.robots[1] == b.robots[1]
+
+
+def test_gantt_colours_robots_by_type():
+    from matplotlib.colors import to_rgba
+
+    from rovsim.report.run import TYPE_COLOURS, figure_gantt
+
+    plan = _plan()
+    run = run_mission(MissionParams(plan, D1, MIXED, route="legs", designs=(D1, D2, D1, D2)), replicate_seed(0, 0))
+    fig = figure_gantt(run, plan=plan)
+    ax = fig.axes[0]
+    face = {c.get_gid(): tuple(c.get_facecolor()[0]) for c in ax.collections if c.get_gid()}
+    assert face["bars-robot-0-drive"] == to_rgba(TYPE_COLOURS[0][0])  # corer: the first type's shades
+    assert face["bars-robot-3-sample"] == to_rgba(TYPE_COLOURS[0][1])
+    assert "bars-robot-2-drive" not in face  # the scout has no stops, so no bars
+    labels = [t.get_text() for t in ax.get_yticklabels()]
+    assert labels[2].startswith("robot 2 (scout)") and labels[0].startswith("robot 0 (corer)")
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "corer: driving" in legend and "scout: taking samples" in legend
+    # a homogeneous plan keeps today's colours
+    homo = figure_gantt(run_mission(MissionParams(plan, D1, MIXED, route="legs"), replicate_seed(0, 0)))
+    f2 = {c.get_gid(): tuple(c.get_facecolor()[0]) for c in homo.axes[0].collections if c.get_gid()}
+    assert f2["bars-robot-0-drive"] == to_rgba("tab:blue")

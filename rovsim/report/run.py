@@ -676,24 +676,35 @@ def figure_mission_map(team_result, mission):
     return fig
 
 
+#: Gantt colours of a mixed team's robot types, in order of first appearance: (driving, sampling).
+TYPE_COLOURS = (("tab:blue", "lightskyblue"), ("tab:green", "lightgreen"), ("tab:purple", "plum"),
+                ("tab:brown", "burlywood"))
+
+
 def figure_gantt(run, plan=None, title: str = ""):
     """Gantt chart of one :class:`rovsim.sim.mission.executor.MissionRun` (leg by leg): drives and samples per robot [h].
 
     With ``plan`` (the :class:`rovsim.plan.TeamPlan` driven) every robot's row is labelled with the path and
-    sites it serves, and each sampling bar wide enough carries its site number.
+    sites it serves, and each sampling bar wide enough carries its site number.  A mixed team's plan
+    (``plan.robot_types``) colours every robot's bars by its type (:data:`TYPE_COLOURS`: a dark shade for
+    driving, a light one for sampling) and names the type in its label; a homogeneous team's chart is as before.
     """
     from matplotlib.patches import Patch
 
     fig = new_figure(12.0, max(3.0, 0.42 * run.team + 2.0))
     ax = fig.add_subplot(1, 1, 1)
     colours = {"drive": "tab:blue", "sample": "tab:orange"}
+    types = tuple(plan.robot_types) if plan is not None and getattr(plan, "robot_types", ()) else ()
+    kinds = list(dict.fromkeys(types))
+    by_type = {k: TYPE_COLOURS[i % len(TYPE_COLOURS)] for i, k in enumerate(kinds)}
     end = run.completion_time if math.isfinite(run.completion_time) else max(
         (s.end for rb in run.robots for s in rb.segments if math.isfinite(s.end)), default=1.0)
     for rb in run.robots:
         for kind in ("drive", "sample"):
             spans = [(s.start / HOUR, (s.end - s.start) / HOUR) for s in rb.segments if s.kind == kind and math.isfinite(s.end)]
             if spans:
-                ax.broken_barh(spans, (rb.robot - 0.4, 0.8), facecolors=colours[kind], edgecolor="none", gid=f"bars-robot-{rb.robot}-{kind}")
+                face = colours[kind] if not types else by_type[types[rb.robot]][0 if kind == "drive" else 1]
+                ax.broken_barh(spans, (rb.robot - 0.4, 0.8), facecolors=face, edgecolor="none", gid=f"bars-robot-{rb.robot}-{kind}")
         for s in rb.segments:
             if s.kind == "sample" and math.isfinite(s.end) and (s.end - s.start) > 0.025 * end and s.site:
                 ax.text((s.start + s.end) / 2 / HOUR, rb.robot, s.site.split(":")[-1], ha="center", va="center", fontsize=5.5)
@@ -705,13 +716,18 @@ def figure_gantt(run, plan=None, title: str = ""):
                           label=f"mission complete at {fmt_hours(run.completion_time)} h (robot {run.last_robot} is last)")
     labels = [f"robot {j}" for j in range(run.team)]
     if plan is not None:
-        labels = [f"robot {rp.robot}: {route_words(rp)}" for rp in plan.robots]
+        labels = [f"robot {rp.robot}" + (f" ({types[rp.robot]})" if types else "") + f": {route_words(rp)}"
+                  for rp in plan.robots]
     ax.set_yticks(range(run.team))
     ax.set_yticklabels(labels, fontsize=7)
     ax.set_ylim(run.team - 0.4, -0.6)  # robot 0 on top
     ax.set_xlabel("time since the mission started [h]")
     handles = [Patch(color=colours["drive"], label="driving (obstacle delays included)"),
-               Patch(color=colours["sample"], label="taking samples (number: site along its path)")] + ([line] if line is not None else [])
+               Patch(color=colours["sample"], label="taking samples (number: site along its path)")]
+    if types:
+        handles = [Patch(color=by_type[k][c], label=f"{k}: {w}") for k in kinds
+                   for c, w in ((0, "driving"), (1, "taking samples"))]
+    handles += [line] if line is not None else []
     ax.set_title(title or "When each robot drives and takes samples (one simulated mission)", fontsize=10)
     ax.grid(True, axis="x", alpha=0.3)
     fig.tight_layout(rect=(0, 0.08, 1, 1))
