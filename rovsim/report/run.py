@@ -194,6 +194,18 @@ def write_report(result, out) -> dict:
                          title=f"Team {r}, map mode, replicate {cmp.wall_replicate}: the certificate of its blocked leg")
                 (out / f"{name}.json").write_text(dumps(cmp.wall, indent=None) + "\n", encoding="utf-8")
                 figures[f"map_certificate_{r}"] = out / f"{name}.png"
+        mx = getattr(result, "mixed", None)
+        if mx is not None and mx.teams:  # the mixed team's Gantt chart, bars coloured by robot type
+            from rovsim.runtime.seeds import replicate_seed, team_seed
+            from rovsim.sim.mission.executor import MissionParams, run_mission
+
+            t = mx.teams[-1]
+            run = run_mission(MissionParams(t.plan, t.designs[0], result.mission, route="legs", designs=t.designs),
+                              replicate_seed(team_seed(result.options.seed, 0), 0))
+            name = f"gantt_mixed_{t.label}"
+            plot_gantt(run, out / f"{name}.png", plan=t.plan,
+                       title=f"Mixed team ({t.label.replace('_', ' ')}): when each robot drives and samples, by type")
+            figures["gantt_mixed"] = out / f"{name}.png"
         if any(t.reliability is not None for t in result.teams.values()):
             from rovsim.report.failures_section import write_reliability_figures
 
@@ -366,6 +378,9 @@ def write_summary(result, path, figures=None) -> None:
     L.append(f"- Wall time: {secs}.")
     L.append("")
     L.extend(fidelity_section(result))
+    from rovsim.report.mixed_section import mixed_section
+
+    L.extend(mixed_section(result))  # a mission with robot types only
     L.append("## Tradespace")
     L.append("")
     L.append("| r | feasible | CESLV [m/s] | ESLV [m/s] | blocking constraints |")

@@ -270,6 +270,16 @@ def run_study(mission: Mission, options: RunOptions | None = None, out=None, exe
         seconds["illustrations"] = time.perf_counter() - t0
     result = RunResult(mission, options, ts, results, best, seconds, executor.to_dict(), timeline, map_run, map_seed, tuple(notes),
                        comparison, map_window, fidelity, recommendation)
+    if mission.team_types:  # a mission with robot types: the best composition beside the homogeneous teams
+        from rovsim.study.mixed_run import run_mixed
+
+        t0 = time.perf_counter()
+        _say("[mixed] searching the compositions of the robot types (design_mixed_team at the run's settings), "
+             "then simulating the best", show)
+        with parallel.executor_session(executor) as ex_opts:
+            mixed = run_mixed(mission, result, options, out=out, executor=ex_opts, show=show)
+        seconds["mixed"] = time.perf_counter() - t0
+        result = dataclasses.replace(result, mixed=mixed, seconds=dict(seconds))
     if out is not None:
         from rovsim.report.run import write_report, write_run_json
 

@@ -275,13 +275,16 @@ def _compose(ground: PlanGround, t_ok, ok, blocked, idx):
     return robot, times, done, hit_blocked
 
 
-def _type_rows(plan, samples: dict) -> list:
-    """For a mixed team: (sample, robot indices) per type name of ``plan.robot_types``, in ``samples`` order."""
+def _type_rows(plan, samples: dict, ground: PlanGround) -> list:
+    """For a mixed team: (sample, robot indices) per type name of ``plan.robot_types``, in ``samples`` order.
+
+    A type whose robots drive on no ground (a scout with no stops) needs no sample."""
     names = tuple(plan.robot_types)
     if len(names) != len(plan.robots):
         raise MapFidelityError(f"a mixed team's segments (one sample per type {sorted(samples)!r}) need the plan's "
                                f"robot_types, one per robot (got {len(names)} for {len(plan.robots)} robots)")
-    missing = sorted(set(names) - set(samples))
+    driving = {n for j, n in enumerate(names) if ground.needs[j].any()}
+    missing = sorted(driving - set(samples))
     if missing:
         raise MapFidelityError(f"segments: no sample for robot type(s) {missing!r} (samples for {sorted(samples)!r})")
     out = []
@@ -353,7 +356,7 @@ def compose_missions(plan, segments, n_missions: int, rng, *, sampling_time=None
         if len({(v.n, v.length) for v in segments.values()}) != 1:
             raise MapFidelityError("segments: every type's sample must have the same number of segments and length "
                                    f"(got {[(k, v.n, v.length) for k, v in segments.items()]})")
-        type_rows = _type_rows(plan, segments)
+        type_rows = _type_rows(plan, segments, plan_ground(plan, first.length, sampling_time))
         parts = [(np.where(sm.ok, sm.time_array, 0.0), sm.ok, np.array([x == "blocked" for x in sm.statuses], bool),
                   rows) for sm, rows in type_rows]
         used = [sm for sm, rows in type_rows if rows.size]

@@ -185,6 +185,9 @@ class RunResult:
         (empty when not run).
     recommendation : rovsim.analysis.best_team.Recommendation or None
         The headline, from map fidelity (None when map fidelity was not run).
+    mixed : rovsim.study.mixed_run.MixedRun or None
+        A mission with ``[[team.types]]``: the best composition(s), simulated (``run.json``'s ``mixed``
+        block); None for a mission without types (its ``run.json`` has no ``mixed`` key).
     """
 
     mission: Mission
@@ -202,6 +205,7 @@ class RunResult:
     map_window: dict | None = field(default=None, repr=False)
     fidelity: dict = field(default_factory=dict)
     recommendation: object = None
+    mixed: object = None
 
     @property
     def best_team_ceslv(self) -> int | None:
@@ -291,6 +295,8 @@ class RunResult:
         doc["recommendation"] = None if rec is None else dict(rec.to_dict(), predictions=self.prediction_errors_vs_fidelity(rec.team))
         doc["best_team_map_fidelity"] = None if rec is None else rec.team
         doc["map_comparison_teams"] = {str(r): list(c.why) for r, c in sorted(self.map_comparison.items())}
+        if self.mixed is not None:  # a mission with robot types only
+            doc["mixed"] = self.mixed.to_dict()
         reliability = run_reliability_dict(self.teams)  # None unless the teams were simulated with failures
         if reliability is not None:
             doc["reliability"] = reliability

@@ -37,7 +37,7 @@ def plan_team(mission: Mission, team: int, eslv: float, planner: str = "makespan
 
 def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, seed, mode: str = "thesis",
                   route: str = "whole", traversability=None, store=None, executor=None, progress: bool = True,
-                  planner=None) -> tuple:
+                  planner=None, designs=None) -> tuple:
     """Simulate ``replicates`` missions of ``plan`` and return ``(completion_times, records)``.
 
     Parameters
@@ -60,6 +60,9 @@ def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, 
     planner : PlannerOptions or None
         Map mode: the leg planner's options; None: the mission's ``[planner]`` section
         (:attr:`rovsim.sim.mission.executor.MissionParams.planner_options`).
+    designs : tuple of RobotDesign or None
+        A mixed team: one design per robot (:attr:`rovsim.sim.mission.executor.MissionParams.designs`;
+        ``design`` is then the reference design).  None: every robot has ``design``.
 
     Returns
     -------
@@ -76,7 +79,8 @@ def simulate_plan(mission: Mission, design, plan: TeamPlan, *, replicates: int, 
     kw["progress"] = bool(kw["progress"] and progress)
     if store is None:
         kw["resume"] = False
-    params = MissionParams(plan, design, mission, mode=mode, traversability=traversability, route=route, planner=planner)
+    params = MissionParams(plan, design, mission, mode=mode, traversability=traversability, route=route, planner=planner,
+                           designs=None if designs is None else tuple(designs))
     work, split = mission_replicate, mission_split()  # map mode: one task per robot (the same records)
     if mission.reliability.active:  # failures on: the executor with failures (rovsim.sim.mission.failures)
         from rovsim.sim.mission.failures import failure_replicate as work  # robots re-planned together: whole replicates

@@ -1,0 +1,201 @@
+"""Map fidelity of a mixed team (issue 25 items 4-5): per-type segment samples, composed; scouts that drive.
+
+:func:`mixed_fidelity` gives a mixed team's map fidelity in two readings:
+
+* **as the run's map fidelity** (the mission's ``[planner]``, full knowledge
+  of the map): one segment sample per type with robots (each type's design),
+  all from the segment stream of team key 0, composed by
+  :func:`rovsim.study.map_fidelity.compose_missions`; a scout has no stops and,
+  with full knowledge everywhere, nothing to add.  With ``[reliability]``, the
+  missions with failures drawn from those samples
+  (:class:`rovsim.sim.fidelity.failures.FidelityFailureParams` with a dict).
+* **with scouting** (:func:`scouted_reading`): the corers plan with a sensing
+  radius (:data:`rovsim.sim.map.path_planner.DEFAULT_SENSING_RADIUS`) except on
+  ground a scout has already mapped (:mod:`rovsim.sim.fidelity.scouting`):
+  every type's ``"full"`` and ``"sensing"`` samples, ``scout_segments`` of each
+  (default :data:`SCOUT_SEGMENTS`, fewer than the run's: four samples per
+  team).  The fair homogeneous reference is the same team plan without scouts
+  in the same regime (every leg sensing), given by :func:`homogeneous_sensing`.
+
+Units: lengths [m], times [s].
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from rovsim.io.team_types import TASK_CAPABILITY
+
+__all__ = ["SCOUT_SEGMENTS", "MixedFidelity", "type_samples", "mixed_fidelity", "scouted_reading",
+           "homogeneous_sensing"]
+
+#: Segments per sample of the scouting reading (each team needs a full and a sensing sample per type).
+SCOUT_SEGMENTS = 24
+
+
+def type_samples(mission, designs: dict, n: int, root, *, planner=None, executor=None, store=None) -> dict:
+    """{type name: SegmentSample} of ``n`` segments per design, every type from the same ``root`` stream
+    (segment i of every type on the same map and heading)."""
+    from rovsim.runtime.parallel import ExecutorOptions, run_replicates
+    from rovsim.sim.fidelity.segments import SegmentSample
+    from rovsim.sim.map.path_planner import PlannerOptions
+    from rovsim.study.map_fidelity import SegmentParams, segment_replicate
+
+    L = float(mission.tasks.site_spacing)
+    opts = planner if planner is not None else PlannerOptions.from_mission(mission)
+    ex = executor if executor is not None else ExecutorOptions()
+    out = {}
+    for name, d in designs.items():
+        kw = ex.run_kwargs()
+        kw["progress"] = False
+        st = None if store is None else Path(store) / name
+        if st is None:
+            kw["resume"] = False
+        rows = run_replicates(segment_replicate, SegmentParams(d, mission, L, opts, None), root, int(n),
+                              store=None if st is None else str(st), **kw)
+        out[name] = SegmentSample.from_rows(rows, L)
+    return out
+
+
+@dataclass(frozen=True)
+class MixedFidelity:
+    """Map fidelity of one mixed team (:func:`mixed_fidelity`)."""
+
+    samples: dict
+    composed: object
+    failures: object = None
+    scouted: object = None
+    seconds: float = 0.0
+
+    @property
+    def mean(self) -> float:
+        if self.failures is not None:
+            return float(self.failures.time_mean)
+        return float(self.composed.mean)
+
+    @property
+    def ci95(self) -> tuple:
+        if self.failures is not None:
+            f = self.failures
+            return float(f.time_mean - 1.96 * f.time_se), float(f.time_mean + 1.96 * f.time_se)
+        return float(self.composed.ci95_low), float(self.composed.ci95_high)
+
+    @property
+    def p_complete(self) -> float:
+        if self.failures is not None:
+            return float(self.failures.p_complete)
+        return float(self.composed.p_complete.p_complete)
+
+    def to_dict(self) -> dict:
+        d = {"segments": {k: {"n": s.n, "counts": s.counts, "eslv_m_s": s.eslv()} for k, s in self.samples.items()},
+             "composed": self.composed.to_dict(), "mean_s": self.mean, "ci95_s": list(self.ci95),
+             "p_complete": self.p_complete, "wall_s": self.seconds}
+        if self.failures is not None:
+            d["failures"] = self.failures.to_dict()
+        if self.scouted is not None:
+            d["scouting"] = self.scouted
+        return d
+
+
+def mixed_fidelity(mission, plan, designs: dict, *, segments: int, seed, index: int = 0, out=None, executor=None,
+                   replicates: int = 100, missions: int | None = None) -> MixedFidelity:
+    """The run's map fidelity of a mixed team (module docstring): ``designs`` {type name: RobotDesign}."""
+    from rovsim.runtime.seeds import child, compose_seed, fidelity_failure_seed, segment_seed
+    from rovsim.study.fidelity_runs import DEFAULT_FIDELITY_MISSIONS
+    from rovsim.study.map_fidelity import compose_missions
+
+    t0 = time.perf_counter()
+    names = tuple(plan.robot_types)
+    driving = {names[j] for j, rp in enumerate(plan.robots) if rp.stops}
+    root = segment_seed(seed, 0)
+    store = None if out is None else Path(out) / "sim_mixed_fidelity" / f"team_{int(index)}"
+    samples = type_samples(mission, {k: v for k, v in designs.items() if k in driving}, segments, root,
+                           executor=executor, store=store)
+    composed = compose_missions(plan, samples, int(missions or DEFAULT_FIDELITY_MISSIONS),
+                                child(compose_seed(seed, 0), int(index)))
+    failures = None
+    if mission.reliability.active:
+        from rovsim.analysis.reliability import team_reliability
+        from rovsim.analysis.record import ReplicateRecord
+        from rovsim.runtime.parallel import ExecutorOptions, run_replicates
+        from rovsim.sim.fidelity.failures import FidelityFailureParams, fidelity_failure_replicate
+        from rovsim.sim.mission.executor import MissionParams
+
+        per = tuple(designs[n] for n in names)
+        full = dict(samples)
+        for n in names:  # a robot with no ground still needs a leg source: its type's sample (never drawn from)
+            full.setdefault(n, next(iter(samples.values())))
+        params = FidelityFailureParams(MissionParams(plan, per[0], mission, mode="map", designs=per), full)
+        kw = (executor if executor is not None else ExecutorOptions()).run_kwargs()
+        kw["progress"], kw["resume"] = False, False
+        rows = run_replicates(fidelity_failure_replicate, params, child(fidelity_failure_seed(seed, 0), int(index)),
+                              int(replicates), **kw)
+        failures = team_reliability(tuple(ReplicateRecord.from_row(x) for x in rows), mission.reliability)
+    return MixedFidelity(samples, composed, failures, None, time.perf_counter() - t0)
+
+
+def _knowledge_samples(mission, designs: dict, n: int, seed, key: int, executor=None) -> dict:
+    """{type: {"full", "sensing"}} samples, both knowledge modes from one segment stream (``key``)."""
+    from rovsim.runtime.seeds import child, segment_seed
+    from rovsim.sim.map.path_planner import DEFAULT_SENSING_RADIUS, PlannerOptions
+
+    root = child(segment_seed(seed, 0), 1_000 + int(key))
+    full = type_samples(mission, designs, n, root, executor=executor)
+    sens = type_samples(mission, designs, n, root, executor=executor,
+                        planner=PlannerOptions.from_mission(mission, sensing_radius=DEFAULT_SENSING_RADIUS))
+    return {k: {"full": full[k], "sensing": sens[k]} for k in designs}
+
+
+def scouted_reading(mission, plan, designs: dict, *, segments: int = SCOUT_SEGMENTS, seed=0, key: int = 0,
+                    missions: int = 1000, executor=None, samples=None) -> dict:
+    """A mixed team with its scouts driving ahead (module docstring); ``samples`` reuses knowledge samples."""
+    from rovsim.runtime.seeds import child, compose_seed
+    from rovsim.sim.fidelity.scouting import compose_scouted
+
+    t0 = time.perf_counter()
+    kinds = {t.name: t for t in mission.team_types}
+    scout_types = tuple(n for n in designs if n in kinds and not kinds[n].can(TASK_CAPABILITY))
+    if samples is None:
+        samples = _knowledge_samples(mission, designs, segments, seed, key, executor)
+    c = compose_scouted(plan, samples, missions, child(compose_seed(seed, 0), 1_000 + int(key)),
+                        scout_types=scout_types, n_paths=mission.tasks.n_paths)
+    scouts = [j for j, n in enumerate(plan.robot_types) if n in scout_types]
+    idle = None
+    if scouts:  # the same team, plan and samples with its scouts idle: what the scouts' driving is worth
+        i = compose_scouted(plan, samples, missions, child(compose_seed(seed, 0), 1_000 + int(key)), scout_types=(),
+                            n_paths=mission.tasks.n_paths)
+        idle = {"mean_s": i.mean, "ci95_s": [i.ci95_low, i.ci95_high],
+                "scouting_gain_s": i.mean - c.mean, "scouting_gain_relative": (i.mean - c.mean) / i.mean
+                if math.isfinite(i.mean) and i.mean > 0 else math.nan}
+    return {"sensing_radius_m": _sensing(), "segments": segments, "result": c.to_dict(), "mean_s": c.mean,
+            "scouts_idle": idle,
+            "ci95_s": [c.ci95_low, c.ci95_high], "scout_finish_mean_s": [float(_nanmean(c.robot_times[:, j]))
+                                                                       for j in scouts],
+            "segment_eslv_m_s": {k: {m: v[m].eslv() for m in v} for k, v in samples.items()},
+            "wall_s": time.perf_counter() - t0}
+
+
+def homogeneous_sensing(mission, plan, design, *, segments: int = SCOUT_SEGMENTS, seed=0, key: int = 0,
+                        missions: int = 1000, executor=None) -> dict:
+    """A homogeneous team's plan in the scouting regime without scouts: every leg with the sensing radius."""
+    mixed = dataclasses.replace(plan, robot_types=())
+    return scouted_reading(mission, mixed, {"": design}, segments=segments, seed=seed, key=key, missions=missions,
+                           executor=executor)
+
+
+def _sensing() -> float:
+    from rovsim.sim.map.path_planner import DEFAULT_SENSING_RADIUS
+
+    return float(DEFAULT_SENSING_RADIUS)
+
+
+def _nanmean(x) -> float:
+    import numpy as np
+
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    return float(x.mean()) if x.size else math.nan
