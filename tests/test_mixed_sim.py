@@ -92,8 +92,10 @@ def test_compose_mixed_closed_form_and_identical_types():
     h = compose_missions(plan, bad, 200, 4, n_boot=0)
     assert 0.0 < c.p_finished < 1.0 and np.array_equal(c.times, h.times, equal_nan=True)
     assert c.statuses == h.statuses
+    # the scout drives no ground, so it needs no sample; a corer does
+    assert np.allclose(compose_missions(plan, {"corer": s1}, 5, 0, n_boot=0).times, expect.max(), rtol=1e-12)
     with pytest.raises(Exception, match="no sample for robot type"):
-        compose_missions(plan, {"corer": s1}, 5, 0)
+        compose_missions(plan, {"scout": s1}, 5, 0)
 
 
 def _failing_mission():
@@ -147,3 +149,38 @@ def test_gantt_colours_robots_by_type():
     homo = figure_gantt(run_mission(MissionParams(plan, D1, MIXED, route="legs"), replicate_seed(0, 0)))
     f2 = {c.get_gid(): tuple(c.get_facecolor()[0]) for c in homo.axes[0].collections if c.get_gid()}
     assert f2["bars-robot-0-drive"] == to_rgba("tab:blue")
+
+
+def test_scouted_composition_closed_form():
+    from rovsim.sim.fidelity.scouting import compose_scouted
+
+    plan = plan_mixed(MIXED, (CORER, SCOUT), np.array([0.5, 0.9]), rng=0)
+    L0 = float(MIXED.tasks.site_spacing)
+    F, Sn = 1000.0, 1500.0  # corer: full-knowledge and sensing time per segment [s]
+
+    def smp(t):
+        return SegmentSample.synthetic([t] * 6, L0)
+
+    from rovsim.sim.fidelity.ground import plan_ground
+
+    g = plan_ground(plan, L0)
+    S = g.sampling[0]
+    W = g.weights[0].sum()
+    # no scout driving: every corer leg with its sensing radius
+    c0 = compose_scouted(plan, {"corer": {"full": smp(F), "sensing": smp(Sn)}, "scout": {"full": smp(1.0),
+                         "sensing": smp(1.0)}}, 10, 0, scout_types=(), n_paths=MIXED.tasks.n_paths, n_boot=0)
+    assert c0.mean == pytest.approx(W * Sn + S)
+    # a very fast scout (it takes every path: it is the only one) maps all ground within a second, so the corer
+    # uses full knowledge everywhere except on its first piece of ground (started at t = 0, before any map) and
+    # on cross-country legs (never scouted)
+    c1 = compose_scouted(plan, {"corer": {"full": smp(F), "sensing": smp(Sn)}, "scout": {"full": smp(1e-3),
+                         "sensing": smp(1e-3)}}, 10, 0, scout_types=("scout",), n_paths=MIXED.tasks.n_paths, n_boot=0)
+    w_cross = sum(w for k, w in zip(g.keys, g.weights[0]) if k[0] == "cross")
+    first_leg = plan.robots[0].legs()[0]
+    w_first = first_leg.length / L0 if plan.robots[0].stops[0].site.key[1] == 0 else 1.0
+    assert c1.mean == pytest.approx(W * F + S + (w_cross + w_first) * (Sn - F))
+    assert c1.mean < c0.mean
+    # a very slow scout is never ahead: no gain
+    c2 = compose_scouted(plan, {"corer": {"full": smp(F), "sensing": smp(Sn)}, "scout": {"full": smp(1e9),
+                         "sensing": smp(1e9)}}, 10, 0, scout_types=("scout",), n_paths=MIXED.tasks.n_paths, n_boot=0)
+    assert c2.mean == pytest.approx(c0.mean)

@@ -1,0 +1,132 @@
+"""Mixed-team study (issue 25 item 6): does a team with a scout beat the best homogeneous team on real paths,
+by how much, and at which obstacle density does scouting start to pay?
+
+For the Mars mission of ``missions/mars_viking1_mixed.toml`` (corer and scout types):
+
+1. designs: the homogeneous team of ``--homogeneous`` corers (default 14, the run's map-fidelity headline
+   at the Viking Lander 1 density) and the best composition with at least one scout near it
+   (:func:`rovsim.study.mixed_run.narrowed_types`, :func:`rovsim.planning.mixed.design_mixed_team` at the
+   run's settings), each with its plan;
+2. for every density factor f (bump and ditch areal densities ``terrain.bump_L``, ``ditch_L`` times f):
+   full-knowledge and sensing-radius segment samples of every design from one segment stream, composed
+   by :func:`rovsim.sim.fidelity.scouting.compose_scouted` into
+   * the homogeneous team with every leg at the sensing radius (no scout),
+   * the mixed team with its scout driving ahead (full knowledge on scouted ground),
+   * the same mixed team with its scout idle (what the scout's driving is worth);
+   and, in the run's regime (full knowledge everywhere), both teams composed with
+   :func:`rovsim.study.map_fidelity.compose_missions`.
+
+Failures: with ``--failures`` the mission's ``[reliability]`` is that of
+``missions/mars_viking1_failures.toml`` and the run's map fidelity with failures
+is added (:func:`rovsim.study.scouting.mixed_fidelity`); the scouting regime has no failure model (see
+docs/mixed-teams.md).
+
+    python validation/mixed_team_study.py            # ~15-25 min on 2 cores
+    python validation/mixed_team_study.py --quick    # a minute: 3 segments per sample, two densities
+
+Writes ``validation/out/mixed_team_study.json`` (``--out``) and prints a table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _h(x):
+    return "–" if x is None or not math.isfinite(x) else f"{x / 3600:.2f}"
+
+
+def main(argv=None) -> dict:
+    from rovsim.io.jsonout import dumps
+    from rovsim.io.loader import load_mission
+    from rovsim.optimize.design import optimize_teams
+    from rovsim.planning.mixed import composition_plan, design_mixed_team
+    from rovsim.planning.plan import make_plan
+    from rovsim.runtime.parallel import ExecutorOptions
+    from rovsim.runtime.seeds import planner_seed
+    from rovsim.sim.fidelity.scouting import compose_scouted
+    from rovsim.study.map_fidelity import compose_missions
+    from rovsim.study.mixed_run import RUN_SEARCH, narrowed_types, type_designs
+    from rovsim.study.scouting import _knowledge_samples
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--segments", type=int, default=24)
+    ap.add_argument("--densities", default="0.25,0.5,1.0")
+    ap.add_argument("--homogeneous", type=int, default=14)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--failures", action="store_true")
+    ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "mixed_team_study.json"))
+    a = ap.parse_args(argv)
+    n = 3 if a.quick else a.segments
+    dens = (0.25, 1.0) if a.quick else tuple(float(x) for x in a.densities.split(","))
+    missions = 200 if a.quick else 1000
+    ex = ExecutorOptions(executor="serial") if a.quick else ExecutorOptions()
+    t0 = time.perf_counter()
+    mission = load_mission("mars_viking1_mixed")
+    r0 = int(a.homogeneous)
+    home = optimize_teams(mission, [r0], starts=4, seed=a.seed)[r0]
+    home_plan = make_plan(mission, r0, home.eslv, "makespan", rng=planner_seed(a.seed, r0))
+    search = design_mixed_team(mission.replace(team_types=narrowed_types(mission.team_types, r0, 2, True)),
+                               seed=a.seed, **RUN_SEARCH)
+    best = search.best
+    mix_plan = composition_plan(mission, best)
+    mix_designs = type_designs(best)
+    out = {"homogeneous": {"team": r0, "eslv_m_s": home.eslv}, "mixed": best.to_dict(), "segments": n,
+           "missions": missions, "densities": {}}
+    print(f"homogeneous team {r0} (ESLV {home.eslv:.3f} m/s); mixed {dict((td.type.name, td.count) for td in best.designs)}")
+    print("density | homogeneous, sensing [h] | mixed, scout driving [h] | mixed, scout idle [h] | "
+          "scouting gain | mixed vs homogeneous | full knowledge: homogeneous / mixed [h]")
+    for k, f in enumerate(dens):
+        m = mission.replace(**{"terrain.bump_L": mission.terrain.bump_L * f, "terrain.ditch_L": mission.terrain.ditch_L * f})
+        hs = _knowledge_samples(m, {"": home.design}, n, a.seed, 10 * k, ex)
+        ms = _knowledge_samples(m, mix_designs, n, a.seed, 10 * k + 1, ex)
+        from dataclasses import replace
+
+        h_sens = compose_scouted(replace(home_plan, robot_types=()), hs, missions, 1, n_paths=m.tasks.n_paths)
+        kinds = {t.name: t for t in m.team_types}
+        scouts = tuple(x for x in mix_designs if not kinds[x].can("core"))
+        drive = compose_scouted(mix_plan, ms, missions, 2, scout_types=scouts, n_paths=m.tasks.n_paths)
+        idle = compose_scouted(mix_plan, ms, missions, 2, scout_types=(), n_paths=m.tasks.n_paths)
+        h_full = compose_missions(home_plan, hs[""]["full"], missions, 3, n_boot=50)
+        m_full = compose_missions(mix_plan, {x: v["full"] for x, v in ms.items()}, missions, 3, n_boot=50)
+        gain = (idle.mean - drive.mean) / idle.mean
+        vs = (drive.mean - h_sens.mean) / h_sens.mean
+        row = {"factor": f, "bump_L_per_m2": m.terrain.bump_L,
+               "homogeneous_sensing": h_sens.to_dict(), "mixed_scout_driving": drive.to_dict(),
+               "mixed_scout_idle": idle.to_dict(), "scouting_gain_relative": gain,
+               "mixed_vs_homogeneous_relative": vs,
+               "homogeneous_full": {"mean_s": h_full.mean, "ci95_s": [h_full.ci95_low, h_full.ci95_high]},
+               "mixed_full": {"mean_s": m_full.mean, "ci95_s": [m_full.ci95_low, m_full.ci95_high]},
+               "segment_eslv_m_s": {"homogeneous": {q: hs[""][q].eslv() for q in ("full", "sensing")},
+                                    **{x: {q: v[q].eslv() for q in ("full", "sensing")} for x, v in ms.items()}}}
+        out["densities"][str(f)] = row
+        print(f"{f:g} | {_h(h_sens.mean)} ({_h(h_sens.ci95_low)}–{_h(h_sens.ci95_high)}) | {_h(drive.mean)} "
+              f"({_h(drive.ci95_low)}–{_h(drive.ci95_high)}) | {_h(idle.mean)} | {100 * gain:+.1f} % | "
+              f"{100 * vs:+.1f} % | {_h(h_full.mean)} / {_h(m_full.mean)}", flush=True)
+    if a.failures:
+        from rovsim.study.scouting import mixed_fidelity
+
+        fail = load_mission("mars_viking1_failures")
+        mf = mission.replace(reliability=fail.reliability)
+        r = mixed_fidelity(mf, mix_plan, mix_designs, segments=n, seed=a.seed, executor=ex,
+                           replicates=20 if a.quick else 200)
+        out["failures"] = {"mixed_mean_s": r.mean, "mixed_p_complete": r.p_complete}
+        print(f"failures (VL1, full knowledge): mixed team {_h(r.mean)} h, P(complete) {r.p_complete:.3f}")
+    out["wall_s"] = time.perf_counter() - t0
+    p = Path(a.out)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(dumps(out, indent=1) + "\n", encoding="utf-8")
+    print(f"wrote {p} ({out['wall_s']:.0f} s)")
+    return out
+
+
+if __name__ == "__main__":
+    sys.exit(0 if main() else 1)
