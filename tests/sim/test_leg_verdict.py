@@ -283,3 +283,33 @@ def test_a_goal_stop_on_a_steeper_cell_costs_the_penalty_and_a_level_one_does_no
     offset = np.hypot(x - 40.0, y - 0.0)
     assert np.allclose(cost[level], 2 * offset[level] / p.v)
     assert np.allclose(cost[~level], 2 * offset[~level] / p.v + LegPlanner.STEEP_STOP)
+
+
+def test_a_grid_above_the_memory_cap_is_not_tried_and_the_leg_stays_unresolved(params, monkeypatch):
+    # the scene of the refined-gap test (rock gap 1.01 w: found only on a refined grid), with the cap lowered
+    # between the initial grid and its first refinement: the refinement is recorded as "memory limit", not made
+    from rovsim.sim.map import leg_verdict as lv
+
+    w = params.width
+    R = 0.3 + w / 2
+    free = 0.01 * w
+    c = 1.234
+    lo = np.stack([np.full(60, 5.0), c - free / 2 - R - 1.2 * R * np.arange(60)], 1)
+    hi = np.stack([np.full(60, 5.0), c + free / 2 + R + 1.2 * R * np.arange(60)], 1)
+    cen = np.concatenate([lo, hi])
+    Rs = np.full(cen.shape[0], R)
+    opts = PlannerOptions(corridor=4.0, on_blocked="fail", min_resolution=w / 80)
+    h0 = w / 10
+    cap = 0.5 * (lv.band_cells_per_m(4.0, h0) + lv.band_cells_per_m(4.0, h0 / 2))
+    monkeypatch.setattr(lv, "MAX_BAND_CELLS_PER_M", cap)
+    v = decide_on_discs(params, (0.0, 0.0), (10.0, 0.0), cen, Rs, opts, fixed_start=True)
+    assert v.status == "unresolved" and v.certificate is None
+    assert [a.status for a in v.attempts] == ["no path", "memory limit"]
+    # (the planner snaps its side so that the band holds a whole number of cells: within 1 % of the side asked for)
+    assert v.resolution == pytest.approx(h0, rel=0.01) and v.attempts[1].resolution == pytest.approx(h0 / 2)
+    # 2 W / h^2 by hand
+    assert lv.band_cells_per_m(100.0, 0.01) == pytest.approx(2e6)
+    # a cap below even the first grid is a clear error, not a crash
+    monkeypatch.setattr(lv, "MAX_BAND_CELLS_PER_M", 1.0)
+    with pytest.raises(ValueError, match="MAX_BAND_CELLS_PER_M"):
+        decide_on_discs(params, (0.0, 0.0), (10.0, 0.0), cen, Rs, opts, fixed_start=True)

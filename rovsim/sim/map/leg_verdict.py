@@ -204,6 +204,19 @@ def decide_on_discs(p: LegParams, A, B, centers, radii, opts: PlannerOptions | N
     return _decide(p, DiscSource(frame, centers, radii), frame, opts, fixed_start)
 
 
+#: Largest grid the verdict asks for, in band cells per metre of leg, 2 W / h² (W corridor half-width [m], h grid
+#: side [m]).  The planner's windows hold the whole band, so memory grows as W / h²: a 25 cm-wide design refined to
+#: 6.3 mm within W = 100 m (5.0e6 cells/m) took 12.4 GB in one process, and two workers exhausted 24 GB.  Above the
+#: cap an attempt is not made (recorded as "memory limit") and the leg, without a certificate, is unresolved on the
+#: grids tried.  The default Mars designs stay below it (the finest, team 19's at 0.91 cm and W = 100 m: 2.4e6).
+MAX_BAND_CELLS_PER_M = 3.0e6
+
+
+def band_cells_per_m(W: float, h: float) -> float:
+    """Band cells per metre of leg of a corridor of half-width ``W`` [m] on a grid of side ``h`` [m]: 2 W / h²."""
+    return 2.0 * float(W) / float(h) ** 2
+
+
 def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_start: bool) -> LegVerdict:
     if frame.D == 0.0:
         plan = LegPlan(np.array([frame.A, frame.B]), "ok", None, float("nan"))
@@ -238,9 +251,18 @@ def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_s
     def out_of_work():
         return spent[0] >= opts.max_nodes
 
+    def fits(W, h):  # the grid is within MAX_BAND_CELLS_PER_M; else the attempt is recorded, not made
+        if band_cells_per_m(W, h) <= MAX_BAND_CELLS_PER_M:
+            return True
+        attempts.append(Attempt(W, h, "memory limit", ""))
+        return False
+
     # widen on the initial grid: a path, a ring (blocked in every corridor), or the widest corridor
     W = float(opts.corridor)
+    planner = plan = cert = None
     while True:
+        if not fits(W, h0):  # only the first corridor can fail here (a wider one is checked before widening)
+            break
         planner, plan, cert = attempt(W, h0)
         if plan.status == "ok":
             return LegVerdict("ok", plan, W, planner.h, None, tuple(attempts))
@@ -249,17 +271,26 @@ def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_s
         if out_of_work():
             break
         if opts.on_blocked == "widen" and W < opts.max_corridor:
-            W = min(2.0 * W, float(opts.max_corridor))
+            wider = min(2.0 * W, float(opts.max_corridor))
+            if not fits(wider, h0):
+                break
+            W = wider
             continue
         break
     # no certificate in the widest corridor: the grid may be too coarse; refine down to the floor
     # (the whole corridor was searched for a certificate once: a finer grid changes no geometry, so none is looked for)
     h = h0
-    while cert is None and 0.5 * h >= h_floor * (1.0 - 1e-9) and not out_of_work():
+    while plan is not None and cert is None and 0.5 * h >= h_floor * (1.0 - 1e-9) and not out_of_work():
+        if not fits(W, 0.5 * h):
+            break
         h *= 0.5
         planner, plan, cert = attempt(W, h, look=False)
         if plan.status == "ok":
             return LegVerdict("ok", plan, W, planner.h, None, tuple(attempts))
+    if plan is None:  # not even the first corridor on the initial grid fits the memory cap
+        raise ValueError(f"leg verdict: the initial grid h = {h0:g} m in W = {W:g} m needs "
+                         f"{band_cells_per_m(W, h0):.3g} band cells per metre, above MAX_BAND_CELLS_PER_M = "
+                         f"{MAX_BAND_CELLS_PER_M:.3g}; give the planner a coarser resolution or a narrower corridor")
     if cert is not None:
         return LegVerdict("blocked", plan, W, planner.h, cert, tuple(attempts))
     return LegVerdict("unresolved", plan, W, planner.h, None, tuple(attempts))
