@@ -192,6 +192,41 @@ def _chord_slopes(g, ch):
     return g[:, 0] * ux + g[:, 1] * uy, np.abs(g[:, 0] * uy - g[:, 1] * ux)
 
 
+#: A chord whose both ends lie within this distance of the same cell boundary line runs along it [m].
+BOUNDARY_EPS = 1e-9
+
+
+def _on_boundary_and_allowed(p: LegParams, tmap: TerrainMap, pts, ch, bad, tol) -> np.ndarray:
+    """Of the chords ``bad``: those that run along a cell boundary and that the cell across it allows.
+
+    A chord exactly on the line between two slope cells belongs to neither more than the other: which
+    one a computation assigns it to depends on the sign of a rounding error (a move along the world x
+    axis from the start (0, 0), a cell corner, has y = ±1e-16 at its end, depending on how the leg
+    frame is rotated back).  The planner's traversal and this audit may so see different cells; the
+    chord is accepted when the neighbouring cell across the boundary allows its heading too.
+    """
+    a = float(tmap.slope_cell)
+    ok = np.zeros(ch.n, bool)
+    for k in np.nonzero(bad)[0]:
+        m = int(ch.move[k])
+        (xa, ya), (xb, yb) = pts[m], pts[m + 1]
+        for coord0, coord1, dix, diy, idx in ((ya, yb, 0, 1, ch.iy[k]), (xa, xb, 1, 0, ch.ix[k])):
+            line = round(coord0 / a) * a
+            if abs(coord0 - line) > BOUNDARY_EPS or abs(coord1 - line) > BOUNDARY_EPS:
+                continue
+            # the cell across the line: the chord was put in cell idx; the line is its lower or upper edge
+            other = idx - 1 if abs(idx * a - line) <= BOUNDARY_EPS else idx + 1
+            jx = np.array([ch.ix[k] if dix == 0 else other])
+            jy = np.array([ch.iy[k] if diy == 0 else other])
+            g2 = tmap.slope_vectors(jx, jy)
+            ux, uy = ch.dx[k] / ch.length[k], ch.dy[k] / ch.length[k]
+            pitch = g2[0, 0] * ux + g2[0, 1] * uy
+            roll = abs(g2[0, 0] * uy - g2[0, 1] * ux)
+            if not (pitch > p.theta_up + tol or pitch < -p.theta_dn - tol or roll > p.theta_cs + tol):
+                ok[k] = True
+    return ok
+
+
 def audit_track(p: LegParams, tmap: TerrainMap, points) -> TrackAudit:
     """Check a driven polyline against the map: discs touched and slope limits per chord.
 
@@ -220,6 +255,8 @@ def audit_track(p: LegParams, tmap: TerrainMap, points) -> TrackAudit:
         pitch, roll = _chord_slopes(g, ch)
         tol = 1e-9  # [rad] rounding of the exact checks
         bad = (pitch > p.theta_up + tol) | (pitch < -p.theta_dn - tol) | (roll > p.theta_cs + tol)
+        if bad.any():
+            bad &= ~_on_boundary_and_allowed(p, tmap, pts, ch, bad, tol)
     else:
         pitch = roll = np.zeros(0)
         bad = np.zeros(0, bool)
