@@ -140,7 +140,8 @@ def fidelity_answer_lines(result, out_name: str) -> list:
         f = fid[sb]
         why = (f"P(complete) {_p(f.p_complete)}, below the threshold ({_why_incomplete(f)})" if not f.qualifies(thr)
                else f"{_h(f.mean - fid[rec.team].mean, 3)} h slower than team {rec.team}" if rec.team is not None else "")
-        L.append(f"- The {result.options.mode}-mode simulation's fastest team, {sb}, on real paths: {why}.")
+        which = "best team (with failures: the highest P(complete))" if result.mission.reliability.active else "fastest team"
+        L.append(f"- The {result.options.mode}-mode simulation's {which}, {sb}, on real paths: {why}.")
     below = [r for r in sorted(fid) if not fid[r].qualifies(thr)]
     if below:
         L.append(f"- Below P(complete) {thr:g} in map fidelity: " + "; ".join(

@@ -260,10 +260,14 @@ def _answer(result, out_name: str) -> list:
                      "(a team whose replicates do not all finish is never called the best).")
     else:
         s = teams[best].stats
-        lines.append(f"- Fastest team in the {result.options.mode}-mode simulation: **team {best}**, mean completion time {_stat(s, s.mean)} h "
+        title = ("Best team in the {}-mode simulation with failures (highest P(complete by the deadline), else "
+                 "P(complete))" if result.mission.reliability.active else "Fastest team in the {}-mode simulation")
+        lines.append(f"- {title.format(result.options.mode)}: **team {best}**, mean completion time {_stat(s, s.mean)} h "
                      f"(95 % CI {_ci_hours(s.ci95_low, s.ci95_high, 3) if math.isfinite(s.ci95_low) else UNDEFINED} h; "
                      "90 % of its missions took "
-                     f"{_stat(s, s.p5)}–{_stat(s, s.p95)} h; {s.n} replicates, all finished).")
+                     f"{_stat(s, s.p5)}–{_stat(s, s.p95)} h; "
+                     + (f"{s.n} replicates, all finished)." if s.all_finished else
+                        f"{s.n_finished} of {s.n} replicates finished ({s.reasons_text()}); see Failures)."))
         lines.append(f"- Its design: `designs/team_{best:02d}.toml`; other commands take it as "
                      f"`--design {out_name}/designs/team_{best:02d}.toml` or `--design {out_name}:{best}`.")
         ranked = sorted((r for r in teams if teams[r].stats.all_finished and r != best), key=lambda r: teams[r].stats.mean)
