@@ -1,7 +1,7 @@
 """Robot types of a mixed team (``[[team.types]]``) and the robot types of explicit plans, validated.
 
-A mission may list the kinds of robot its team is made of (issue 25,
-thesis §5.2; docs/mixed-teams.md)::
+A mission may list the kinds of robot its team is made of (thesis §5.2;
+docs/mixed-teams.md)::
 
     [[team.types]]
     name = "corer"

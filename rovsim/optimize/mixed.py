@@ -1,4 +1,4 @@
-"""Designs of a mixed team: counts per robot type, each type's mass share and its optimal design (issue 25, §5.2).
+"""Designs of a mixed team: counts per robot type, each type's mass share and its optimal design (thesis §5.2).
 
 A mission's ``[[team.types]]`` (:class:`rovsim.io.team_types.RobotType`)
 lists the kinds of robot; a *composition* gives a count to each.  For one

@@ -1,4 +1,4 @@
-"""Mixed teams in the planning layer: their plans and the plan-aware design search (issue 25, docs/mixed-teams.md).
+"""Mixed teams in the planning layer: their plans and the plan-aware design search (docs/mixed-teams.md).
 
 * :func:`team_robot_types`: the type of every robot of a composition (robots in ``[[team.types]]`` order);
 * :func:`plan_time`: the plan-aware estimate (b), max_i(D_i / ESLV_i + S_i), of a mixed team's plan

@@ -1,4 +1,4 @@
-"""The main job's mixed-team step (issue 25 item 5): the best composition of the mission's robot types, simulated.
+"""The main job's mixed-team step: the best composition of the mission's robot types, simulated.
 
 For a mission with ``[[team.types]]`` :func:`run_mixed` runs after the
 homogeneous part of :func:`rovsim.study.main_job.run_study` (which stays

@@ -1,4 +1,4 @@
-"""Map fidelity of a mixed team (issue 25 items 4-5): per-type segment samples, composed; scouts that drive.
+"""Map fidelity of a mixed team: per-type segment samples, composed; scouts that drive.
 
 :func:`mixed_fidelity` gives a mixed team's map fidelity in two readings:
 

@@ -1,4 +1,4 @@
-"""Scouts in map fidelity (issue 25 item 4): corers on scouted ground plan with full knowledge, elsewhere with
+"""Scouts in map fidelity: corers on scouted ground plan with full knowledge, elsewhere with
 their sensing radius (:func:`compose_scouted`).
 
 The model
