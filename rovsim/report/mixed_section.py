@@ -67,7 +67,10 @@ def mixed_section(result) -> list:
              "has no scout, so every leg is planned with the sensing radius (rovsim.sim.fidelity.scouting, "
              f"{s.get('scout_segments')} segments per sample).")
     for k, c in mx.comparison.items():
-        L.append(f"- {k.replace('_', ' ')}: {_h(c['mean_s'])} h against {_h(c['homogeneous_mean_s'])} h for the "
+        scouting = k.endswith("_scouting")
+        name = (k[:-len("_scouting")] if scouting else k).replace("_", " ")
+        regime = "in the scouting regime" if scouting else "in map fidelity"
+        L.append(f"- {name}, {regime}: {_h(c['mean_s'])} h against {_h(c['homogeneous_mean_s'])} h for the "
                  f"homogeneous team ({100 * c['relative']:+.1f} %).")
     for n in mx.notes:
         L.append(f"- note: {n}")
