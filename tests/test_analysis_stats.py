@@ -52,6 +52,9 @@ def test_wilson_interval_against_a_hand_calculation():
     # k = 0: the interval starts at 0 and is not empty: hi = z^2/n / (1 + z^2/n) = 0.3841459 / 1.3841459 = 0.2775328
     lo, hi = wilson_interval(0, 10)
     assert lo == 0.0 and hi == pytest.approx(0.2775328, abs=1e-6)
+    # exactly 0 and 1 at the ends for any n (in floats mid - half leaves ~1e-18 at some n, e.g. 100)
+    for n in (1, 7, 100, 640):
+        assert wilson_interval(0, n)[0] == 0.0 and wilson_interval(n, n)[1] == 1.0
     assert all(math.isnan(v) for v in wilson_interval(0, 0))
 
 

@@ -49,7 +49,10 @@ def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple:
     den = 1.0 + z * z / n
     mid = (p + z * z / (2.0 * n)) / den
     half = z * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / den
-    return max(0.0, mid - half), min(1.0, mid + half)
+    # at k = 0 (k = n) the lower (upper) end is exactly 0 (1): mid - half cancels in closed form, not in floats
+    lo = 0.0 if k == 0 else max(0.0, mid - half)
+    hi = 1.0 if k == n else min(1.0, mid + half)
+    return lo, hi
 
 
 def _mean(x) -> tuple:
