@@ -1,10 +1,10 @@
-"""Mixed-team study (issue 25 item 6): does a team with a scout beat the best homogeneous team on real paths,
+"""Mixed-team study: does a team with a scout beat the best homogeneous team on real paths,
 by how much, and at which obstacle density does scouting start to pay?
 
 For the Mars mission of ``missions/mars_viking1_mixed.toml`` (corer and scout types):
 
-1. designs: the homogeneous team of ``--homogeneous`` corers (default 14, the run's map-fidelity headline
-   at the Viking Lander 1 density) and the best composition with at least one scout near it
+1. designs: the homogeneous team of ``--homogeneous`` corers (default 12, the default run's map-fidelity
+   recommendation at the Viking Lander 1 density) and the best composition with at least one scout near it
    (:func:`rovsim.study.mixed_run.narrowed_types`, :func:`rovsim.planning.mixed.design_mixed_team` at the
    run's settings), each with its plan;
 2. for every density factor f (bump and ditch areal densities ``terrain.bump_L``, ``ditch_L`` times f):
@@ -60,7 +60,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--segments", type=int, default=24)
     ap.add_argument("--densities", default="0.25,0.5,1.0")
-    ap.add_argument("--homogeneous", type=int, default=14)
+    ap.add_argument("--homogeneous", type=int, default=12)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--failures", action="store_true")
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "mixed_team_study.json"))
