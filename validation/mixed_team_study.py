@@ -4,7 +4,7 @@ by how much, and at which obstacle density does scouting start to pay?
 For the Mars mission of ``missions/mars_viking1_mixed.toml`` (corer and scout types):
 
 1. designs: the homogeneous team of ``--homogeneous`` corers (default 12, the default run's map-fidelity
-   recommendation at the Viking Lander 1 density) and the best composition with at least one scout near it
+   recommendation at the Viking Lander 1 density) with the main job's design (the tradespace of every team size) and the best composition with at least one scout near it
    (:func:`rovsim.study.mixed_run.narrowed_types`, :func:`rovsim.planning.mixed.design_mixed_team` at the
    run's settings), each with its plan;
 2. for every density factor f (bump and ditch areal densities ``terrain.bump_L``, ``ditch_L`` times f):
@@ -46,7 +46,6 @@ def _h(x):
 def main(argv=None) -> dict:
     from rovsim.io.jsonout import dumps
     from rovsim.io.loader import load_mission
-    from rovsim.optimize.design import optimize_teams
     from rovsim.planning.mixed import composition_plan, design_mixed_team
     from rovsim.planning.plan import make_plan
     from rovsim.runtime.parallel import ExecutorOptions
@@ -54,6 +53,7 @@ def main(argv=None) -> dict:
     from rovsim.sim.fidelity.scouting import compose_scouted
     from rovsim.study.map_fidelity import compose_missions
     from rovsim.study.mixed_run import RUN_SEARCH, narrowed_types, type_designs
+    from rovsim.study.optimise import optimise
     from rovsim.study.scouting import _knowledge_samples
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -72,7 +72,9 @@ def main(argv=None) -> dict:
     t0 = time.perf_counter()
     mission = load_mission("mars_viking1_mixed")
     r0 = int(a.homogeneous)
-    home = optimize_teams(mission, [r0], starts=4, seed=a.seed)[r0]
+    # the homogeneous team's design is the main job's: the sweep over every team size (each warm-started from its
+    # neighbours; a size optimised alone with few starts can land far below it: r = 12 with 4 starts gave 0.61 m/s)
+    home = optimise(mission, mission.budget.team_sizes, starts=16, seed=a.seed, progress=False).teams[r0]
     home_plan = make_plan(mission, r0, home.eslv, "makespan", rng=planner_seed(a.seed, r0))
     search = design_mixed_team(mission.replace(team_types=narrowed_types(mission.team_types, r0, 2, True)),
                                seed=a.seed, **RUN_SEARCH)
