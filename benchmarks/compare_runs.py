@@ -7,11 +7,12 @@ the analysis layer) is checked by running the default job before and after
 and comparing the two directories with this script.  It compares
 
 * ``run.json`` and ``tradespace.json`` value by value, ignoring the wall-time
-  keys (``elapsed_s``, ``seconds``, ``created``) and reading each directory's
+  keys (``elapsed_s``, ``seconds``, ``created``, ``wall_s``) and reading each directory's
   own path in a string as ``<out>``;
 * ``run.csv``, ``tradespace.csv``, every ``designs/*.toml``, ``gantt_*.csv``
   and ``map_*.json`` byte for byte;
-* every replicate table (``sim/*/replicates.csv``, ``sim_map/*/replicates.csv``)
+* every replicate table (``sim/*/replicates.csv``, ``sim_map/*/replicates.csv``,
+  ``sim_fidelity/*/replicates.csv``, ...)
   row by row after sorting by replicate (a pool stores replicates in the order
   they finish), on the columns both tables have; columns only one table has
   are listed as a schema change.
@@ -31,7 +32,7 @@ import sys
 from pathlib import Path
 
 #: Keys whose values are wall-clock measurements or timestamps.
-WALL_KEYS = {"elapsed_s", "seconds", "created"}
+WALL_KEYS = {"elapsed_s", "seconds", "created", "wall_s"}
 
 
 def _relative(x, root: str):
