@@ -138,10 +138,31 @@ def test_unresolved_leg_gives_an_unresolved_row_never_blocked(setup, table43, mo
     row = ex.run_mission(p, 3).to_record()
     rec = ReplicateRecord.from_row(row)
     assert rec.status == "unresolved" and rec.certificate is None and rec.summary is None
-    assert rec.unresolved == UnresolvedLeg(0.0125, 12.0)
+    assert rec.unresolved == UnresolvedLeg(0.0125, 12.0, False)  # every grid and corridor tried
     assert rec.verdict_words == "unresolved (no path on grids down to 1.25 cm within W = 12 m, no certificate)"
     assert "blocked" not in rec.verdict_words
     assert ReplicateRecord.from_row(rec.to_row()) == rec
+
+
+def test_an_unresolved_leg_that_spent_the_work_limit_says_so_and_old_rows_still_read():
+    lv = {"resolution_m": 0.0435, "corridor_m": 50.0, "certificate": None,
+          "attempts": [{"corridor_m": 25.0, "resolution_m": 0.087, "status": "no path", "certificate": "none"},
+                       {"corridor_m": 50.0, "resolution_m": 0.087, "status": "work limit", "certificate": "none"}]}
+    cols = ex.verdict_columns("unresolved", lv)
+    assert cols["unresolved_work_limit"] == 1
+    row = dict(ReplicateRecord("unresolved", None, 1, 10.0).to_row(), **cols)
+    rec = ReplicateRecord.from_row(row)
+    assert rec.unresolved == UnresolvedLeg(0.0435, 50.0, True)
+    assert rec.verdict_words == ("unresolved (no path on grids down to 4.35 cm within W = 50 m, no certificate; "
+                                 "the work limit was spent first)")
+    # every attempt made without the limit: 0, and the words stay as they were
+    lv["attempts"][1]["status"] = "no path"
+    assert ex.verdict_columns("unresolved", lv)["unresolved_work_limit"] == 0
+    # a row written before the column existed: read, with the work limit unknown (None), words unchanged
+    old = {k: v for k, v in row.items() if k != "unresolved_work_limit"}
+    rec_old = ReplicateRecord.from_row(old)
+    assert rec_old.unresolved == UnresolvedLeg(0.0435, 50.0, None)
+    assert rec_old.verdict_words == "unresolved (no path on grids down to 4.35 cm within W = 50 m, no certificate)"
 
 
 def test_blocked_wins_over_unresolved_and_carries_its_robots_certificate(setup, table43, monkeypatch):

@@ -58,7 +58,8 @@ import math
 from dataclasses import dataclass, field
 
 from rovsim.errors import RovsimError
-from rovsim.sim.mission.executor import CERTIFICATE_KINDS, NO_CERTIFICATE, ROW_HEAD, STATUS_CODES, VERDICT_COLUMNS
+from rovsim.sim.mission.executor import (CERTIFICATE_KINDS, NO_CERTIFICATE, OPTIONAL_VERDICT_COLUMNS, ROW_HEAD, STATUS_CODES,
+                                         VERDICT_COLUMNS)
 from rovsim.sim.mission.verdict_words import certificate_words, members_words, unresolved_words
 
 __all__ = ["STATUSES", "STATUS_CODES", "ROW_HEAD", "VERDICT_COLUMNS", "CERTIFICATE_KINDS", "FORMATS", "RecordFormatError",
@@ -140,24 +141,26 @@ class UnresolvedLeg:
 
     resolution: float
     corridor: float
+    work_limit: bool | None = None  #: the leg's work limit was spent first (None: not recorded, an older row)
 
     @property
     def words(self) -> str:
-        return unresolved_words(self.resolution, self.corridor)
+        return unresolved_words(self.resolution, self.corridor, bool(self.work_limit))
 
     def to_columns(self) -> dict:
-        return {"unresolved_resolution_m": float(self.resolution), "unresolved_corridor_m": float(self.corridor)}
+        return {"unresolved_resolution_m": float(self.resolution), "unresolved_corridor_m": float(self.corridor),
+                "unresolved_work_limit": -1 if self.work_limit is None else int(bool(self.work_limit))}
 
 
 def _empty_verdict_columns() -> dict:
     return {"cert_kind": -1, "cert_members": -1, "cert_cells": -1, "cert_x_m": math.nan, "cert_y_m": math.nan, "cert_t_lo_m": math.nan,
             "cert_t_hi_m": math.nan, "cert_corridor_m": math.nan, "cert_uses_walls": -1,
-            "unresolved_resolution_m": math.nan, "unresolved_corridor_m": math.nan}
+            "unresolved_resolution_m": math.nan, "unresolved_corridor_m": math.nan, "unresolved_work_limit": -1}
 
 
 def _verdicts_from_row(row: dict) -> tuple:
     """(CertificateSummary or None, UnresolvedLeg or None) of a row's :data:`VERDICT_COLUMNS` (None when absent)."""
-    if not set(VERDICT_COLUMNS) <= set(row):
+    if not set(VERDICT_COLUMNS) - set(OPTIONAL_VERDICT_COLUMNS) <= set(row):
         return None, None
     summary = unresolved = None
     code = int(float(row["cert_kind"]))
@@ -171,7 +174,8 @@ def _verdicts_from_row(row: dict) -> tuple:
                                      float(row["cert_corridor_m"]), int(float(row["cert_uses_walls"])) > 0)
     h = float(row["unresolved_resolution_m"])
     if math.isfinite(h):
-        unresolved = UnresolvedLeg(h, float(row["unresolved_corridor_m"]))
+        wl = int(float(row.get("unresolved_work_limit", -1)))
+        unresolved = UnresolvedLeg(h, float(row["unresolved_corridor_m"]), None if wl < 0 else wl == 1)
     return summary, unresolved
 
 

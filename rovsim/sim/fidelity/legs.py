@@ -43,14 +43,14 @@ from rovsim.runtime.seeds import as_seed_sequence, child as child_key
 from rovsim.sim.fidelity.errors import MapFidelityError
 from rovsim.sim.fidelity.ground import START_KEY, leg_ground, site_radii
 from rovsim.sim.fidelity.segments import SegmentSample
-from rovsim.sim.mission.executor import VERDICT_COLUMNS
+from rovsim.sim.mission.executor import OPTIONAL_VERDICT_COLUMNS, VERDICT_COLUMNS
 
 __all__ = ["GROUND_KEY", "LegDraw", "FidelityLegs", "MixedFidelityLegs"]
 
 #: The first spawn-key word (after the replicate's own key) of the ground draws of a replicate.
 GROUND_KEY = 4
 _XY_TOL = 1e-6  # end points match a site within this distance [m] (relative to max(1, |xy|))
-_INT_COLUMNS = ("cert_kind", "cert_members", "cert_cells", "cert_uses_walls")
+_INT_COLUMNS = ("cert_kind", "cert_members", "cert_cells", "cert_uses_walls", "unresolved_work_limit")
 
 
 @dataclass(frozen=True)
@@ -181,9 +181,9 @@ class FidelityLegs:
         key = next(k for k, j in result.draws if j == i)
         words = self.segments.verdict_words[i] if self.segments.verdict_words else result.status
         cols = None
-        if len(self.segments.rows) == self.segments.n and set(VERDICT_COLUMNS) <= set(self.segments.rows[i]):
+        if len(self.segments.rows) == self.segments.n and set(VERDICT_COLUMNS) - set(OPTIONAL_VERDICT_COLUMNS) <= set(self.segments.rows[i]):
             row = self.segments.rows[i]
-            cols = {c: (int(round(float(row[c]))) if c in _INT_COLUMNS else float(row[c])) for c in VERDICT_COLUMNS}
+            cols = {c: (int(round(float(row.get(c, -1)))) if c in _INT_COLUMNS else float(row[c])) for c in VERDICT_COLUMNS}
         return {"leg": int(leg), "start_m": [float(start[0]), float(start[1])], "goal_m": [float(goal[0]), float(goal[1])],
                 "verdict": result.status, "words": words, "certificate": None, "segment": i,
                 "ground": [key[0], *[list(x) if isinstance(x, tuple) else x for x in key[1:]]],

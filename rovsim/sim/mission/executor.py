@@ -89,6 +89,7 @@ __all__ = [
     "CERTIFICATE_LEG_BITS",
     "CERTIFICATE_KINDS",
     "VERDICT_COLUMNS",
+    "OPTIONAL_VERDICT_COLUMNS",
     "certificate_id",
     "certificate_leg",
     "certificate_centre",
@@ -143,10 +144,14 @@ CERTIFICATE_KINDS = {"separates": 0, "encloses_A": 1, "encloses_B": 2, "start_co
 #: ``cert_x_m``/``cert_y_m`` (world centre of the chain's members), ``cert_t_lo_m``/``cert_t_hi_m`` (leg-frame
 #: t-range of the chain), ``cert_corridor_m`` (the corridor half-width W it holds in), ``cert_uses_walls``
 #: (0/1: a chain from wall to wall, "blocked within W"; 0: a ring, blocked for every W)), and an unresolved
-#: replicate's ``unresolved_resolution_m`` (finest grid side tried) and ``unresolved_corridor_m`` (W).  Unused
-#: columns hold -1 (integers) or NaN.
+#: replicate's ``unresolved_resolution_m`` (finest grid side tried), ``unresolved_corridor_m`` (W) and
+#: ``unresolved_work_limit`` (1: the leg's work limit ``max_nodes`` was spent before the grids and corridors were
+#: all tried; 0: they were).  Unused columns hold -1 (integers) or NaN.  Rows written before
+#: ``unresolved_work_limit`` existed lack it (:data:`OPTIONAL_VERDICT_COLUMNS`).
 VERDICT_COLUMNS = ("cert_kind", "cert_members", "cert_cells", "cert_x_m", "cert_y_m", "cert_t_lo_m", "cert_t_hi_m", "cert_corridor_m",
-                   "cert_uses_walls", "unresolved_resolution_m", "unresolved_corridor_m")
+                   "cert_uses_walls", "unresolved_resolution_m", "unresolved_corridor_m", "unresolved_work_limit")
+#: Verdict columns that rows written by earlier versions may lack (read as unknown).
+OPTIONAL_VERDICT_COLUMNS = ("unresolved_work_limit",)
 
 
 def certificate_id(robot: int, leg: int) -> int:
@@ -180,7 +185,7 @@ def verdict_columns(status: str, leg_verdict: dict | None) -> dict:
     """
     out = {"cert_kind": -1, "cert_members": -1, "cert_cells": -1, "cert_x_m": math.nan, "cert_y_m": math.nan, "cert_t_lo_m": math.nan,
            "cert_t_hi_m": math.nan, "cert_corridor_m": math.nan, "cert_uses_walls": -1,
-           "unresolved_resolution_m": math.nan, "unresolved_corridor_m": math.nan}
+           "unresolved_resolution_m": math.nan, "unresolved_corridor_m": math.nan, "unresolved_work_limit": -1}
     if leg_verdict is None:
         return out
     cert = leg_verdict.get("certificate")
@@ -191,8 +196,9 @@ def verdict_columns(status: str, leg_verdict: dict | None) -> dict:
                    cert_t_lo_m=float(cert["t_range"][0]), cert_t_hi_m=float(cert["t_range"][1]),
                    cert_corridor_m=float(leg_verdict["corridor_m"]), cert_uses_walls=int(bool(cert["uses_walls"])))
     elif status == "unresolved":
+        spent = any(a.get("status") == "work limit" for a in leg_verdict.get("attempts", ()))
         out.update(unresolved_resolution_m=float(leg_verdict["resolution_m"]),
-                   unresolved_corridor_m=float(leg_verdict["corridor_m"]))
+                   unresolved_corridor_m=float(leg_verdict["corridor_m"]), unresolved_work_limit=int(spent))
     return out
 
 

@@ -41,10 +41,11 @@ def certificate_words(kind: str, members: int, cells: int, corridor: float, uses
             f"{'start' if kind == 'encloses_A' else 'goal'})")
 
 
-def unresolved_words(resolution: float, corridor: float) -> str:
-    """An unresolved leg's verdict in words: finest grid side ``resolution`` [m] tried within W = ``corridor`` [m]."""
+def unresolved_words(resolution: float, corridor: float, work_limit: bool = False) -> str:
+    """An unresolved leg's verdict in words: finest grid side ``resolution`` [m] tried within W = ``corridor`` [m];
+    ``work_limit``: the leg's work limit was spent before every grid and corridor was tried."""
     return (f"unresolved (no path on grids down to {100 * resolution:.2f} cm within W = {corridor:g} m, "
-            "no certificate)")
+            "no certificate" + ("; the work limit was spent first" if work_limit else "") + ")")
 
 
 def found_words(resolution: float, corridor: float) -> str:
@@ -61,7 +62,8 @@ def row_verdict_words(row: dict, status: str) -> str:
     if status == "ok":
         return found_words(row["resolution_m"], row["corridor_m"])
     if status == "unresolved":
-        return unresolved_words(row["unresolved_resolution_m"], row["unresolved_corridor_m"])
+        return unresolved_words(row["unresolved_resolution_m"], row["unresolved_corridor_m"],
+                                int(float(row.get("unresolved_work_limit", -1))) == 1)
     kind = _KIND_NAMES.get(int(row["cert_kind"]))
     if kind is None:
         return "blocked (no certificate recorded)"
