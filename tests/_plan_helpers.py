@@ -38,3 +38,19 @@ RANDOM_TASKS = dict(
     r=st.integers(1, 30),
     eslv=st.floats(0.05, 5.0),
 )
+
+
+def nominal_velocity(design, mission) -> float:
+    """The design's nominal velocity v = k (2h + L) [m/s] (the velocity factor k of the mission's constants)."""
+    return float(mission.constants.velocity_factor * (2.0 * design.h + design.L))
+
+
+def plan_of_stops(mission, robots_stops, samples=2):
+    """A TeamPlan of robots given as lists of site keys (path, index), each stop taking ``samples``."""
+    from rovsim.planning.plan import RobotPlan, Stop, TeamPlan, sites_from_tasks
+
+    sites = sites_from_tasks(mission)
+    by = {s.key: s for s in sites}
+    start = (mission.tasks.start_x, mission.tasks.start_y)
+    robots = tuple(RobotPlan(i, tuple(Stop(by[k], samples) for k in ks), start) for i, ks in enumerate(robots_stops))
+    return TeamPlan(robots, sites, start, False, "explicit", "test")

@@ -8,9 +8,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from _plan_helpers import nominal_velocity, plan_of_stops
 from rovsim.analysis.reliability import completion_causes, wilson_interval
 from rovsim.io.mission import MISSIONS_DIR, load_mission
-from rovsim.planning.plan import RobotPlan, Stop, TeamPlan, sites_from_tasks
 from rovsim.runtime import seeds
 from rovsim.runtime.parallel import ExecutorOptions
 from rovsim.sim.fidelity.errors import MapFidelityError
@@ -31,8 +31,7 @@ NO_RATES = [("reliability.failure_rate_time", "0 1/h"), ("reliability.failure_ra
             ("reliability.partial_failure_rate", "0 1/h"), ("reliability.immobilisation_p_max", 0.0)]
 
 
-def _v(design, mission):
-    return float(mission.constants.velocity_factor * (2.0 * design.h + design.L))
+_v = nominal_velocity
 
 
 def _team(plan, design, r=None):
@@ -40,13 +39,7 @@ def _team(plan, design, r=None):
                            traversability=None)
 
 
-def _plan(mission, robots_stops, samples=2):
-    """A TeamPlan of robots given as lists of site keys (path, index), each stop taking ``samples``."""
-    sites = sites_from_tasks(mission)
-    by = {s.key: s for s in sites}
-    start = (mission.tasks.start_x, mission.tasks.start_y)
-    robots = tuple(RobotPlan(i, tuple(Stop(by[k], samples) for k in ks), start) for i, ks in enumerate(robots_stops))
-    return TeamPlan(robots, sites, start, False, "explicit", "test")
+_plan = plan_of_stops
 
 
 def _failures(overrides):

@@ -8,6 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from _plan_helpers import nominal_velocity
 from rovsim.analysis.best_team import fidelity_recommendation
 from rovsim.analysis.reliability import wilson_interval
 from rovsim.io.mission import load_mission
@@ -20,8 +21,7 @@ FLAT = [("terrain.bump_L", "0 1/m^2"), ("terrain.ditch_L", "0 1/m^2"), ("terrain
         ("delays.k_slope", 0.0), ("tasks.n_paths", 2), ("tasks.sites_per_path", 3)]
 
 
-def _v(design, mission):
-    return float(mission.constants.velocity_factor * (2.0 * design.h + design.L))
+_v = nominal_velocity
 
 
 def _team(mission, design, r=3):

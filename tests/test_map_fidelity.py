@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from _plan_helpers import nominal_velocity, plan_of_stops
 from rovsim.analysis.map_fidelity_stats import MapFidelityStatsError, p_complete_from_segments
 from rovsim.analysis.reliability import wilson_interval
 from rovsim.io.mission import load_mission
-from rovsim.planning.plan import RobotPlan, Stop, TeamPlan, sites_from_tasks
 from rovsim.runtime.parallel import ExecutorOptions
 from rovsim.study.map_fidelity import (MapFidelityError, SegmentSample, compose_missions, plan_ground, sample_segments,
                                        segment_seed)
@@ -27,17 +27,10 @@ def flat_mission(mission_path):
     return load_mission(mission_path, overrides=FLAT)
 
 
-def _v(design, mission):
-    return float(mission.constants.velocity_factor * (2.0 * design.h + design.L))
+_v = nominal_velocity
 
 
-def _plan(mission, robots_stops, samples=2):
-    """A TeamPlan of robots given as lists of site keys (path, index), each stop taking ``samples``."""
-    sites = sites_from_tasks(mission)
-    by = {s.key: s for s in sites}
-    start = (mission.tasks.start_x, mission.tasks.start_y)
-    robots = tuple(RobotPlan(i, tuple(Stop(by[k], samples) for k in ks), start) for i, ks in enumerate(robots_stops))
-    return TeamPlan(robots, sites, start, False, "explicit", "test")
+_plan = plan_of_stops
 
 
 def test_flat_ground_every_segment_is_length_over_v_and_the_mission_is_the_plan_makespan(flat_mission, table43):
