@@ -157,8 +157,9 @@ def fidelity_section(result) -> list:
     rec = result.recommendation
     L = ["## Map fidelity: every team on real paths", "", fidelity_method_words(result), "",
          "Errors are (prediction − map-fidelity mean) / map-fidelity mean. Times in hours.", "",
-         "η is the covering number of the design's keep-out discs (closed form, docs/connectivity.md; the free "
-         "space of a 400 m × 50 m corridor stops connecting near η = 1.02).", "",
+         "η is the covering number of the design's keep-out discs (closed form, docs/connectivity.md §1; not "
+         "measured by this run: `validation/connectivity_curve.py` measures where corridors stop connecting, "
+         "docs/connectivity.md §2).", "",
          "| r | η | segments (ok/blocked/unresolved) | segment ESLV [m/s] | mean | 95 % CI | P(complete) | 95 % CI "
          f"| {result.options.mode} mode | err | (a) err | (b) err | notes |",
          "|---:|---:|---|---:|---:|---|---:|---|---:|---:|---:|---:|---|"]

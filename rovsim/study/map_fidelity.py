@@ -21,21 +21,15 @@ gives a map-fidelity completion time for every team in seconds to minutes:
 
 Ground indexing (:func:`plan_ground`)
 -------------------------------------
-Sites lie on radial paths from the start: site ``(p, k)`` is the k-th site of
-path p.  **Ground segment (p, k)** is the stretch of path p between site k−1
-and site k; **segment (p, 0)** runs from the start to site 0.  A leg between
-two points on the same path (the start lies on every path) covers the
-segments between them, in either direction: site a → site b covers
-(p, min(a,b)+1) … (p, max(a,b)), and start → site b covers (p, 0) … (p, b);
-its straight length must equal the covered segments' lengths (else it is a
-cross-country leg).  Each ground segment takes ONE draw per composed mission,
-shared by every robot (and every pass, either direction) that drives it:
-robots on the same ground meet the same terrain, as in whole-mission map
-mode.  A segment of length ℓ_s other than the sampled length ℓ₀ (segment
-(p, 0) when ``first_site_distance`` ≠ ``site_spacing``) takes its draw's time
-× ℓ_s / ℓ₀.  Direction is not modelled: a segment driven back the other way
-takes the same time (the sample is isotropic, so each draw's law is right;
-only the correlation of the two directions is taken as perfect).
+Ground segment (p, k) is the stretch of radial path p between site k−1 and
+site k (the start for k = 0); the definition, and which segments a leg
+covers, are in :mod:`rovsim.sim.fidelity.ground`.  Each ground segment takes
+ONE draw per composed mission, shared by every robot (and every pass, either
+direction) that drives it: robots on the same ground meet the same terrain,
+as in whole-mission map mode.  Direction is not modelled: a segment driven
+back the other way takes the same time (the sample is isotropic, so each
+draw's law is right; only the correlation of the two directions is taken as
+perfect).
 
 Cross-country rule
 ------------------
