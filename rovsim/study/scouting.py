@@ -31,7 +31,8 @@ from pathlib import Path
 from rovsim.io.team_types import TASK_CAPABILITY
 
 __all__ = ["SCOUT_SEGMENTS", "MixedFidelity", "type_samples", "mixed_fidelity", "scouted_reading",
-           "homogeneous_sensing"]
+           "homogeneous_sensing", "scout_aware_plan", "scouting_time", "scouting_objective", "design_scouted_team",
+           "knowledge_factor"]
 
 #: Segments per sample of the scouting reading (each team needs a full and a sensing sample per type).
 SCOUT_SEGMENTS = 24
@@ -199,3 +200,125 @@ def _nanmean(x) -> float:
     x = np.asarray(x, float)
     x = x[np.isfinite(x)]
     return float(x.mean()) if x.size else math.nan
+
+
+def scout_aware_plan(mission, robot_types, eslv, knowledge_factor: float, *, rng=0, restarts: int = 6):
+    """A mixed team's plan that counts on its scouts: ``(plan, led)``.
+
+    Each scout leads one corer (route ``"lead"`` of :func:`rovsim.sim.fidelity.scouting.compose_scouted`): the
+    first S robots able to core (S scouts) are planned at their full-knowledge ESLV, every other corer at
+    ``knowledge_factor`` × its ESLV (the sensing radius), so the makespan planner gives the led corers more of the
+    mission.  ``led``: those corers' robot indices, in scout order.  ``knowledge_factor`` = 1 gives the plan of
+    prediction (b) (:func:`rovsim.planning.mixed.plan_mixed`).
+
+    Parameters
+    ----------
+    robot_types : sequence of RobotType
+        One per robot (type order of the composition).
+    eslv : sequence of float
+        Every robot's full-knowledge ESLV [m/s].
+    knowledge_factor : float
+        κ in (0, 1]: ESLV with the sensing radius / ESLV with full knowledge [-] (measured:
+        :func:`knowledge_factor`).
+    """
+    import numpy as np
+
+    from rovsim.planning.mixed import plan_mixed
+
+    kf = _check_factor(knowledge_factor)
+    v = np.asarray(eslv, float).copy()
+    core = [j for j, t in enumerate(robot_types) if t.can(TASK_CAPABILITY)]
+    n_scouts = sum(t.can("scout") and not t.can(TASK_CAPABILITY) for t in robot_types)
+    led = tuple(core[:n_scouts])
+    for j in core:
+        if j not in led:
+            v[j] *= kf
+    return plan_mixed(mission, tuple(robot_types), v, rng=rng, restarts=restarts), led
+
+
+def scouting_time(mission, plan, eslv: dict, knowledge_factor: float, *, led=(), route: str = "lead") -> float:
+    """The expected-time analogue of the scouting reading [s]: the composition of
+    :func:`rovsim.sim.fidelity.scouting.compose_scouted` with every segment at its mean time, ℓ₀ / v with full
+    knowledge and ℓ₀ / (κ v) with the sensing radius, for each type's ESLV v (``eslv``: {type name: m/s}).
+
+    With κ = 1 it is prediction (b) of ``plan`` at those speeds; with no scout driving it is prediction (b) at
+    κ × the speeds.  inf when the plan has no corer.
+    """
+    from rovsim.sim.fidelity.scouting import compose_scouted
+    from rovsim.sim.fidelity.segments import SegmentSample
+
+    kf = _check_factor(knowledge_factor)
+    if not any(rp.stops for rp in plan.robots):
+        return math.inf
+    L0 = float(mission.tasks.site_spacing)
+    names = tuple(plan.robot_types) if plan.robot_types else ("",) * len(plan.robots)
+    samples = {n: {"full": SegmentSample.synthetic([L0 / float(eslv[n])], L0),
+                   "sensing": SegmentSample.synthetic([L0 / (kf * float(eslv[n]))], L0)} for n in set(names)}
+    kinds = {t.name: t for t in mission.team_types}
+    scouts = tuple(n for n in set(names) if n in kinds and not kinds[n].can(TASK_CAPABILITY))
+    c = compose_scouted(plan, samples, 1, 0, scout_types=scouts, n_paths=mission.tasks.n_paths, n_boot=0,
+                        route=route, lead=led)
+    return float(c.times[0]) if c.p_finished == 1.0 else math.inf
+
+
+def design_scouted_team(mission, knowledge_factor: float, *, rng=0, restarts: int = 6, starts: int = 8, seed=0,
+                        grid: int = 4, refine: int = 2, prune: bool = True, ladder: int = 8, progress=None):
+    """The fastest composition when scouts are worth what their maps save: :func:`rovsim.optimize.mixed.search_mixed`
+    with :func:`scouting_time` of :func:`scout_aware_plan` as the objective (docs/mixed-teams.md).
+
+    Every composition is scored in the scouting regime: corers plan with the sensing radius (ESLV × κ) except on
+    ground a scout has mapped before they drive it, so a corer-only team is scored at κ × its speeds, and a team
+    with scouts gains what its scouts' maps save the led corers.  ``knowledge_factor`` κ as in
+    :func:`scout_aware_plan`; the other arguments as :func:`rovsim.planning.mixed.design_mixed_team`.
+    """
+    from rovsim.optimize.mixed import search_mixed
+
+    team_time = scouting_objective(mission, knowledge_factor, rng=rng, restarts=restarts)
+    return search_mixed(mission, team_time, starts=starts, seed=seed, grid=grid, refine=refine, prune=prune,
+                        ladder=ladder, progress=progress)
+
+
+def scouting_objective(mission, knowledge_factor: float, *, rng=0, restarts: int = 6):
+    """``team_time(robot_types, eslv) -> s`` for :func:`rovsim.optimize.mixed.search_mixed`: :func:`scouting_time`
+    of :func:`scout_aware_plan` (inf when no robot can core).  At κ = 1 it is prediction (b),
+    :func:`rovsim.planning.mixed.plan_time`."""
+    kf = _check_factor(knowledge_factor)
+
+    def team_time(robot_types, eslv):
+        from rovsim.planning.tasks import PlanError
+
+        try:
+            plan, led = scout_aware_plan(mission, robot_types, eslv, kf, rng=rng, restarts=restarts)
+        except PlanError as exc:
+            if any(f == "robot_types" and "no robot can take samples" in m for f, m in exc.problems):
+                return math.inf
+            raise
+        v = {}
+        for t, e in zip(robot_types, eslv):
+            v.setdefault(t.name, float(e))
+        return scouting_time(mission, plan, v, kf, led=led)
+
+    return team_time
+
+
+def knowledge_factor(samples: dict) -> float:
+    """κ = ESLV with the sensing radius / ESLV with full knowledge [-] of one type's knowledge samples
+    (``{"full": SegmentSample, "sensing": SegmentSample}``, from one segment stream), capped at 1; NaN when either
+    sample has no finished segment."""
+    full, sens = samples["full"].eslv(), samples["sensing"].eslv()
+    if not (math.isfinite(full) and math.isfinite(sens)) or full <= 0:
+        return math.nan
+    return min(1.0, sens / full)
+
+
+def _check_factor(k) -> float:
+    from rovsim.errors import RovsimError
+
+    try:
+        k = float(k)
+    except (TypeError, ValueError):
+        k = math.nan
+    if not (0.0 < k <= 1.0):
+        raise RovsimError(f"knowledge_factor: {k!r}; allowed: a number in (0, 1] (ESLV with the sensing radius / "
+                          "ESLV with full knowledge)")
+    return k

@@ -10,14 +10,30 @@ The model
   segment samples, ``"full"`` and ``"sensing"``, driven from the SAME segment
   stream: segment i of both lies on the same map and heading, and a piece of
   ground takes one sample index for every robot and both knowledge modes.
-* **The scout's route.**  Scout s (of S) takes the radial paths s, s + S,
-  s + 2S, ... in order.  On each it drives outwards, segment by segment, to
-  the farthest site any corer of the plan visits on that path, planning with
-  its sensing radius (it is the one exploring: its ``"sensing"`` sample),
-  then back to the start on the ground it has just mapped (its ``"full"``
-  sample), and on to its next path.  It takes no samples.
-* **When its map is available.**  Ground segment (p, k) is mapped when the
-  scout reaches its outer end; a corer uses full knowledge on (p, k) when it
+* **The scout's route** (``route``, :data:`ROUTES`).  It takes no samples.
+  On ground nobody has mapped yet it plans with its sensing radius (it is the
+  one exploring: its ``"sensing"`` draw); on ground already mapped (by itself
+  or by a scout composed before it) it drives on that map (its ``"full"``
+  draw; its sensing draw if that one did not finish).
+
+  - ``"paths"``: scout s (of S) takes the radial paths s, s + S, s + 2S, ...
+    in order; on each it drives outwards, segment by segment, to the farthest
+    site any corer of the plan visits on that path, then back to the start on
+    the ground it has just mapped, and on to its next path.
+  - ``"lead"``: each scout **shadows a corer's route**, leg by leg, without
+    stopping to core, so it pulls ahead at the corer's first coring stop and
+    maps every later leg before the corer drives it.  The corers are led in
+    the order ``lead`` (the corers a scout-aware plan counted on, see
+    :func:`rovsim.study.scouting.scout_aware_plan`), then by predicted finish
+    (all legs with the sensing radius), latest first.  A free scout (the one
+    whose route ends earliest) joins the next corer at the first of its legs
+    it can reach, along the radial paths through the start, before the corer
+    starts it; a corer it cannot reach in time is skipped.  The route is fixed
+    before the mission from the samples' mean segment times (a plan, not a
+    reaction to the draws), and ends when no corer is left or its time passes
+    the latest predicted finish.
+* **When its map is available.**  A piece of ground is mapped when a scout
+  has driven across it (reached its far end); a corer uses full knowledge on (p, k) when it
   **starts** driving that segment at or after that time, else its sensing
   draw.  (A corer that catches up with the scout mid-segment uses sensing for
   the whole segment: conservative.)  Cross-country legs are never scouted.
@@ -44,10 +60,12 @@ from rovsim.sim.fidelity.errors import MapFidelityError
 from rovsim.sim.fidelity.ground import leg_ground, site_radii
 from rovsim.sim.fidelity.segments import SegmentSample
 
-__all__ = ["KNOWLEDGE", "ScoutedMissions", "scout_paths", "compose_scouted"]
+__all__ = ["KNOWLEDGE", "ROUTES", "ScoutedMissions", "scout_paths", "compose_scouted"]
 
 #: The two samples of every type.
 KNOWLEDGE = ("full", "sensing")
+#: The scouts' route rules (module docstring).
+ROUTES = ("paths", "lead")
 
 
 @dataclass(frozen=True)
@@ -91,24 +109,120 @@ def scout_paths(n_paths: int, n_scouts: int) -> list:
 
 
 def _robot_pieces(rp, radius, L0):
-    """Robot ``rp``'s driving in order: a list of (key, weight) per leg, and the sampling time after each leg."""
+    """Robot ``rp``'s driving in order: per leg ``(covered, S, a, b)``: the (key, weight) draws in driving order,
+    the sampling time after the leg [s], and the leg's end points (site keys; None: the start)."""
     ends = [None] + [s.site.key for s in rp.stops] + ([None] if rp.return_to_start and rp.stops else [])
     legs = rp.legs()
     out = []
     for leg, a, b in zip(legs, ends[:-1], ends[1:]):
         S = leg.stop.sampling_time if leg.stop is not None else 0.0
         if leg.length <= 0.0:
-            out.append(([], S))
+            out.append(([], S, a, b))
             continue
         covered, cross = leg_ground(a, b, leg.length, radius, L0)
         if not cross and not (a is None or (b is not None and a[1] < b[1])):
             covered = covered[::-1]  # inward: driven from the outer end
-        out.append((covered, S))
+        out.append((covered, S, a, b))
     return out
 
 
+def _radial(a, b, radius, L0) -> list:
+    """The path ground from node ``a`` to node ``b`` (site keys; None: the start) along the radial paths, through
+    the start when they lie on different paths: (key, weight) in driving order."""
+    if a == b:
+        return []
+    if a is not None and b is not None and a[0] == b[0]:
+        lo, hi = sorted((a[1], b[1]))
+        keys = [(("path", a[0], k), (radius[(a[0], k)] - radius[(a[0], k - 1)]) / L0) for k in range(lo + 1, hi + 1)]
+        return keys if a[1] < b[1] else keys[::-1]
+    out = []
+    if a is not None:
+        out += [(("path", a[0], k), (radius[(a[0], k)] - (radius[(a[0], k - 1)] if k > 0 else 0.0)) / L0)
+                for k in range(a[1], -1, -1)]
+    if b is not None:
+        out += [(("path", b[0], k), (radius[(b[0], k)] - (radius[(b[0], k - 1)] if k > 0 else 0.0)) / L0)
+                for k in range(0, b[1] + 1)]
+    return out
+
+
+def _paths_routes(P: int, depth: dict, n_scouts: int, seg_len: dict) -> list:
+    """Route ``"paths"``: scout s drives paths s, s + S, ... out to the farthest ground any corer needs and back."""
+    routes = []
+    for paths in scout_paths(P, n_scouts):
+        r = []
+        for p in paths:
+            if p not in depth:
+                continue
+            out = [(("path", p, k), seg_len.get(("path", p, k), 1.0)) for k in range(depth[p] + 1)]
+            r += out + out[::-1]
+        routes.append(r)
+    return routes
+
+
+def _mean_time(sample) -> float:
+    t = sample.time_array[sample.ok]
+    return float(t.mean()) if t.size else math.inf
+
+
+def _lead_routes(pieces: dict, corer_names: dict, scout_names: list, samples: dict, radius: dict, L0: float,
+                 lead=None) -> list:
+    """Route ``"lead"``: each scout shadows the corers in order of their predicted finish, latest first, or in
+    the order ``lead`` (robot indices) and then so (module docstring); the route is fixed before the mission from
+    the samples' mean segment times."""
+    sens = {j: _mean_time(samples[n]["sensing"]) for j, n in corer_names.items()}
+    sched = {}  # corer -> [(leg start time [s], leg)], predicted with the sensing radius everywhere
+    finish = {}
+    for j, legs in pieces.items():
+        t, rows = 0.0, []
+        for leg in legs:
+            rows.append((t, leg))
+            t += sum(w for _, w in leg[0]) * sens[j] + leg[1]
+        sched[j], finish[j] = rows, t
+    first = [j for j in (lead or ()) if j in pieces]
+    order = first + sorted((j for j in pieces if j not in first), key=lambda j: (-finish[j], j))
+    horizon = max(finish.values(), default=0.0)
+    mapped = {}  # key -> predicted time mapped [s]
+    state = [[0.0, None, []] for _ in scout_names]  # time [s], node, route
+    speed = [(_mean_time(samples[n]["full"]), _mean_time(samples[n]["sensing"])) for n in scout_names]
+
+    def drive(s, keys):
+        tf, ts = speed[s]
+        for key, w in keys:
+            t = state[s][0] + w * (tf if mapped.get(key, math.inf) <= state[s][0] else ts)
+            mapped[key] = min(mapped.get(key, math.inf), t)
+            state[s][0] = t
+            state[s][2].append((key, w))
+
+    def transfer_time(s, keys):
+        tf, ts = speed[s]
+        t = state[s][0]
+        for key, w in keys:
+            t += w * (tf if mapped.get(key, math.inf) <= t else ts)
+        return t
+
+    for j in order:
+        if not scout_names:
+            break
+        s = min(range(len(scout_names)), key=lambda q: (state[q][0], q))
+        if not math.isfinite(state[s][0]) or state[s][0] >= horizon:
+            break
+        for n_leg, (t_leg, (covered, _, a, _)) in enumerate(sched[j]):
+            if not covered:
+                continue
+            hop = _radial(state[s][1], a, radius, L0)
+            if transfer_time(s, hop) <= t_leg:
+                drive(s, hop)
+                for cov, _, _, b in (leg for _, leg in sched[j][n_leg:]):
+                    drive(s, cov)
+                    if cov:
+                        state[s][1] = b
+                break
+    return [st[2] for st in state]
+
+
 def compose_scouted(plan, samples: dict, n_missions: int, rng, *, scout_types=(), n_paths: int | None = None,
-                    n_boot: int = 100, n_missions_boot: int = 100) -> ScoutedMissions:
+                    n_boot: int = 100, n_missions_boot: int = 100, route: str = "paths",
+                    lead=None) -> ScoutedMissions:
     """Compose missions of ``plan`` with its scouts driving ahead (module docstring).
 
     Parameters
@@ -126,9 +240,16 @@ def compose_scouted(plan, samples: dict, n_missions: int, rng, *, scout_types=()
         Child ``(0,)``: the composed missions' draws; ``(1,)``: the bootstrap.
     n_paths : int or None
         Radial paths (default: the largest path index of the plan's sites + 1).
+    route : {"paths", "lead"}
+        The scouts' route rule (module docstring, :data:`ROUTES`).
+    lead : sequence of int, optional
+        Route ``"lead"``: the corers (robot indices) the scouts lead first, in this order (one per scout when
+        there are as many as scouts); then the others by predicted finish, latest first.
     """
     from rovsim.runtime import seeds
 
+    if route not in ROUTES:
+        raise MapFidelityError(f"route: {route!r}; allowed: " + ", ".join(repr(r) for r in ROUTES))
     names = tuple(plan.robot_types) if plan.robot_types else ("",) * len(plan.robots)
     flat = [v[k] for v in samples.values() for k in KNOWLEDGE]
     if not flat or not all(isinstance(x, SegmentSample) for x in flat):
@@ -146,20 +267,25 @@ def compose_scouted(plan, samples: dict, n_missions: int, rng, *, scout_types=()
     pieces = {j: _robot_pieces(plan.robots[j], radius, L0) for j in corers}
     depth = {}  # path -> farthest ground segment any corer needs on it
     for j in corers:
-        for covered, _ in pieces[j]:
+        for covered, *_ in pieces[j]:
             for key, _ in covered:
                 if key[0] == "path":
                     depth[key[1]] = max(depth.get(key[1], -1), key[2])
-    keys = {}
-    for j in corers:
-        for covered, _ in pieces[j]:
-            for key, _ in covered:
-                keys.setdefault(key, len(keys))
-    for p, kmax in depth.items():
-        for k in range(kmax + 1):
-            keys.setdefault(("path", p, k), len(keys))
     seg_len = {("path", p, k): (radius[(p, k)] - (radius[(p, k - 1)] if k > 0 else 0.0)) / L0
                for (p, k) in radius}
+    if route == "paths":
+        routes = _paths_routes(P, depth, len(scouts), seg_len)
+    else:
+        routes = _lead_routes(pieces, {j: names[j] for j in corers}, [names[j] for j in scouts], samples, radius, L0,
+                              lead)
+    keys = {}
+    for j in corers:
+        for covered, *_ in pieces[j]:
+            for key, _ in covered:
+                keys.setdefault(key, len(keys))
+    for r in routes:
+        for key, _ in r:
+            keys.setdefault(key, len(keys))
 
     def arrays(name, kind):
         s = samples[name][kind]
@@ -167,26 +293,21 @@ def compose_scouted(plan, samples: dict, n_missions: int, rng, *, scout_types=()
 
     def run(idx):
         M = idx.shape[0]
-        avail = {}  # path key -> (M,) time the scout mapped it (inf: never)
+        avail = {}  # key -> (M,) time a scout mapped it (inf: never)
         robot = np.full((M, len(plan.robots)), np.nan)
-        for n_s, j in enumerate(scouts):
+        for j, keys_j in zip(scouts, routes):
             tf, okf = arrays(names[j], "full")
             ts, oks = arrays(names[j], "sensing")
             t = np.zeros(M)
             alive = np.ones(M, bool)
-            for p in (scout_paths(P, len(scouts))[n_s] if scouts else []):
-                if p not in depth:
-                    continue
-                back = np.zeros(M)
-                for k in range(depth[p] + 1):
-                    g = keys[("path", p, k)]
-                    i = idx[:, g]
-                    w = seg_len.get(("path", p, k), 1.0)
-                    alive &= oks[i]
-                    t = t + w * ts[i]
-                    avail[("path", p, k)] = np.where(alive, t, np.inf)
-                    back = back + w * np.where(okf[i], tf[i], ts[i])  # its own map; sensing if that draw failed
-                t = t + back
+            for key, w in keys_j:
+                i = idx[:, keys[key]]
+                known = avail[key] <= t if key in avail else np.zeros(M, bool)
+                # on mapped ground its own map (sensing if that draw failed); elsewhere it explores (sensing)
+                alive &= np.where(known, okf[i] | oks[i], oks[i])
+                t = t + w * np.where(known & okf[i], tf[i], ts[i])
+                new = np.where(alive, t, np.inf)
+                avail[key] = np.minimum(avail[key], new) if key in avail else new
             robot[:, j] = np.where(alive, t, np.nan)
         full_w = np.zeros(M)
         all_w = 0.0
@@ -195,7 +316,7 @@ def compose_scouted(plan, samples: dict, n_missions: int, rng, *, scout_types=()
             ts, oks = arrays(names[j], "sensing")
             t = np.zeros(M)
             ok = np.ones(M, bool)
-            for covered, S in pieces[j]:
+            for covered, S, *_ in pieces[j]:
                 for key, w in covered:
                     i = idx[:, keys[key]]
                     a = avail.get(key)
