@@ -149,3 +149,21 @@ def test_the_scouting_objective_at_kappa_one_is_the_b_objective():
         eslv = [v[t.name] for t in rt]
         assert obj(rt, eslv) == pytest.approx(plan_time(m, rt, eslv, rng=0, restarts=2), rel=1e-9)
     assert obj(team_robot_types(m, (0, 2)), [0.9, 0.9]) == math.inf  # no robot can core
+
+
+def test_the_scouted_reading_with_the_lead_route_and_the_scout_aware_plan():
+    from rovsim.study.scouting import scouted_reading
+
+    plan = _plan()
+    smp = _samples(1e-3)
+    r = scouted_reading(MIXED, plan, {"corer": None, "scout": None}, samples=smp, missions=20)
+    assert r["route"] == "lead" and r["p_finished"] == 1.0
+    lead = compose_scouted(plan, smp, 20, 0, scout_types=("scout",), n_paths=MIXED.tasks.n_paths, n_boot=0,
+                           route="lead")
+    assert r["mean_s"] == pytest.approx(lead.mean, rel=1e-12)  # constant samples: the stream does not matter
+    a = r["scout_aware"]
+    assert a["knowledge_factor"] == pytest.approx(F / SN, rel=1e-15) and a["led"] == [0]
+    # the scout-aware plan with its scout idle is (b) at kappa x the speeds it planned for the others and the
+    # sensing draw for the led corer too; with the scout leading it, never slower
+    assert a["mean_s"] <= a["scouts_idle"]["mean_s"] + 1e-6
+    assert a["stops"][3] == 0  # the scout never gets a coring task

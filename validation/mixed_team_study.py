@@ -13,8 +13,16 @@ For the Mars mission of ``missions/mars_viking1_mixed.toml`` (corer and scout ty
    * the homogeneous team with every leg at the sensing radius (no scout),
    * the mixed team with its scout driving ahead (full knowledge on scouted ground),
    * the same mixed team with its scout idle (what the scout's driving is worth);
+   * the mixed team with its scout on the ``"lead"`` route (it shadows the critical corers) and with the
+     scout-aware plan (:func:`rovsim.study.scouting.scout_aware_plan`: the led corer planned at its
+     full-knowledge speed), scout driving and idle;
    and, in the run's regime (full knowledge everywhere), both teams composed with
-   :func:`rovsim.study.map_fidelity.compose_missions`.
+   :func:`rovsim.study.map_fidelity.compose_missions`;
+3. the knowledge factor κ (sensing-radius ESLV / full-knowledge ESLV of the homogeneous design's samples) at
+   every density, and the search of compositions with the scouting objective
+   (:func:`rovsim.study.scouting.design_scouted_team`, which credits what a scout's maps save) at that κ: does
+   any composition with a scout win when scouts are scored for their maps?  Without ``--quick`` also at the
+   κ values of ``--kappas``, to find the κ below which a scout starts to pay.
 
 Failures: with ``--failures`` the mission's ``[reliability]`` is that of
 ``missions/mars_viking1_failures.toml`` and the run's map fidelity with failures
@@ -36,6 +44,8 @@ import sys
 import time
 from pathlib import Path
 
+from dataclasses import replace
+
 import numpy as np
 
 
@@ -46,7 +56,7 @@ def _h(x):
 def main(argv=None) -> dict:
     from rovsim.io.jsonout import dumps
     from rovsim.io.loader import load_mission
-    from rovsim.planning.mixed import composition_plan, design_mixed_team
+    from rovsim.planning.mixed import composition_plan, design_mixed_team, team_robot_types
     from rovsim.planning.plan import make_plan
     from rovsim.runtime.parallel import ExecutorOptions
     from rovsim.runtime.seeds import planner_seed
@@ -54,7 +64,7 @@ def main(argv=None) -> dict:
     from rovsim.study.map_fidelity import compose_missions
     from rovsim.study.mixed_run import RUN_SEARCH, narrowed_types, type_designs
     from rovsim.study.optimise import optimise
-    from rovsim.study.scouting import _knowledge_samples
+    from rovsim.study.scouting import _knowledge_samples, design_scouted_team, knowledge_factor, scout_aware_plan
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true")
@@ -63,6 +73,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--homogeneous", type=int, default=12)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--failures", action="store_true")
+    ap.add_argument("--kappas", default="0.7,0.55,0.4", help="extra knowledge factors for the scouting search")
     ap.add_argument("--out", default=str(Path(__file__).parent / "out" / "mixed_team_study.json"))
     a = ap.parse_args(argv)
     n = 3 if a.quick else a.segments
@@ -90,20 +101,32 @@ def main(argv=None) -> dict:
         m = mission.replace(**{"terrain.bump_L": mission.terrain.bump_L * f, "terrain.ditch_L": mission.terrain.ditch_L * f})
         hs = _knowledge_samples(m, {"": home.design}, n, a.seed, 10 * k, ex)
         ms = _knowledge_samples(m, mix_designs, n, a.seed, 10 * k + 1, ex)
-        from dataclasses import replace
-
         h_sens = compose_scouted(replace(home_plan, robot_types=()), hs, missions, 1, n_paths=m.tasks.n_paths)
         kinds = {t.name: t for t in m.team_types}
         scouts = tuple(x for x in mix_designs if not kinds[x].can("core"))
+        mix_types = team_robot_types(m, best.counts)
+        mix_types_names = [t.name for t in mix_types]
+        m_eslv = {x: v["full"].eslv() for x, v in ms.items()}
         drive = compose_scouted(mix_plan, ms, missions, 2, scout_types=scouts, n_paths=m.tasks.n_paths)
         idle = compose_scouted(mix_plan, ms, missions, 2, scout_types=(), n_paths=m.tasks.n_paths)
         h_full = compose_missions(home_plan, hs[""]["full"], missions, 3, n_boot=50)
         m_full = compose_missions(mix_plan, {x: v["full"] for x, v in ms.items()}, missions, 3, n_boot=50)
+        lead = compose_scouted(mix_plan, ms, missions, 2, scout_types=scouts, n_paths=m.tasks.n_paths, route="lead")
+        kap = knowledge_factor(hs[""])
+        v_mix = [m_eslv[t] for t in mix_types_names]
+        aware = None
+        if math.isfinite(kap):
+            a_plan, led = scout_aware_plan(m, mix_types, v_mix, kap, rng=0)
+            a_drive = compose_scouted(a_plan, ms, missions, 2, scout_types=scouts, n_paths=m.tasks.n_paths,
+                                      route="lead", lead=led)
+            a_idle = compose_scouted(a_plan, ms, missions, 2, scout_types=(), n_paths=m.tasks.n_paths)
+            aware = {"led": list(led), "scout_driving": a_drive.to_dict(), "scout_idle": a_idle.to_dict()}
         gain = (idle.mean - drive.mean) / idle.mean
         vs = (drive.mean - h_sens.mean) / h_sens.mean
         row = {"factor": f, "bump_L_per_m2": m.terrain.bump_L,
                "homogeneous_sensing": h_sens.to_dict(), "mixed_scout_driving": drive.to_dict(),
                "mixed_scout_idle": idle.to_dict(), "scouting_gain_relative": gain,
+               "mixed_lead_route": lead.to_dict(), "mixed_scout_aware": aware, "knowledge_factor": kap,
                "mixed_vs_homogeneous_relative": vs,
                "homogeneous_full": {"mean_s": h_full.mean, "ci95_s": [h_full.ci95_low, h_full.ci95_high]},
                "mixed_full": {"mean_s": m_full.mean, "ci95_s": [m_full.ci95_low, m_full.ci95_high]},
@@ -113,6 +136,32 @@ def main(argv=None) -> dict:
         print(f"{f:g} | {_h(h_sens.mean)} ({_h(h_sens.ci95_low)}–{_h(h_sens.ci95_high)}) | {_h(drive.mean)} "
               f"({_h(drive.ci95_low)}–{_h(drive.ci95_high)}) | {_h(idle.mean)} | {100 * gain:+.1f} % | "
               f"{100 * vs:+.1f} % | {_h(h_full.mean)} / {_h(m_full.mean)}", flush=True)
+        print(f"    kappa {kap:.3f}; lead route {_h(lead.mean)} h (P {lead.p_finished:.3f}); scout-aware plan: "
+              + ("–" if aware is None else f"scout driving {_h(aware['scout_driving']['mean_s'])} h, idle "
+                 f"{_h(aware['scout_idle']['mean_s'])} h"), flush=True)
+    # the search with the scouting objective: is any composition with a scout the fastest when scouts are scored
+    # for what their maps save?  At the measured kappas and the extra ones.
+    kaps = [out["densities"][k]["knowledge_factor"] for k in out["densities"]]
+    if not a.quick:
+        kaps += [float(x) for x in a.kappas.split(",") if x.strip()]
+    only_corers = mission.replace(plans=(), team_types=tuple(t if t.can("core") else replace(t, count_min=0, count_max=0)
+                                                   for t in narrowed_types(mission.team_types, r0, 2, False)))
+    with_scouts = mission.replace(team_types=narrowed_types(mission.team_types, r0, 2, True))
+    settings = dict(RUN_SEARCH, ladder=2) if a.quick else RUN_SEARCH
+    out["scouting_search"] = []
+    for kap in kaps:
+        if not math.isfinite(kap):
+            continue
+        s0 = design_scouted_team(only_corers, kap, seed=a.seed, **settings).best
+        s1 = design_scouted_team(with_scouts, kap, seed=a.seed, **settings).best
+        row = {"knowledge_factor": kap, "best_corers_only": None if s0 is None else s0.to_dict(),
+               "best_with_scout": None if s1 is None else s1.to_dict(),
+               "scout_pays": None if s0 is None or s1 is None else bool(s1.time < s0.time),
+               "relative": None if s0 is None or s1 is None else (s1.time - s0.time) / s0.time}
+        out["scouting_search"].append(row)
+        print(f"scouting objective at kappa {kap:.3f}: corers only {s0.counts if s0 else None} {_h(s0.time if s0 else None)} h; "
+              f"with a scout {s1.counts if s1 else None} {_h(s1.time if s1 else None)} h"
+              + ("" if row["relative"] is None else f" ({100 * row['relative']:+.1f} %)"), flush=True)
     if a.failures:
         from rovsim.study.scouting import mixed_fidelity
 

@@ -152,8 +152,13 @@ def _knowledge_samples(mission, designs: dict, n: int, seed, key: int, executor=
 
 
 def scouted_reading(mission, plan, designs: dict, *, segments: int = SCOUT_SEGMENTS, seed=0, key: int = 0,
-                    missions: int = 1000, executor=None, samples=None) -> dict:
-    """A mixed team with its scouts driving ahead (module docstring); ``samples`` reuses knowledge samples."""
+                    missions: int = 1000, executor=None, samples=None, route: str = "lead") -> dict:
+    """A mixed team with its scouts driving ahead (module docstring); ``samples`` reuses knowledge samples.
+
+    ``route``: the scouts' route rule (:data:`rovsim.sim.fidelity.scouting.ROUTES`).  With scouts on the
+    ``"lead"`` route the reading also gives the team's **scout-aware plan** (:func:`scout_aware_plan` at the
+    plan's speeds and the corers' measured knowledge factor κ), its scouts leading the corers it counted on.
+    """
     from rovsim.runtime.seeds import child, compose_seed
     from rovsim.sim.fidelity.scouting import compose_scouted
 
@@ -162,22 +167,38 @@ def scouted_reading(mission, plan, designs: dict, *, segments: int = SCOUT_SEGME
     scout_types = tuple(n for n in designs if n in kinds and not kinds[n].can(TASK_CAPABILITY))
     if samples is None:
         samples = _knowledge_samples(mission, designs, segments, seed, key, executor)
-    c = compose_scouted(plan, samples, missions, child(compose_seed(seed, 0), 1_000 + int(key)),
-                        scout_types=scout_types, n_paths=mission.tasks.n_paths)
-    scouts = [j for j, n in enumerate(plan.robot_types) if n in scout_types]
-    idle = None
-    if scouts:  # the same team, plan and samples with its scouts idle: what the scouts' driving is worth
-        i = compose_scouted(plan, samples, missions, child(compose_seed(seed, 0), 1_000 + int(key)), scout_types=(),
-                            n_paths=mission.tasks.n_paths)
-        idle = {"mean_s": i.mean, "ci95_s": [i.ci95_low, i.ci95_high],
-                "scouting_gain_s": i.mean - c.mean, "scouting_gain_relative": (i.mean - c.mean) / i.mean
-                if math.isfinite(i.mean) and i.mean > 0 else math.nan}
-    return {"sensing_radius_m": _sensing(), "segments": segments, "result": c.to_dict(), "mean_s": c.mean,
-            "scouts_idle": idle,
-            "ci95_s": [c.ci95_low, c.ci95_high], "scout_finish_mean_s": [float(_nanmean(c.robot_times[:, j]))
-                                                                       for j in scouts],
-            "segment_eslv_m_s": {k: {m: v[m].eslv() for m in v} for k, v in samples.items()},
-            "wall_s": time.perf_counter() - t0}
+    stream = child(compose_seed(seed, 0), 1_000 + int(key))
+
+    def reading(p, lead=()):
+        c = compose_scouted(p, samples, missions, stream, scout_types=scout_types, n_paths=mission.tasks.n_paths,
+                            route=route, lead=lead)
+        scouts = [j for j, n in enumerate(p.robot_types) if n in scout_types]
+        idle = None
+        if scouts:  # the same team, plan and samples with its scouts idle: what the scouts' driving is worth
+            i = compose_scouted(p, samples, missions, stream, scout_types=(), n_paths=mission.tasks.n_paths)
+            idle = {"mean_s": i.mean, "ci95_s": [i.ci95_low, i.ci95_high], "p_finished": i.p_finished,
+                    "scouting_gain_s": i.mean - c.mean, "scouting_gain_relative": (i.mean - c.mean) / i.mean
+                    if math.isfinite(i.mean) and math.isfinite(c.mean) and i.mean > 0 else math.nan}
+        return c, scouts, idle
+
+    c, scouts, idle = reading(plan)
+    out = {"sensing_radius_m": _sensing(), "segments": segments, "route": route, "result": c.to_dict(),
+           "mean_s": c.mean, "p_finished": c.p_finished, "scouts_idle": idle,
+           "ci95_s": [c.ci95_low, c.ci95_high],
+           "scout_finish_mean_s": [float(_nanmean(c.robot_times[:, j])) for j in scouts],
+           "segment_eslv_m_s": {k: {m: v[m].eslv() for m in v} for k, v in samples.items()}}
+    corer_types = sorted({n for j, n in enumerate(plan.robot_types) if plan.robots[j].stops})
+    if scouts and route == "lead" and len(corer_types) == 1:
+        kap = knowledge_factor(samples[corer_types[0]])
+        if math.isfinite(kap):
+            types = tuple(kinds[n] for n in plan.robot_types)
+            aware, led = scout_aware_plan(mission, types, plan.planned_eslv, kap, rng=0)
+            ca, _, ia = reading(aware, led)
+            out["scout_aware"] = {"knowledge_factor": kap, "led": list(led), "mean_s": ca.mean,
+                                  "ci95_s": [ca.ci95_low, ca.ci95_high], "p_finished": ca.p_finished,
+                                  "scouts_idle": ia, "stops": [len(rp.stops) for rp in aware.robots]}
+    out["wall_s"] = time.perf_counter() - t0
+    return out
 
 
 def homogeneous_sensing(mission, plan, design, *, segments: int = SCOUT_SEGMENTS, seed=0, key: int = 0,
