@@ -269,7 +269,178 @@ def _check(data) -> list[str]:
         for key in ("design", "margins", "masses_kg", "K_c", "K_m", "N_per_m", "T_hat_s", "simulation", "map_fidelity"):
             if entry.get(key) is not None and not isinstance(entry[key], dict):
                 problems.append(f"teams[{i}].{key} must be an object or null, got {_short(entry[key])}")
+    problems += _check_mixed(data.get("mixed"))
     return problems
+
+
+# ----------------------------------------------------------------------------
+# run.json's "mixed" block (a mission with [[team.types]]; rovsim.study.mixed_run.MixedRun.to_dict)
+# ----------------------------------------------------------------------------
+def _is_num(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _is_count(x) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool) and x >= 0
+
+
+class _Checker:
+    """Collects problems of one nested block, each naming its path, the value and what is allowed."""
+
+    def __init__(self):
+        self.problems: list[str] = []
+
+    def bad(self, path, value, allowed):
+        self.problems.append(f"{path} = {_short(value)}: must be {allowed}")
+
+    def obj(self, d, key, path) -> dict | None:
+        """d[key] as an object (None when missing or null; a problem when it is anything else)."""
+        v = d.get(key)
+        if v is None:
+            return None
+        if not isinstance(v, dict):
+            self.bad(f"{path}.{key}", v, "an object or null")
+            return None
+        return v
+
+    def num(self, d, key, path, unit="s", lo=None, hi=None):
+        v = d.get(key)
+        if v is None:
+            return
+        rng = "" if lo is None else f" in [{lo:g}, {hi:g}]"
+        if not _is_num(v) or (lo is not None and not lo <= v <= hi):
+            self.bad(f"{path}.{key}", v, f"a number ({unit}){rng} or null")
+
+    def ci(self, d, key, path, unit="s", lo=None, hi=None):
+        v = d.get(key)
+        if v is None:
+            return
+        rng = "" if lo is None else f" in [{lo:g}, {hi:g}]"
+        ok = isinstance(v, list) and len(v) == 2 and all(
+            x is None or (_is_num(x) and (lo is None or lo <= x <= hi)) for x in v)
+        if not ok:
+            self.bad(f"{path}.{key}", v, f"a [low, high] pair of numbers ({unit}){rng} or nulls, or null")
+
+    def count(self, d, key, path):
+        v = d.get(key)
+        if v is not None and not _is_count(v):
+            self.bad(f"{path}.{key}", v, "an integer >= 0 or null")
+
+    def team(self, d, key, path):
+        v = d.get(key)
+        if v is not None and not (_is_count(v) and v >= 1):
+            self.bad(f"{path}.{key}", v, "an integer team size >= 1 or null")
+
+    def text(self, d, key, path):
+        v = d.get(key)
+        if v is not None and not isinstance(v, str):
+            self.bad(f"{path}.{key}", v, "a string or null")
+
+    def mean_ci(self, d, path):
+        self.num(d, "mean_s", path)
+        self.ci(d, "ci95_s", path)
+
+
+def _check_mixed(mx) -> list[str]:
+    """Problems of run.json's ``mixed`` block (None: no block, nothing to check).
+
+    Only the parts the page reads are checked; every one may be missing or null
+    (shown as undefined), but a part of the wrong kind is refused by name.
+    """
+    if mx is None:
+        return []
+    if not isinstance(mx, dict):
+        return [f"'mixed' must be an object or null, got {_short(mx)}"]
+    c = _Checker()
+    c.team(mx, "around_team", "mixed")
+    teams = mx.get("teams")
+    if teams is not None and not isinstance(teams, list):
+        c.bad("mixed.teams", teams, "a list of composition entries or null")
+        teams = None
+    for k, t in enumerate(teams or []):
+        p = f"mixed.teams[{k}]"
+        if not isinstance(t, dict):
+            c.bad(p, t, "an object")
+            continue
+        if not isinstance(t.get("label"), str) or not t["label"]:
+            c.bad(p + ".label", t.get("label"), 'a non-empty string (e.g. "best", "best_with_scout")')
+        counts = t.get("counts")
+        if not isinstance(counts, dict) or not counts:
+            c.bad(p + ".counts", counts, "an object {robot type: count} with at least one type")
+        else:
+            for name, n in counts.items():
+                if not _is_count(n):
+                    c.bad(f"{p}.counts[{name!r}]", n, "an integer count >= 0")
+        c.team(t, "team", p)
+        c.num(t, "plan_time_b_s", p)
+        rt = t.get("robot_types")
+        if rt is not None and not (isinstance(rt, list) and all(isinstance(x, str) for x in rt)):
+            c.bad(p + ".robot_types", rt, "a list of robot type names or null")
+        sim = c.obj(t, "simulation", p)
+        if sim is not None:
+            c.mean_ci(sim, p + ".simulation")
+            c.count(sim, "n", p + ".simulation")
+            c.count(sim, "n_unfinished", p + ".simulation")
+            r = c.obj(sim, "reasons", p + ".simulation")
+            for why, n in (r or {}).items():
+                if not _is_count(n):
+                    c.bad(f"{p}.simulation.reasons[{why!r}]", n, "an integer count >= 0")
+        f = c.obj(t, "map_fidelity", p)
+        if f is not None:
+            q = p + ".map_fidelity"
+            c.mean_ci(f, q)
+            c.num(f, "p_complete", q, "probability", 0.0, 1.0)
+            segs = c.obj(f, "segments", q)
+            for name in (segs or {}):
+                s = c.obj(segs, name, q + ".segments")
+                if s is not None:
+                    c.count(s, "n", f"{q}.segments.{name}")
+                    c.num(s, "eslv_m_s", f"{q}.segments.{name}", "m/s")
+                    cnt = c.obj(s, "counts", f"{q}.segments.{name}")
+                    for st in ("ok", "blocked", "unresolved"):
+                        c.count(cnt or {}, st, f"{q}.segments.{name}.counts")
+            comp = c.obj(f, "composed", q)
+            pc = c.obj(comp or {}, "p_complete", q + ".composed")
+            if pc is not None:
+                c.ci(pc, "p_complete_ci95", q + ".composed.p_complete", "probability", 0.0, 1.0)
+            fail = c.obj(f, "failures", q)
+            if fail is not None:
+                c.num(fail, "p_complete", q + ".failures", "probability", 0.0, 1.0)
+                c.ci(fail, "p_complete_ci95", q + ".failures", "probability", 0.0, 1.0)
+            sc = c.obj(f, "scouting", q)
+            if sc is not None:
+                c.mean_ci(sc, q + ".scouting")
+                c.count(sc, "segments", q + ".scouting")
+                c.num(sc, "sensing_radius_m", q + ".scouting", "m")
+                idle = c.obj(sc, "scouts_idle", q + ".scouting")
+                if idle is not None:
+                    c.mean_ci(idle, q + ".scouting.scouts_idle")
+                    c.num(idle, "scouting_gain_s", q + ".scouting.scouts_idle")
+                    c.num(idle, "scouting_gain_relative", q + ".scouting.scouts_idle", "fraction")
+        rel = c.obj(t, "reliability", p)
+        if rel is not None:
+            c.num(rel, "p_complete", p + ".reliability", "probability", 0.0, 1.0)
+    home = c.obj(mx, "homogeneous", "mixed")
+    if home is not None:
+        c.team(home, "team", "mixed.homogeneous")
+        c.mean_ci(home, "mixed.homogeneous")
+        c.num(home, "p_complete", "mixed.homogeneous", "probability", 0.0, 1.0)
+        c.text(home, "source", "mixed.homogeneous")
+        sens = c.obj(home, "sensing_no_scout", "mixed.homogeneous")
+        if sens is not None:
+            c.mean_ci(sens, "mixed.homogeneous.sensing_no_scout")
+    comp = c.obj(mx, "comparison", "mixed")
+    for label in (comp or {}):
+        e = c.obj(comp, label, "mixed.comparison")
+        if e is not None:
+            for key in ("mean_s", "homogeneous_mean_s", "difference_s"):
+                c.num(e, key, f"mixed.comparison.{label}")
+            c.num(e, "relative", f"mixed.comparison.{label}", "fraction")
+    notes = mx.get("notes")
+    if notes is not None and not (isinstance(notes, list) and all(isinstance(n, str) for n in notes)):
+        c.bad("mixed.notes", notes, "a list of strings or null")
+    c.obj(mx, "seconds", "mixed")
+    return c.problems
 
 
 def _short(x) -> str:

@@ -254,6 +254,50 @@
     var b = bestTeam(run);
     return { team: b, source: "ceslv", text: b !== null ? "No simulated completion times in this run; highest CESLV: team " + b + "." : "No feasible team in this run." };
   }
+  // ------------------------------------------------------------------ mixed teams (robot types)
+  /** run.json's top-level "mixed" block (a mission with [[team.types]]; rovsim.study.mixed_run), or null. */
+  function mixedOf(run) { var m = get(run, ["data", "mixed"]); return m && typeof m === "object" ? m : null; }
+  function mixedTeams(mx) { return Array.isArray(mx && mx.teams) ? mx.teams.filter(function (t) { return t && typeof t === "object"; }) : []; }
+  function mixedName(label) { return typeof label === "string" ? label.replace(/_/g, " ") : "—"; }
+  /** "12 corer + 1 scout" (types with count 0 left out, in the file's order). */
+  function countsText(counts) {
+    if (!counts || typeof counts !== "object") return "—";
+    var parts = Object.keys(counts).filter(function (k) { return isNum(counts[k]) && counts[k] > 0; }).map(function (k) { return counts[k] + " " + k; });
+    return parts.length ? parts.join(" + ") : "no robots";
+  }
+  /** The mean a composition is compared with the homogeneous team on, as rovsim.study.mixed_run does: its map
+   *  fidelity when the homogeneous team's number is map fidelity's (and the composition has it), else its simulation. */
+  function mixedHeadMean(t, home) {
+    var f = t.map_fidelity && typeof t.map_fidelity === "object" ? t.map_fidelity : null;
+    if (f && home && home.source === "map fidelity") return { mean: f.mean_s, ci: pair(f.ci95_s), source: "map fidelity", why: "no composed mission finished" };
+    var s = t.simulation || {};
+    return { mean: s.mean_s, ci: pair(s.ci95_s), source: "simulation", why: "no replicate finished" };
+  }
+  /** "1.063 h (95 % CI 1.062–1.063 h)", or "undefined (why)". */
+  function meanCIText(m, ci, why) {
+    return isNum(m) ? sig(m / 3600, 4) + " h (95 % CI " + ciText(ci[0], ci[1]) + ")" : "undefined" + (why ? " (" + why + ")" : "");
+  }
+  /** "+5.599 s (+0.146 %)": a difference of completion times, in seconds below a minute, else in hours. */
+  function diffText(d, rel) {
+    if (!isNum(d)) return null;
+    var s = Math.abs(d) < 60 ? signed(d, 4) + " s" : signed(d / 3600, 4) + " h";
+    return s + (isNum(rel) ? " (" + signed(100 * rel, 3) + " %)" : "");
+  }
+  /** History's one-line note of a run with a mixed block. */
+  function mixedNoteText(mx) {
+    var home = mx.homogeneous && typeof mx.homogeneous === "object" ? mx.homogeneous : {};
+    var cmp = mx.comparison && typeof mx.comparison === "object" ? mx.comparison : {};
+    var hs = typeof home.source === "string" ? home.source : "source not given";
+    var homeText = typeof home.team === "number" ? "homogeneous team " + home.team + ": " + meanCIText(home.mean_s, pair(home.ci95_s), "no mean") + " (" + hs + ")" : "no homogeneous team";
+    var ts = mixedTeams(mx);
+    if (!ts.length) return "Mixed teams: no composition was simulated" + ((mx.notes || []).length ? " (" + mx.notes.join("; ") + ")" : "") + "; " + homeText + ".";
+    var parts = ts.map(function (t) {
+      var m = mixedHeadMean(t, home), c = cmp[t.label], d = c && typeof c === "object" ? diffText(c.difference_s, c.relative) : null;
+      return (t.label === "best" ? "best composition " : mixedName(t.label) + " ") + countsText(t.counts) + ": " + meanCIText(m.mean, m.ci, m.why) +
+        (m.source !== hs ? " (" + m.source + ")" : "") + ", difference " + (d || "undefined (no finite mean on both sides)");
+    });
+    return "Mixed teams: " + parts.join("; ") + " vs " + homeText + ".";
+  }
   function missionOf(run) {
     var m = get(run, ["data", "mission"]);
     if (m && typeof m === "object") return m;
@@ -496,6 +540,9 @@
       var h = headlineText(i);
       hbox.appendChild(el("p", { "class": "headline", "data-run": i, "data-team": h.team !== null ? h.team : null, "data-source": h.source },
         [el("span", { "class": "swatch", style: "background:" + runColor(i) }), RUNS.length > 1 ? runName(i) + ": " : "", el("span", { "class": "headline-text", text: h.text })]));
+      var mx = mixedOf(RUNS[i]);
+      if (mx) hbox.appendChild(el("p", { "class": "mixed-note", "data-run": i, "data-label": get(mixedTeams(mx)[0], ["label"]) || null },
+        [el("span", { "class": "swatch", style: "background:" + runColor(i) }), RUNS.length > 1 ? runName(i) + ": " : "", el("span", { "class": "mixed-note-text", text: mixedNoteText(mx) })]));
     });
     var series = [], thrs = [];
     visibleRuns().forEach(function (i) {
@@ -932,6 +979,83 @@
     return wrap;
   }
 
+  /** Detail's "Mixed teams" block of run i (null when the run has no mixed block): one row per composition and the
+   *  homogeneous headline team beside them, every number as in run.json's "mixed". */
+  function mixedBlock(i) {
+    var mx = mixedOf(RUNS[i]);
+    if (!mx) return null;
+    var home = mx.homogeneous && typeof mx.homogeneous === "object" ? mx.homogeneous : {};
+    var cmp = mx.comparison && typeof mx.comparison === "object" ? mx.comparison : {};
+    var st = mx.settings && typeof mx.settings === "object" ? mx.settings : {};
+    var wrap = el("div", { id: "detail-mixed" }, el("h3", { text: "Mixed teams (the mission's robot types)" }));
+    var hs = typeof home.source === "string" ? home.source : null;
+    wrap.appendChild(el("p", { id: "detail-mixed-homogeneous", "data-team": typeof home.team === "number" ? home.team : null, "data-si": siAttr(home.mean_s),
+      "data-lo": siAttr(pair(home.ci95_s)[0]), "data-hi": siAttr(pair(home.ci95_s)[1]), "data-source": hs,
+      text: typeof home.team === "number" ? "Homogeneous headline team: " + home.team + " robots of one design, " + meanCIText(home.mean_s, pair(home.ci95_s), "no mean") +
+        " (" + (hs || "source not given") + ")" + (isNum(home.p_complete) ? ", P(complete) " + pct(home.p_complete) : "") + "."
+        : "No homogeneous headline team in this run (no feasible homogeneous team), so there is nothing to compare with." }));
+    wrap.appendChild(el("p", { "class": "hint", text: "Compositions searched by prediction (b) (design_mixed_team" +
+      (isNum(st.starts) ? ": " + st.starts + " starts, share grid " + st.grid + ", refine " + st.refine + ", ladder " + st.ladder : "") + ")" +
+      (isNum(mx.around_team) ? ", coring counts within " + (isNum(st.near) ? st.near : "?") + " of the homogeneous team " + mx.around_team : "") +
+      "; each simulated with every robot's own type design and composed in map fidelity from one segment sample per type. " +
+      "The scouting regime: corers plan with a sensing radius except on ground a scout has mapped; the homogeneous team there has no scout. " +
+      "Differences are composition − homogeneous team (negative: the composition is faster)." }));
+    var ts = mixedTeams(mx);
+    var heads = ["composition", "robots", "(b) prediction", "simulated mean (95 % CI)", "unfinished", "map fidelity mean (95 % CI)", "P(complete)", "P(complete) with failures",
+      "scouting regime mean (95 % CI)", "scouts idle mean (95 % CI)", "scouting gain", "difference to the homogeneous team" + (hs ? " (" + hs + ")" : ""), "difference, scouting regime"];
+    function cell(cls, si, text, extra) { return el("td", Object.assign({ "class": "num " + cls, "data-si": si === null ? null : siAttr(si), text: text }, extra || {})); }
+    function mci(cls, m, ci, why) { return cell(cls, m, meanCIText(m, ci, why), { "data-lo": siAttr(ci[0]), "data-hi": siAttr(ci[1]) }); }
+    function diffCell(cls, c) {
+      c = c && typeof c === "object" ? c : null;
+      var d = c ? diffText(c.difference_s, c.relative) : null;
+      return cell(cls, c ? c.difference_s : null, d || "undefined (no finite mean on both sides)", { "data-rel": c ? siAttr(c.relative) : null });
+    }
+    var rows = [];
+    var r0 = typeof home.team === "number" ? home.team : null, t0 = r0 !== null ? findTeam(i, r0) : null;
+    if (r0 !== null) {
+      var s0 = get(t0, ["simulation", "completion_time_s"]) || {}, f0 = fidOf(t0), sens = home.sensing_no_scout && typeof home.sensing_no_scout === "object" ? home.sensing_no_scout : null;
+      var rel0 = get(t0, ["simulation", "reliability"]);
+      rows.push(el("tr", { "class": "homogeneous", "data-label": "homogeneous", "data-team": r0 }, [
+        el("th", { text: "homogeneous (headline)" }),
+        el("td", { "class": "counts", text: r0 + " robots of one design" }),
+        cell("plan", get(t0, ["simulation", "prediction_plan_s"]), hoursOrUndef(get(t0, ["simulation", "prediction_plan_s"]))),
+        mci("sim", s0.mean, [s0.ci95_low, s0.ci95_high], "no replicate finished"),
+        cell("unfinished", null, t0 && t0.simulation ? nUnfinished(t0.simulation) + " of " + t0.simulation.replicates : "—"),
+        f0 ? mci("fid", fidMean(f0), fidCI(f0), "no composed mission finished") : cell("fid", null, "– (map fidelity not run)"),
+        cell("p-complete", f0 ? f0.p_complete : home.p_complete, pct(f0 ? f0.p_complete : home.p_complete) + (f0 && isNum(pair(f0.p_complete_ci95)[0]) ? " (95 % CI " + pctCI(pair(f0.p_complete_ci95)) + ")" : "")),
+        cell("p-failures", rel0 ? rel0.p_complete : null, rel0 && isNum(rel0.p_complete) ? pct(rel0.p_complete) + " (simulation)" : "– (no failures in this run)"),
+        sens ? mci("scouting", sens.mean_s, pair(sens.ci95_s), "no mission finished") : cell("scouting", null, "– (no scouting reading)"),
+        cell("idle", null, "– (no scout)"), cell("gain", null, "– (no scout)"),
+        cell("diff", null, "reference"), cell("diff-scouting", null, "reference")]));
+    }
+    ts.forEach(function (t, k) {
+      var s = t.simulation && typeof t.simulation === "object" ? t.simulation : {}, f = t.map_fidelity && typeof t.map_fidelity === "object" ? t.map_fidelity : null;
+      var sc = f && f.scouting && typeof f.scouting === "object" ? f.scouting : null, idle = sc && sc.scouts_idle && typeof sc.scouts_idle === "object" ? sc.scouts_idle : null;
+      var fail = f && f.failures && typeof f.failures === "object" ? f.failures : null;
+      var nu = isNum(s.n_unfinished) ? s.n_unfinished : null, rs = s.reasons && typeof s.reasons === "object" ? Object.keys(s.reasons).map(function (w) { return s.reasons[w] + " " + w; }).join(", ") : "";
+      var pcci = pair(get(f, ["composed", "p_complete", "p_complete_ci95"]));
+      rows.push(el("tr", { "class": "composition", "data-label": t.label, "data-team": isNum(t.team) ? t.team : null }, [
+        el("th", { text: mixedName(t.label) }),
+        el("td", { "class": "counts", "data-counts": JSON.stringify(t.counts || {}), title: Array.isArray(t.robot_types) ? "robots in order: " + t.robot_types.join(", ") : null, text: countsText(t.counts) }),
+        cell("plan", t.plan_time_b_s, hoursOrUndef(t.plan_time_b_s)),
+        mci("sim", s.mean_s, pair(s.ci95_s), "no replicate finished"),
+        cell("unfinished", nu, nu === null ? "—" : nu + " of " + (isNum(s.n) ? s.n : "?") + (nu && rs ? " (" + rs + ")" : "")),
+        f ? mci("fid", f.mean_s, pair(f.ci95_s), "no composed mission finished") : cell("fid", null, "– (map fidelity not run)"),
+        cell("p-complete", f ? f.p_complete : null, f ? pct(f.p_complete) + (isNum(pcci[0]) ? " (95 % CI " + pctCI(pcci) + ")" : "") : "– (map fidelity not run)"),
+        cell("p-failures", fail ? fail.p_complete : null, fail ? pct(fail.p_complete) : "– (no failures in this run)"),
+        sc ? mci("scouting", sc.mean_s, pair(sc.ci95_s), "no scouted mission finished") : cell("scouting", null, "– (no scouting reading)"),
+        idle ? mci("idle", idle.mean_s, pair(idle.ci95_s), "no mission finished") : cell("idle", null, "– (" + (sc ? "no scout in this team" : "no scouting reading") + ")"),
+        idle ? cell("gain", idle.scouting_gain_s, diffText(idle.scouting_gain_s, idle.scouting_gain_relative) || "undefined (no finite means)", { "data-rel": siAttr(idle.scouting_gain_relative) })
+          : cell("gain", null, "– (" + (sc ? "no scout in this team" : "no scouting reading") + ")"),
+        diffCell("diff", cmp[t.label]), diffCell("diff-scouting", cmp[t.label + "_scouting"])]));
+    });
+    if (!ts.length) wrap.appendChild(el("p", { id: "detail-mixed-none", text: "No composition was simulated." }));
+    wrap.appendChild(el("table", { id: "detail-mixed-table" }, [el("thead", null, el("tr", null, heads.map(function (h, k) { return el("th", { "class": k > 1 ? "num" : null, text: h }); }))), el("tbody", null, rows)]));
+    var notes = Array.isArray(mx.notes) ? mx.notes : [];
+    if (notes.length) wrap.appendChild(el("ul", { id: "detail-mixed-notes" }, notes.map(function (n) { return el("li", { text: String(n) }); })));
+    return wrap;
+  }
+
   function optimizerLine(t) {
     var parts = [];
     if (typeof t.message === "string" && t.message) parts.push(t.message);
@@ -987,6 +1111,8 @@
     ]));
     var fb = fidelityBlock(i, t);
     if (fb) box.appendChild(fb);
+    var mb = mixedBlock(i);
+    if (mb) box.appendChild(mb);
     var left = el("div", null, [el("h3", { text: "Decision variables (Table 3.1)" }), designTable(t), el("h3", { text: "Subsystem masses" }), massChart(t)]);
     var right = el("div", null, [el("h3", { text: "Constraint margins (Table 3.2); active highlighted" }), marginsTable(t)]);
     box.appendChild(el("div", { "class": "detail-grid" }, [left, right]));
@@ -1100,6 +1226,25 @@
       ["ok", "blocked", "unresolved"].forEach(function (k) { rows.push(row("map_fidelity.segments_" + k, "segments " + k, sc(fA, k), sc(fB, k), cnt, true)); });
       var st = function (f) { return !f ? "not run" : (typeof f.stopped === "string" && f.stopped ? "stopped early" : "no"); };
       rows.push(el("tr", { "data-key": "map_fidelity.stopped" }, [el("th", { text: "stopped early" }), el("td", { "class": "num a", title: fA && fA.stopped || null, text: st(fA) }), el("td", { "class": "num b", title: fB && fB.stopped || null, text: st(fB) }), el("td", { "class": "num d", text: "" })]));
+    }
+    var xA = mixedOf(RUNS[state.cmp[0][0]]), xB = mixedOf(RUNS[state.cmp[1][0]]);
+    if (xA && xB) {
+      var hA = xA.homogeneous || {}, hB = xB.homogeneous || {}, labels = [];
+      mixedTeams(xA).concat(mixedTeams(xB)).forEach(function (t) { if (typeof t.label === "string" && labels.indexOf(t.label) < 0) labels.push(t.label); });
+      var byLabel = function (mx, lab) { return mixedTeams(mx).filter(function (t) { return t.label === lab; })[0] || null; };
+      var xh = function (x) { return isNum(x) ? sig(x / 3600, 5) + " h" : "undefined"; };
+      rows.push(group("Mixed teams of the two runs (run-level: the best compositions and each run's homogeneous headline team)"));
+      rows.push(el("tr", { "data-key": "mixed.homogeneous.team" }, [el("th", { text: "homogeneous headline team" }), el("td", { "class": "num a", text: typeof hA.team === "number" ? hA.team + " (" + (hA.source || "?") + ")" : "—" }), el("td", { "class": "num b", text: typeof hB.team === "number" ? hB.team + " (" + (hB.source || "?") + ")" : "—" }), el("td", { "class": "num d", text: "" })]));
+      rows.push(row("mixed.homogeneous.mean", "homogeneous team, mean", hA.mean_s, hB.mean_s, xh));
+      labels.forEach(function (lab) {
+        var a = byLabel(xA, lab), b = byLabel(xB, lab), n = mixedName(lab);
+        var cA = get(xA, ["comparison", lab]) || {}, cB = get(xB, ["comparison", lab]) || {};
+        rows.push(el("tr", { "data-key": "mixed." + lab + ".counts" }, [el("th", { text: n + ": robots" }), el("td", { "class": "num a", text: a ? countsText(a.counts) : "—" }), el("td", { "class": "num b", text: b ? countsText(b.counts) : "—" }), el("td", { "class": "num d", text: "" })]));
+        rows.push(row("mixed." + lab + ".simulation", n + ": simulated mean", get(a, ["simulation", "mean_s"]), get(b, ["simulation", "mean_s"]), xh));
+        rows.push(row("mixed." + lab + ".map_fidelity", n + ": map fidelity mean", get(a, ["map_fidelity", "mean_s"]), get(b, ["map_fidelity", "mean_s"]), xh));
+        rows.push(row("mixed." + lab + ".scouting", n + ": scouting regime mean", get(a, ["map_fidelity", "scouting", "mean_s"]), get(b, ["map_fidelity", "scouting", "mean_s"]), xh));
+        rows.push(row("mixed." + lab + ".difference", n + ": difference to its homogeneous team", cA.difference_s, cB.difference_s, function (x) { return isNum(x) ? signed(x, 4) + " s" : "undefined"; }, true));
+      });
     }
     if (A.simulation || B.simulation) {
       var sa = A.simulation || {}, sb = B.simulation || {}, ca = sa.completion_time_s || {}, cb = sb.completion_time_s || {};
