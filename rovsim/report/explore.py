@@ -6,7 +6,14 @@ with map fidelity) by the map-fidelity recommendation and the mean completion
 time on real paths with its 95 % CI, the detail of any design
 (decision variables, every Table 3.2 margin, subsystem masses, ESLV by
 obstacle class), the terrain and soil inputs of each run, a side-by-side
-comparison of two designs and the trends of Figs. 4.5-4.6.
+comparison of two designs and the trends of Figs. 4.5-4.6.  A run of a mission
+with robot types (``[[team.types]]``) also has run.json's ``mixed`` block
+(:meth:`rovsim.study.mixed_run.MixedRun.to_dict`): Detail shows each simulated
+composition (robots per type, prediction (b), simulated and map-fidelity means
+with their 95 % CIs, P(complete), the scouting reading) beside the homogeneous
+headline team and its difference to it, History a one-line note, Comparison
+the two runs' compositions side by side.  Its parts are checked
+(:func:`_check_mixed`): a part of the wrong kind is refused by name.
 
 Inputs are directories written by ``rovsim tradespace ... --out DIR``
 (``DIR/tradespace.json``) or ``rovsim run ... --out DIR`` (``DIR/run.json``,
