@@ -306,9 +306,16 @@ def test_detail_shows_each_composition_with_its_numbers(tab, runs):
             assert _seconds(p.text_content(row.format("gain"))) == pytest.approx(idle["scouting_gain_s"], rel=DISPLAY_RTOL)
             # the gain is the idle-scout team's mean minus the scouting team's, by definition
             assert idle["scouting_gain_s"] == pytest.approx(idle["mean_s"] - sc["mean_s"], rel=1e-12)
+            # the route rule and the scout-aware plan (one coring type: it is made), with its measured kappa
+            assert sc["route"] == "lead" and "; route lead" in p.text_content(row.format("scouting"))
+            aw = sc["scout_aware"]
+            _check_mean_ci(p, row.format("aware"), aw["mean_s"], aw["ci95_s"])
+            assert f"κ {aw['knowledge_factor']:.3f}" in p.text_content(row.format("aware"))
+            assert 0.0 < aw["knowledge_factor"] <= 1.0 and aw["stops"][-1] == 0  # the scout (last robot) never cores
         else:
             assert idle is None and p.text_content(row.format("idle")) == "– (no scout in this team)"
             assert _si(p, row.format("gain")) is None
+            assert "scout_aware" not in sc and p.text_content(row.format("aware")) == "– (no scout in this team)"
         for cls, key in (("diff", t["label"]), ("diff-scouting", t["label"] + "_scouting")):
             c = mx["comparison"][key]
             assert _si(p, row.format(cls)) == c["difference_s"] and _si(p, row.format(cls), "data-rel") == c["relative"]
@@ -372,7 +379,8 @@ def test_a_composition_that_never_finished_shows_undefined_never_zero(browser, r
         assert q.text_content(row.format("counts")) == _counts_text(t["counts"])
         for cls, why in (("sim", "no replicate finished"), ("fid", "no composed mission finished"),
                          ("scouting", "no scouted mission finished")):
-            assert _si(q, row.format(cls)) is None and q.text_content(row.format(cls)) == f"undefined ({why})"
+            note = "; route lead" if cls == "scouting" else ""
+            assert _si(q, row.format(cls)) is None and q.text_content(row.format(cls)) == f"undefined ({why}){note}"
         n = t["simulation"]["n"]
         assert _si(q, row.format("unfinished")) == n and q.text_content(row.format("unfinished")) == f"{n} of {n} ({n} blocked)"
         assert _si(q, row.format("p-complete")) == 0.0 and q.text_content(row.format("p-complete")).startswith("0 %")

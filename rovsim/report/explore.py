@@ -424,6 +424,10 @@ def _check_mixed(mx) -> list[str]:
                     c.mean_ci(idle, q + ".scouting.scouts_idle")
                     c.num(idle, "scouting_gain_s", q + ".scouting.scouts_idle")
                     c.num(idle, "scouting_gain_relative", q + ".scouting.scouts_idle", "fraction")
+                aware = c.obj(sc, "scout_aware", q + ".scouting")
+                if aware is not None:
+                    c.mean_ci(aware, q + ".scouting.scout_aware")
+                    c.num(aware, "knowledge_factor", q + ".scouting.scout_aware", "fraction", 0.0, 1.0)
         rel = c.obj(t, "reliability", p)
         if rel is not None:
             c.num(rel, "p_complete", p + ".reliability", "probability", 0.0, 1.0)

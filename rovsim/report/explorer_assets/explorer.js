@@ -998,13 +998,14 @@
       (isNum(st.starts) ? ": " + st.starts + " starts, share grid " + st.grid + ", refine " + st.refine + ", ladder " + st.ladder : "") + ")" +
       (isNum(mx.around_team) ? ", coring counts within " + (isNum(st.near) ? st.near : "?") + " of the homogeneous team " + mx.around_team : "") +
       "; each simulated with every robot's own type design and composed in map fidelity from one segment sample per type. " +
-      "The scouting regime: corers plan with a sensing radius except on ground a scout has mapped; the homogeneous team there has no scout. " +
+      "The scouting regime: corers plan with a sensing radius except on ground a scout has mapped (the scouts' route rule is named in the cell); the homogeneous team there has no scout. " +
+      "The scout-aware plan counts on its scouts: the corers they lead are planned at full-knowledge speed, the others at κ × theirs (κ: sensing / full-knowledge ESLV, measured). " +
       "Differences are composition − homogeneous team (negative: the composition is faster)." }));
     var ts = mixedTeams(mx);
     var heads = ["composition", "robots", "(b) prediction", "simulated mean (95 % CI)", "unfinished", "map fidelity mean (95 % CI)", "P(complete)", "P(complete) with failures",
-      "scouting regime mean (95 % CI)", "scouts idle mean (95 % CI)", "scouting gain", "difference to the homogeneous team" + (hs ? " (" + hs + ")" : ""), "difference, scouting regime"];
+      "scouting regime mean (95 % CI)", "scouts idle mean (95 % CI)", "scouting gain", "scout-aware plan mean (95 % CI)", "difference to the homogeneous team" + (hs ? " (" + hs + ")" : ""), "difference, scouting regime"];
     function cell(cls, si, text, extra) { return el("td", Object.assign({ "class": "num " + cls, "data-si": si === null ? null : siAttr(si), text: text }, extra || {})); }
-    function mci(cls, m, ci, why) { return cell(cls, m, meanCIText(m, ci, why), { "data-lo": siAttr(ci[0]), "data-hi": siAttr(ci[1]) }); }
+    function mci(cls, m, ci, why, note) { return cell(cls, m, meanCIText(m, ci, why) + (note ? "; " + note : ""), { "data-lo": siAttr(ci[0]), "data-hi": siAttr(ci[1]) }); }
     function diffCell(cls, c) {
       c = c && typeof c === "object" ? c : null;
       var d = c ? diffText(c.difference_s, c.relative) : null;
@@ -1025,13 +1026,14 @@
         cell("p-complete", f0 ? f0.p_complete : home.p_complete, pct(f0 ? f0.p_complete : home.p_complete) + (f0 && isNum(pair(f0.p_complete_ci95)[0]) ? " (95 % CI " + pctCI(pair(f0.p_complete_ci95)) + ")" : "")),
         cell("p-failures", rel0 ? rel0.p_complete : null, rel0 && isNum(rel0.p_complete) ? pct(rel0.p_complete) + " (simulation)" : "– (no failures in this run)"),
         sens ? mci("scouting", sens.mean_s, pair(sens.ci95_s), "no mission finished") : cell("scouting", null, "– (no scouting reading)"),
-        cell("idle", null, "– (no scout)"), cell("gain", null, "– (no scout)"),
+        cell("idle", null, "– (no scout)"), cell("gain", null, "– (no scout)"), cell("aware", null, "– (no scout)"),
         cell("diff", null, "reference"), cell("diff-scouting", null, "reference")]));
     }
     ts.forEach(function (t, k) {
       var s = t.simulation && typeof t.simulation === "object" ? t.simulation : {}, f = t.map_fidelity && typeof t.map_fidelity === "object" ? t.map_fidelity : null;
       var sc = f && f.scouting && typeof f.scouting === "object" ? f.scouting : null, idle = sc && sc.scouts_idle && typeof sc.scouts_idle === "object" ? sc.scouts_idle : null;
       var fail = f && f.failures && typeof f.failures === "object" ? f.failures : null;
+      var aw = sc && sc.scout_aware && typeof sc.scout_aware === "object" ? sc.scout_aware : null;
       var nu = isNum(s.n_unfinished) ? s.n_unfinished : null, rs = s.reasons && typeof s.reasons === "object" ? Object.keys(s.reasons).map(function (w) { return s.reasons[w] + " " + w; }).join(", ") : "";
       var pcci = pair(get(f, ["composed", "p_complete", "p_complete_ci95"]));
       rows.push(el("tr", { "class": "composition", "data-label": t.label, "data-team": isNum(t.team) ? t.team : null }, [
@@ -1043,10 +1045,12 @@
         f ? mci("fid", f.mean_s, pair(f.ci95_s), "no composed mission finished") : cell("fid", null, "– (map fidelity not run)"),
         cell("p-complete", f ? f.p_complete : null, f ? pct(f.p_complete) + (isNum(pcci[0]) ? " (95 % CI " + pctCI(pcci) + ")" : "") : "– (map fidelity not run)"),
         cell("p-failures", fail ? fail.p_complete : null, fail ? pct(fail.p_complete) : "– (no failures in this run)"),
-        sc ? mci("scouting", sc.mean_s, pair(sc.ci95_s), "no scouted mission finished") : cell("scouting", null, "– (no scouting reading)"),
+        sc ? mci("scouting", sc.mean_s, pair(sc.ci95_s), "no scouted mission finished", typeof sc.route === "string" ? "route " + sc.route : null) : cell("scouting", null, "– (no scouting reading)"),
         idle ? mci("idle", idle.mean_s, pair(idle.ci95_s), "no mission finished") : cell("idle", null, "– (" + (sc ? "no scout in this team" : "no scouting reading") + ")"),
         idle ? cell("gain", idle.scouting_gain_s, diffText(idle.scouting_gain_s, idle.scouting_gain_relative) || "undefined (no finite means)", { "data-rel": siAttr(idle.scouting_gain_relative) })
           : cell("gain", null, "– (" + (sc ? "no scout in this team" : "no scouting reading") + ")"),
+        aw ? mci("aware", aw.mean_s, pair(aw.ci95_s), "no mission finished", isNum(aw.knowledge_factor) ? "κ " + aw.knowledge_factor.toFixed(3) : null)
+          : cell("aware", null, "– (" + (idle ? "not made: more than one coring type or κ undefined" : sc ? "no scout in this team" : "no scouting reading") + ")"),
         diffCell("diff", cmp[t.label]), diffCell("diff-scouting", cmp[t.label + "_scouting"])]));
     });
     if (!ts.length) wrap.appendChild(el("p", { id: "detail-mixed-none", text: "No composition was simulated." }));
