@@ -41,7 +41,6 @@ import math
 import time
 from dataclasses import dataclass, field
 
-import numpy as np
 
 from rovsim.analysis.completion import CompletionStats
 from rovsim.io.team_types import TASK_CAPABILITY
@@ -62,8 +61,6 @@ def narrowed_types(types, around: int | None, near: int = NEAR, need_other: bool
     """The types with every coring type's count range cut to [around − near, around + near] (None: not cut);
     ``need_other``: every non-coring type at least 1 (the best team with a scout).  Raises ValueError when a
     range is empty."""
-    import dataclasses
-
     out = []
     for t in types:
         lo, hi = t.count_min, t.count_max
@@ -110,8 +107,11 @@ class MixedTeam:
              "plan_time_b_s": self.composition.time,
              "robot_types": list(self.plan.robot_types),
              "simulation": {"mean_s": s.mean, "ci95_s": [s.ci95_low, s.ci95_high], "n": s.n,
-                            "n_unfinished": s.n_failed, "reasons": dict(s.reasons)},
-             "map_fidelity": None if self.fidelity is None else self.fidelity.to_dict()}
+                            "n_finished": s.n_finished, "n_unfinished": s.n_failed, "reasons": dict(s.reasons),
+                            "over": "finished replicates only"},
+             "map_fidelity": None}
+        if self.fidelity is not None:
+            d["map_fidelity"] = dict(self.fidelity.to_dict(), p_complete_ci95=list(fidelity_p_complete_ci95(self.fidelity)))
         if self.reliability is not None:
             d["reliability"] = self.reliability.to_dict()
         return d
@@ -170,25 +170,58 @@ def type_designs(composition) -> dict:
     return {td.type.name: td.design.design for td in composition.designs}
 
 
+def fidelity_p_complete_ci95(f) -> tuple:
+    """95 % interval of a :class:`rovsim.study.scouting.MixedFidelity`'s P(complete) [-]: with failures the Wilson
+    interval over the missions with failures, else the composed missions' interval of (1 − p̂)^n."""
+    if f.failures is not None:
+        return tuple(float(x) for x in f.failures.p_complete_ci95())
+    pc = f.composed.p_complete
+    return float(pc.p_complete_low), float(pc.p_complete_high)
+
+
+def _half(ci) -> float:
+    """Half-width of a 95 % interval [s] (NaN when it is undefined)."""
+    if ci is None or any(x is None or not math.isfinite(x) for x in ci):
+        return math.nan
+    return 0.5 * (float(ci[1]) - float(ci[0]))
+
+
+def _entry(mean, ci, home_mean, home_ci, **extra) -> dict:
+    """One comparison: the difference of two means from independent streams, its 95 % interval
+    d ± sqrt(h1² + h2²) (h: each interval's half-width; normal approximation) and the relative difference."""
+    d = mean - home_mean
+    h = math.hypot(_half(ci), _half(home_ci))
+    return dict({"mean_s": mean, "ci95_s": list(ci), "homogeneous_mean_s": home_mean,
+                 "homogeneous_ci95_s": list(home_ci), "difference_s": d,
+                 "difference_ci95_s": [d - h, d + h] if math.isfinite(h) else [math.nan, math.nan],
+                 "relative": d / home_mean}, **extra)
+
+
 def _homogeneous(result) -> dict:
-    """The homogeneous headline team of a run and its numbers."""
+    """The homogeneous headline team of a run and its numbers (map fidelity when the run has it, else the run's
+    mode; with failures P(complete) and its 95 % Wilson interval in the same regime)."""
     r = result.headline_team if result.headline_team is not None else result.best_team_ceslv
     if r is None:
         return {"team": None}
     f = result.fidelity.get(r) if result.fidelity else None
     if f is not None:
         return {"team": r, "mean_s": f.mean, "ci95_s": list(f.ci95), "p_complete": f.p_complete,
-                "source": "map fidelity"}
+                "p_complete_ci95": list(f.p_complete_ci95), "source": "map fidelity"}
     s = result.teams[r].stats
-    return {"team": r, "mean_s": s.mean, "ci95_s": [s.ci95_low, s.ci95_high], "source": f"{result.options.mode} mode"}
+    d = {"team": r, "mean_s": s.mean, "ci95_s": [s.ci95_low, s.ci95_high], "source": f"{result.options.mode} mode"}
+    rel = result.teams[r].reliability
+    if rel is not None:
+        d.update(p_complete=rel.p_complete, p_complete_ci95=list(rel.p_complete_ci95()))
+    return d
 
 
 def run_mixed(mission, result, options, *, out=None, executor=None, show: bool = False, search=None,
               fidelity: bool = True) -> MixedRun:
     """The mixed-team step (module docstring) after the homogeneous run ``result`` (a RunResult).
 
-    ``search``: settings replacing :data:`RUN_SEARCH` (plus ``near``: the window of coring counts; ``None``
-    searches every count).  ``fidelity``: run map fidelity (when the run did and the mission allows it).
+    ``search``: settings replacing :data:`RUN_SEARCH` (plus ``near``: the window of coring counts, ``None``
+    searches every count; ``scout_segments``: segments per sample of the scouting reading, at most the run's
+    map-fidelity segments; :attr:`MixedRun.settings` records the number used).  ``fidelity``: run map fidelity (when the run did and the mission allows it).
     """
     from rovsim.planning.mixed import composition_plan, design_mixed_team
     from rovsim.runtime.seeds import team_seed
@@ -198,6 +231,8 @@ def run_mixed(mission, result, options, *, out=None, executor=None, show: bool =
     settings.update(search or {})
     near = settings.pop("near")
     scout_segments = settings.pop("scout_segments", RUN_SCOUT_SEGMENTS)
+    settings["scout_segments"] = scout_segments  # replaced by the number used when the scouting reading runs
+    n_sc_used = None
     seconds, notes = {}, []
     home = _homogeneous(result)
     around = home.get("team") if near is not None else None
@@ -212,7 +247,8 @@ def run_mixed(mission, result, options, *, out=None, executor=None, show: bool =
         except ValueError as exc:
             notes.append(f"mixed search {key}: {exc}")
             continue
-        searches[key] = design_mixed_team(mission.replace(team_types=types), seed=options.seed, **settings)
+        searches[key] = design_mixed_team(mission.replace(team_types=types), seed=options.seed,
+                                          **{k: v for k, v in settings.items() if k != "scout_segments"})
     seconds["search"] = time.perf_counter() - t0
     chosen = []
     for key, label in (("all", "best"), ("with_scout", "best_with_scout")):
@@ -258,7 +294,7 @@ def run_mixed(mission, result, options, *, out=None, executor=None, show: bool =
         from rovsim.study.scouting import homogeneous_sensing, scouted_reading
 
         t0 = time.perf_counter()
-        n_sc = min(int(scout_segments), n_seg)
+        n_sc = n_sc_used = min(int(scout_segments), n_seg)
         r0 = home.get("team")
         if r0 is not None and r0 in result.teams:
             tr = result.teams[r0]
@@ -273,21 +309,43 @@ def run_mixed(mission, result, options, *, out=None, executor=None, show: bool =
         teams = done
         seconds["scouting"] = time.perf_counter() - t0
     comparison = {}
-    m0 = home.get("mean_s")
-    sens0 = (home.get("sensing_no_scout") or {}).get("mean_s")
+    m0, source = home.get("mean_s"), home.get("source")
+    sens0 = home.get("sensing_no_scout") or {}
     for t in teams:
         sc = None if t.fidelity is None else t.fidelity.scouted
-        if sc is not None and sens0 is not None and math.isfinite(sens0) and math.isfinite(sc["mean_s"]):
-            comparison[t.label + "_scouting"] = {"mean_s": sc["mean_s"], "homogeneous_mean_s": sens0,
-                                                 "difference_s": sc["mean_s"] - sens0,
-                                                 "relative": (sc["mean_s"] - sens0) / sens0,
-                                                 "regime": "sensing radius except on scouted ground"}
-        m = t.fidelity.mean if t.fidelity is not None and home.get("source") == "map fidelity" else t.stats.mean
-        if m0 is not None and math.isfinite(m0) and math.isfinite(m):
-            comparison[t.label] = {"mean_s": m, "homogeneous_mean_s": m0, "difference_s": m - m0,
-                                   "relative": (m - m0) / m0}
-    return MixedRun(searches, around, tuple(teams), home, seconds,
-                    dict(settings, near=near, scout_segments=scout_segments), tuple(notes), comparison)
+        s0 = sens0.get("mean_s")
+        if sc is not None and _defined(s0) and _defined(sc["mean_s"]):
+            comparison[t.label + "_scouting"] = _entry(sc["mean_s"], sc["ci95_s"], s0, sens0["ci95_s"],
+                                                       regime="sensing radius except on scouted ground")
+        elif sc is not None:
+            notes.append(f"{t.label}: no comparison in the scouting regime (no completion time "
+                         + ("of the homogeneous team" if not _defined(s0) else "of the mixed team") + ")")
+        if m0 is None:
+            continue
+        # like with like: the mixed team in the regime the homogeneous headline's numbers come from
+        if source == "map fidelity":
+            if t.fidelity is None:
+                notes.append(f"{t.label}: no map fidelity, so no comparison with the homogeneous team's map fidelity")
+                continue
+            m, ci, p, pci = t.fidelity.mean, t.fidelity.ci95, t.fidelity.p_complete, fidelity_p_complete_ci95(t.fidelity)
+        else:
+            s = t.stats
+            m, ci = s.mean, (s.ci95_low, s.ci95_high)
+            p = None if t.reliability is None else t.reliability.p_complete
+            pci = None if t.reliability is None else t.reliability.p_complete_ci95()
+        if not (_defined(m0) and _defined(m)):
+            notes.append(f"{t.label}: no comparison in {source} (no completion time "
+                         + ("of the homogeneous team" if not _defined(m0) else "of the mixed team") + ")")
+            continue
+        extra = {"regime": source}
+        if mission.reliability.active and p is not None and "p_complete" in home:
+            extra.update(p_complete=p, p_complete_ci95=list(pci), homogeneous_p_complete=home["p_complete"],
+                         homogeneous_p_complete_ci95=list(home["p_complete_ci95"]),
+                         over="completed missions only")
+        comparison[t.label] = _entry(m, ci, m0, home["ci95_s"], **extra)
+    if n_sc_used is not None:
+        settings["scout_segments"] = n_sc_used
+    return MixedRun(searches, around, tuple(teams), home, seconds, dict(settings, near=near), tuple(notes), comparison)
 
 
 @dataclass(frozen=True)
@@ -296,5 +354,6 @@ class _Chosen:
     composition: object
 
 
-def _finite(x) -> float:
-    return float(x) if x is not None and np.isfinite(x) else math.nan
+def _defined(x) -> bool:
+    """True for a finite number (None and NaN: undefined)."""
+    return x is not None and math.isfinite(float(x))
