@@ -257,6 +257,16 @@ def test_reliability_in_the_run_mode_and_in_map_fidelity_with_failures(reliable)
         kf = round(ff.p_complete * N)
         assert e["map_fidelity"]["failures"]["p_complete"] == ff.p_complete
         assert e["map_fidelity"]["p_complete_ci95"] == pytest.approx(list(_wilson(kf, N)), abs=1e-12)
+        # its time CI is Student t over the completed missions with failures, as the homogeneous teams'
+        fr = t.fidelity.failure_records
+        done_f = np.array([r.time_or_nan for r in fr], float)
+        done_f = done_f[np.isfinite(done_f)]
+        assert len(fr) == N
+        if done_f.size >= 2:
+            from scipy import stats
+
+            half = stats.t.ppf(0.975, done_f.size - 1) * done_f.std(ddof=1) / np.sqrt(done_f.size)
+            assert t.fidelity.ci95 == pytest.approx((done_f.mean() - half, done_f.mean() + half), rel=1e-9)
         # the summary's reliability row: P(complete) (CI) and the completed mean, in both regimes
         cells = _row(sec.split("With failures", 1)[1], t.label.replace("_", " "))
         lo, hi = _wilson(k, N)

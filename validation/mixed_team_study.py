@@ -53,6 +53,17 @@ def _h(x):
     return "–" if x is None or not math.isfinite(x) else f"{x / 3600:.2f}"
 
 
+def _mci(c):
+    """Mean (95 % CI) in hours, or why there is none."""
+    if not math.isfinite(c.mean):
+        return f"– (P(finished) {c.p_finished:.3f})"
+    return f"{_h(c.mean)} ({_h(c.ci95_low)}–{_h(c.ci95_high)})" + ("" if c.p_finished == 1.0 else f", P {c.p_finished:.3f}")
+
+
+def _pct(x):
+    return "–" if x is None or not math.isfinite(x) else f"{100 * x:+.1f} %"
+
+
 def main(argv=None) -> dict:
     from rovsim.io.jsonout import dumps
     from rovsim.io.loader import load_mission
@@ -121,24 +132,26 @@ def main(argv=None) -> dict:
                                       route="lead", lead=led)
             a_idle = compose_scouted(a_plan, ms, missions, 2, scout_types=(), n_paths=m.tasks.n_paths)
             aware = {"led": list(led), "scout_driving": a_drive.to_dict(), "scout_idle": a_idle.to_dict()}
-        gain = (idle.mean - drive.mean) / idle.mean
-        vs = (drive.mean - h_sens.mean) / h_sens.mean
+        gain = (idle.mean - drive.mean) / idle.mean if math.isfinite(idle.mean) and math.isfinite(drive.mean) else None
+        vs = (drive.mean - h_sens.mean) / h_sens.mean if math.isfinite(drive.mean) and math.isfinite(h_sens.mean) else None
         row = {"factor": f, "bump_L_per_m2": m.terrain.bump_L,
                "homogeneous_sensing": h_sens.to_dict(), "mixed_scout_driving": drive.to_dict(),
                "mixed_scout_idle": idle.to_dict(), "scouting_gain_relative": gain,
                "mixed_lead_route": lead.to_dict(), "mixed_scout_aware": aware, "knowledge_factor": kap,
+               "segment_counts": {x or "homogeneous": {q: v[q].counts for q in ("full", "sensing")}
+                                  for x, v in {**hs, **ms}.items()},
                "mixed_vs_homogeneous_relative": vs,
                "homogeneous_full": {"mean_s": h_full.mean, "ci95_s": [h_full.ci95_low, h_full.ci95_high]},
                "mixed_full": {"mean_s": m_full.mean, "ci95_s": [m_full.ci95_low, m_full.ci95_high]},
                "segment_eslv_m_s": {"homogeneous": {q: hs[""][q].eslv() for q in ("full", "sensing")},
                                     **{x: {q: v[q].eslv() for q in ("full", "sensing")} for x, v in ms.items()}}}
         out["densities"][str(f)] = row
-        print(f"{f:g} | {_h(h_sens.mean)} ({_h(h_sens.ci95_low)}–{_h(h_sens.ci95_high)}) | {_h(drive.mean)} "
-              f"({_h(drive.ci95_low)}–{_h(drive.ci95_high)}) | {_h(idle.mean)} | {100 * gain:+.1f} % | "
-              f"{100 * vs:+.1f} % | {_h(h_full.mean)} / {_h(m_full.mean)}", flush=True)
-        print(f"    kappa {kap:.3f}; lead route {_h(lead.mean)} h (P {lead.p_finished:.3f}); scout-aware plan: "
-              + ("–" if aware is None else f"scout driving {_h(aware['scout_driving']['mean_s'])} h, idle "
-                 f"{_h(aware['scout_idle']['mean_s'])} h"), flush=True)
+        print(f"{f:g} | {_mci(h_sens)} | {_mci(drive)} | {_mci(idle)} | {_pct(gain)} | {_pct(vs)} | "
+              f"{_h(h_full.mean)} / {_h(m_full.mean)}", flush=True)
+        print(f"    kappa {kap:.3f}; lead route {_mci(lead)}; scout-aware plan: "
+              + ("–" if aware is None else f"scout driving {_mci(a_drive)}, idle {_mci(a_idle)}")
+              + "; unfinished sensing segments: " + ", ".join(f"{x or 'homogeneous'} {v['sensing'].n_not_ok}/{v['sensing'].n}"
+                                                              for x, v in {**hs, **ms}.items()), flush=True)
     # the search with the scouting objective: is any composition with a scout the fastest when scouts are scored
     # for what their maps save?  At the measured kappas and the extra ones.
     kaps = [out["densities"][k]["knowledge_factor"] for k in out["densities"]]

@@ -111,7 +111,7 @@ class MixedTeam:
                             "over": "finished replicates only"},
              "map_fidelity": None}
         if self.fidelity is not None:
-            d["map_fidelity"] = dict(self.fidelity.to_dict(), p_complete_ci95=list(fidelity_p_complete_ci95(self.fidelity)))
+            d["map_fidelity"] = self.fidelity.to_dict()
         if self.reliability is not None:
             d["reliability"] = self.reliability.to_dict()
         return d
@@ -171,12 +171,9 @@ def type_designs(composition) -> dict:
 
 
 def fidelity_p_complete_ci95(f) -> tuple:
-    """95 % interval of a :class:`rovsim.study.scouting.MixedFidelity`'s P(complete) [-]: with failures the Wilson
-    interval over the missions with failures, else the composed missions' interval of (1 − p̂)^n."""
-    if f.failures is not None:
-        return tuple(float(x) for x in f.failures.p_complete_ci95())
-    pc = f.composed.p_complete
-    return float(pc.p_complete_low), float(pc.p_complete_high)
+    """95 % interval of a :class:`rovsim.study.scouting.MixedFidelity`'s P(complete) [-]
+    (:attr:`~rovsim.study.scouting.MixedFidelity.p_complete_ci95`)."""
+    return f.p_complete_ci95
 
 
 def _half(ci) -> float:

@@ -71,6 +71,7 @@ class MixedFidelity:
     failures: object = None
     scouted: object = None
     seconds: float = 0.0
+    failure_records: tuple = ()
 
     @property
     def mean(self) -> float:
@@ -80,10 +81,22 @@ class MixedFidelity:
 
     @property
     def ci95(self) -> tuple:
+        """95 % CI of the expected completion time [s]: the bootstrap over the segments, or with failures Student t
+        over the completed missions with failures (as the homogeneous teams' map fidelity)."""
         if self.failures is not None:
-            f = self.failures
-            return float(f.time_mean - 1.96 * f.time_se), float(f.time_mean + 1.96 * f.time_se)
+            from rovsim.analysis.completion import CompletionStats
+
+            st = CompletionStats.from_records(self.failure_records)
+            return float(st.ci95_low), float(st.ci95_high)
         return float(self.composed.ci95_low), float(self.composed.ci95_high)
+
+    @property
+    def p_complete_ci95(self) -> tuple:
+        """95 % interval of P(complete): Wilson over the missions with failures, or that of (1 − p̂)^n."""
+        if self.failures is not None:
+            return tuple(float(x) for x in self.failures.p_complete_ci95())
+        pc = self.composed.p_complete
+        return float(pc.p_complete_low), float(pc.p_complete_high)
 
     @property
     def p_complete(self) -> float:
@@ -94,7 +107,7 @@ class MixedFidelity:
     def to_dict(self) -> dict:
         d = {"segments": {k: {"n": s.n, "counts": s.counts, "eslv_m_s": s.eslv()} for k, s in self.samples.items()},
              "composed": self.composed.to_dict(), "mean_s": self.mean, "ci95_s": list(self.ci95),
-             "p_complete": self.p_complete, "wall_s": self.seconds}
+             "p_complete": self.p_complete, "p_complete_ci95": list(self.p_complete_ci95), "wall_s": self.seconds}
         if self.failures is not None:
             d["failures"] = self.failures.to_dict()
         if self.scouted is not None:
@@ -118,7 +131,7 @@ def mixed_fidelity(mission, plan, designs: dict, *, segments: int, seed, index: 
                            executor=executor, store=store)
     composed = compose_missions(plan, samples, int(missions or DEFAULT_FIDELITY_MISSIONS),
                                 child(compose_seed(seed, 0), int(index)))
-    failures = None
+    failures, records = None, ()
     if mission.reliability.active:
         from rovsim.analysis.reliability import team_reliability
         from rovsim.analysis.record import ReplicateRecord
@@ -135,8 +148,10 @@ def mixed_fidelity(mission, plan, designs: dict, *, segments: int, seed, index: 
         kw["progress"], kw["resume"] = False, False
         rows = run_replicates(fidelity_failure_replicate, params, child(fidelity_failure_seed(seed, 0), int(index)),
                               int(replicates), **kw)
-        failures = team_reliability(tuple(ReplicateRecord.from_row(x) for x in rows), mission.reliability)
-    return MixedFidelity(samples, composed, failures, None, time.perf_counter() - t0)
+        records = tuple(ReplicateRecord.from_row(x) for x in rows)
+        failures = team_reliability(records, mission.reliability)
+    return MixedFidelity(samples, composed, failures, None, time.perf_counter() - t0,
+                         records if failures is not None else ())
 
 
 def _knowledge_samples(mission, designs: dict, n: int, seed, key: int, executor=None) -> dict:
