@@ -222,6 +222,19 @@ def test_summary_section_agrees_with_the_mixed_run(plain):
                 f"{_hf(c['homogeneous_mean_s'])} h for the homogeneous team ({c['difference_s'] / H:+.3f} h")
         assert line in sec
         assert f"{100 * c['relative']:+.1f} %)" in sec
+        # the scouts' worth and the scout-aware plan, from the scouting reading
+        idle = sc["scouts_idle"]
+        if t.counts_by_name().get("scout"):
+            assert sc["route"] == "lead"
+            g = idle["mean_s"] - sc["mean_s"]
+            assert idle["scouting_gain_s"] == pytest.approx(g, rel=1e-12)
+            assert (f"- {t.label.replace('_', ' ')}: scouts on the 'lead' route; with them idle {_hf(idle['mean_s'])} "
+                    f"({_hf(idle['ci95_s'][0])}–{_hf(idle['ci95_s'][1])}) h, so their maps are worth {g / 60:+.1f} min") in sec
+            aw = sc["scout_aware"]
+            assert (f"scout-aware plan (the led corer(s) {aw['led']} planned at full-knowledge speed, the others at "
+                    f"κ = {aw['knowledge_factor']:.3f} × theirs): {_hf(aw['mean_s'])}") in sec
+        else:
+            assert idle is None and "scout_aware" not in sc
     home = _row(sec, "homogeneous (headline)")
     tr = res.teams[3]
     assert home[1] == "3" and home[2] == _hf(tr.predictions.plan.time)

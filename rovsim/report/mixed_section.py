@@ -35,6 +35,11 @@ def _mci(m, c, d: int = 3) -> str:
     return "–" if not _ok(m) else f"{_h(m, d)} ({_ci(c, d)})"
 
 
+def _mci_h(m, c) -> str:
+    """``mean (low–high) h``, or why there is none."""
+    return f"{_mci(m, c)} h" if _ok(m) else "undefined (no composed mission finished)"
+
+
 def _p(p, c) -> str:
     """P(complete) with its 95 % interval."""
     if not _ok(p):
@@ -115,6 +120,20 @@ def _scouting_lines(mx) -> list:
         if _ok(pf) and pf < 1.0:
             L.append(f"- {name}, scouting regime: {pf:.3f} of {n} composed missions finished"
                      + ("" if _ok(sc.get("mean_s")) else ", so it has no completion time") + ".")
+        idle = sc.get("scouts_idle")
+        if idle:
+            g = idle.get("scouting_gain_s")
+            L.append(f"- {name}: scouts on the {sc.get('route', 'paths')!r} route; with them idle "
+                     f"{_mci_h(idle.get('mean_s'), idle.get('ci95_s'))}, so their maps are worth "
+                     + (f"{g / 60:+.1f} min ({100 * idle['scouting_gain_relative']:+.1f} %)" if _ok(g)
+                        else "an undefined time (a side has no completion time)") + ".")
+        aware = sc.get("scout_aware")
+        if aware:
+            ai = aware.get("scouts_idle") or {}
+            L.append(f"- {name}, scout-aware plan (the led corer(s) {aware['led']} planned at full-knowledge speed, "
+                     f"the others at κ = {aware['knowledge_factor']:.3f} × theirs): "
+                     f"{_mci_h(aware.get('mean_s'), aware.get('ci95_s'))} with its scouts leading them, "
+                     f"{_mci_h(ai.get('mean_s'), ai.get('ci95_s'))} with them idle.")
     return L
 
 
