@@ -313,3 +313,25 @@ def test_a_grid_above_the_memory_cap_is_not_tried_and_the_leg_stays_unresolved(p
     monkeypatch.setattr(lv, "MAX_BAND_CELLS_PER_M", 1.0)
     with pytest.raises(ValueError, match="MAX_BAND_CELLS_PER_M"):
         decide_on_discs(params, (0.0, 0.0), (10.0, 0.0), cen, Rs, opts, fixed_start=True)
+
+
+def test_the_work_limit_grows_with_the_leg_length(params):
+    from rovsim.sim.map.leg_verdict import WORK_LIMIT_LENGTH, work_limit
+
+    assert work_limit(1000, 200.0) == 1000 and work_limit(1000, WORK_LIMIT_LENGTH) == 1000
+    assert work_limit(1000, 3 * WORK_LIMIT_LENGTH) == 3000 and work_limit(10, 1000.0) == 25
+    # on open ground the nodes a search settles grow with the leg's length: find the smallest limit N (to 5 %)
+    # with which an open 400 m leg finishes; then a 1200 m leg, which needs about 3 N, finishes with the limit
+    # 1.2 N (scaled: 3.6 N) and not with 0.6 N (scaled: 1.8 N)
+    none = (np.zeros((0, 2)), np.zeros(0))
+
+    def ok(D, n):
+        return decide_on_discs(params, (0.0, 0.0), (D, 0.0), *none, PlannerOptions(corridor=3.0, max_nodes=n)).status == "ok"
+
+    lo, hi = 1000, 4_000_000
+    assert ok(400.0, hi) and not ok(400.0, lo)
+    while hi > 1.05 * lo:
+        mid = int(math.sqrt(lo * hi))
+        lo, hi = (lo, mid) if ok(400.0, mid) else (mid, hi)
+    assert ok(1200.0, int(1.2 * hi))
+    assert not ok(1200.0, int(0.6 * hi))

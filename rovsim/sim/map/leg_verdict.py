@@ -23,8 +23,9 @@ verdict that does not depend on either:
    the floor: the leg is **unresolved**, with the finest h tried.  It is never
    reported blocked.
 5. Every search of a leg counts against one work limit,
-   ``PlannerOptions.max_nodes`` settled grid nodes: when it is spent the
-   attempts stop, and the leg is blocked only if a certificate proves it,
+   ``PlannerOptions.max_nodes`` settled grid nodes per 400 m of leg
+   (:func:`work_limit`; a leg shorter than 400 m gets the whole of it): when it
+   is spent the attempts stop, and the leg is blocked only if a certificate proves it,
    otherwise unresolved ("work limit").
 
 Sites are areas (``PlannerOptions.site_radius``, grown up to
@@ -56,7 +57,8 @@ from rovsim.sim.map.certificate import Certificate, SlopeCells, separation_certi
 from rovsim.sim.map.path_planner import DiscSource, LegFrame, LegPlan, LegPlanner, MapSource, PlannerOptions
 from rovsim.sim.map.terrain_map import TerrainMap
 
-__all__ = ["VERDICTS", "Attempt", "LegVerdict", "decide_leg", "decide_on_discs", "leg_certificate"]
+__all__ = ["VERDICTS", "WORK_LIMIT_LENGTH", "Attempt", "LegVerdict", "decide_leg", "decide_on_discs", "leg_certificate",
+           "work_limit"]
 
 #: The verdicts of a leg.
 VERDICTS = ("ok", "blocked", "unresolved")
@@ -212,6 +214,18 @@ def decide_on_discs(p: LegParams, A, B, centers, radii, opts: PlannerOptions | N
 MAX_BAND_CELLS_PER_M = 3.0e6
 
 
+#: The leg length the work limit ``PlannerOptions.max_nodes`` is given for [m]: a leg of length D may settle
+#: max_nodes × max(1, D / WORK_LIMIT_LENGTH) nodes (:func:`work_limit`), since the nodes a search settles grow with
+#: the leg's length (a band of the same width along it).  400 m is the map-fidelity segment, so segments keep the
+#: limit they had; a 3-7 km leg of a whole mission, from the start to a route's first site, gets 8-18 times it.
+WORK_LIMIT_LENGTH = 400.0
+
+
+def work_limit(max_nodes: int, D: float) -> int:
+    """Grid nodes a leg of length ``D`` [m] may settle over all its searches: max_nodes × max(1, D / 400 m)."""
+    return int(int(max_nodes) * max(1.0, float(D) / WORK_LIMIT_LENGTH))
+
+
 def band_cells_per_m(W: float, h: float) -> float:
     """Band cells per metre of leg of a corridor of half-width ``W`` [m] on a grid of side ``h`` [m]: 2 W / h²."""
     return 2.0 * float(W) / float(h) ** 2
@@ -224,13 +238,14 @@ def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_s
     h0 = opts.resolution if opts.resolution is not None else p.width / 10.0
     h_floor = opts.min_resolution if opts.min_resolution is not None else 0.25 * h0
     attempts = []
-    spent = [0]  # grid nodes settled by the leg's searches so far (PlannerOptions.max_nodes bounds them)
+    spent = [0]  # grid nodes settled by the leg's searches so far (work_limit bounds them)
+    budget = work_limit(opts.max_nodes, frame.D)
 
     full = {}  # corridor W -> certificate from every obstacle of the corridor (looked for once per W: it needs no grid)
 
     def attempt(W, h, look=True):
         planner = LegPlanner(p, source, frame, replace(opts, corridor=W, resolution=h), fixed_start=fixed_start,
-                             node_budget=opts.max_nodes - spent[0])
+                             node_budget=budget - spent[0])
         plan = planner.plan()
         spent[0] += planner.stats.nodes
         if plan.status == "ok":
@@ -249,7 +264,7 @@ def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_s
         return planner, plan, cert
 
     def out_of_work():
-        return spent[0] >= opts.max_nodes
+        return spent[0] >= budget
 
     def fits(W, h):  # the grid is within MAX_BAND_CELLS_PER_M; else the attempt is recorded, not made
         if band_cells_per_m(W, h) <= MAX_BAND_CELLS_PER_M:

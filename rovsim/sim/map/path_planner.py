@@ -124,10 +124,12 @@ class PlannerOptions:
         The finest grid side tried when no path is found and no certificate
         proves that none exists [m]; None: a quarter of the initial grid side.
     max_nodes : int
-        Work limit of one leg: grid nodes settled over all its searches (every
-        attempt of :func:`rovsim.sim.map.leg_verdict.decide_leg`).  When it is
-        spent the search stops (reason "work limit"), and the leg is blocked
-        only if a certificate proves it, otherwise unresolved.  Default 2e7:
+        Work limit per 400 m of leg: grid nodes settled over all its searches
+        (every attempt of :func:`rovsim.sim.map.leg_verdict.decide_leg`, which
+        allows a leg of length D max_nodes × max(1, D / 400 m):
+        :func:`rovsim.sim.map.leg_verdict.work_limit`).  When it is spent the
+        search stops (reason "work limit"), and the leg is blocked only if a
+        certificate proves it, otherwise unresolved.  Default 2e7:
         a 400 m leg of the 12-robot optimum at the Viking Lander 1 density
         settles about 1e6; the limit binds only near obstacle percolation,
         where widening to 100 m and refining to h0/4 settle 2e7-5e7 nodes
