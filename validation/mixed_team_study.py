@@ -182,8 +182,10 @@ def main(argv=None) -> dict:
         mf = mission.replace(reliability=fail.reliability)
         r = mixed_fidelity(mf, mix_plan, mix_designs, segments=n, seed=a.seed, executor=ex,
                            replicates=20 if a.quick else 200)
-        out["failures"] = {"mixed_mean_s": r.mean, "mixed_p_complete": r.p_complete}
-        print(f"failures (VL1, full knowledge): mixed team {_h(r.mean)} h, P(complete) {r.p_complete:.3f}")
+        out["failures"] = {"mixed_mean_s": r.mean, "mixed_ci95_s": list(r.ci95), "mixed_p_complete": r.p_complete,
+                           "mixed_p_complete_ci95": list(r.p_complete_ci95), "missions": 20 if a.quick else 200}
+        print(f"failures (VL1, full knowledge): mixed team {_h(r.mean)} h ({_h(r.ci95[0])}–{_h(r.ci95[1])}), "
+              f"P(complete) {r.p_complete:.3f} ({r.p_complete_ci95[0]:.3f}–{r.p_complete_ci95[1]:.3f})")
     out["wall_s"] = time.perf_counter() - t0
     p = Path(a.out)
     p.parent.mkdir(parents=True, exist_ok=True)
