@@ -338,3 +338,21 @@ def test_the_map_comparison_draws_the_first_blocked_replicates_wall(setup, table
     plot_map(data, tmp_path / "wall.png", title="t")
     assert (tmp_path / "wall.png").stat().st_size > 0
     assert _wall(m, Team, [records[0]], root) == (None, None)
+
+
+def test_the_run_reasons_say_when_unresolved_legs_spent_the_work_limit():
+    from rovsim.analysis.completion import CompletionStats
+
+    def rec(res, W, spent):
+        lv = {"resolution_m": res, "corridor_m": W, "certificate": None,
+              "attempts": [{"corridor_m": W, "resolution_m": res, "status": "work limit" if spent else "no path",
+                            "certificate": "none"}]}
+        return ReplicateRecord.from_row(dict(ReplicateRecord("unresolved", None, 1, 10.0).to_row(),
+                                             **ex.verdict_columns("unresolved", lv)))
+
+    words = lambda recs: CompletionStats.from_records(recs).reason_words["unresolved"]  # noqa: E731
+    assert words([rec(0.05, 100.0, False)]) == "unresolved (no path on grids down to 5.00 cm within W = 100 m, no certificate)"
+    assert words([rec(0.05, 100.0, True)]).endswith("no certificate; the work limit was spent first)")
+    two = words([rec(0.05, 100.0, True), rec(0.025, 50.0, False)])
+    assert two.startswith("unresolved (no path on grids down to 2.50 cm within W = 50")
+    assert two.endswith("100 m, no certificate; the work limit was spent first in 1 of 2)")

@@ -181,8 +181,11 @@ def verdict_words(records) -> dict:
     if unres:
         known = [r.unresolved for r in unres if r.unresolved is not None]
         if known:
+            spent = sum(bool(u.work_limit) for u in known)
+            tail = ("" if not spent else "; the work limit was spent first" if spent == len(known)
+                    else f"; the work limit was spent first in {spent} of {len(known)}")
             out["unresolved"] = (f"unresolved (no path on grids down to {100 * min(u.resolution for u in known):.2f} cm within "
-                                 f"W = {_span([u.corridor for u in known], ' m')}, no certificate)")
+                                 f"W = {_span([u.corridor for u in known], ' m')}, no certificate{tail})")
         else:
             out["unresolved"] = "unresolved (no path found, no certificate)"
     return out
