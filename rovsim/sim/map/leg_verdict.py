@@ -70,7 +70,8 @@ class Attempt:
 
     corridor: float
     resolution: float
-    status: str  # "ok", "no path" or "work limit"
+    status: str  # "ok", "no path", "work limit" (the search stopped on the limit, or, not made, the limit was spent
+    #              before it) or "memory limit" (not made: above MAX_BAND_CELLS_PER_M)
     certificate: str  # "" (none looked for: a refined grid of a corridor already searched), "none", or its kind
 
     def to_dict(self) -> dict:
@@ -283,6 +284,11 @@ def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_s
             return LegVerdict("ok", plan, W, planner.h, None, tuple(attempts))
         if cert is not None and not cert.uses_walls:
             return LegVerdict("blocked", plan, W, planner.h, cert, tuple(attempts))
+        if opts.on_blocked == "widen" and W < opts.max_corridor and out_of_work():
+            # the next corridor is not tried: recorded (once), so that the verdict says the work ran out first
+            if attempts[-1].status != "work limit":
+                attempts.append(Attempt(min(2.0 * W, float(opts.max_corridor)), h0, "work limit", ""))
+            break
         if out_of_work():
             break
         if opts.on_blocked == "widen" and W < opts.max_corridor:
@@ -295,7 +301,11 @@ def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_s
     # no certificate in the widest corridor: the grid may be too coarse; refine down to the floor
     # (the whole corridor was searched for a certificate once: a finer grid changes no geometry, so none is looked for)
     h = h0
-    while plan is not None and cert is None and 0.5 * h >= h_floor * (1.0 - 1e-9) and not out_of_work():
+    while plan is not None and cert is None and 0.5 * h >= h_floor * (1.0 - 1e-9):
+        if out_of_work():  # the next grid is not tried (recorded once: a corridor not tried already says so)
+            if not attempts or attempts[-1].status != "work limit":
+                attempts.append(Attempt(W, 0.5 * h, "work limit", ""))
+            break
         if not fits(W, 0.5 * h):
             break
         h *= 0.5
