@@ -41,3 +41,21 @@ def mission():
 def table43():
     """The Table 4.3 design of the thesis (12-robot team), SI."""
     return named_design("thesis-table-4.3")
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """A headless chromium for the explorer's page tests (tests/test_explore_browser.py's helpers): skipped without
+    chromium or playwright, a failure under CI."""
+    from pathlib import Path
+
+    from _script_loader import load_module
+
+    h = load_module(Path(__file__).with_name("test_explore_browser.py"), "_rovsim_explore_browser_helpers_conftest")
+    h.require_browser()
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=h.CHROMIUM, headless=True, args=h.CHROMIUM_ARGS)
+        yield b
+        b.close()

@@ -159,18 +159,6 @@ def test_a_run_without_failures_has_no_reliability_data(runs):
 # ----------------------------------------------------------------------------
 # In the browser
 # ----------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def browser():
-    h = _browser_module()
-    h.require_browser()  # SKIP without chromium/playwright, FAIL under CI
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=h.CHROMIUM, headless=True, args=h.CHROMIUM_ARGS)
-        yield b
-        b.close()
-
-
 def _open(browser, path):
     return _browser_module().BrowserPage(browser, path.as_uri())
 

@@ -177,18 +177,6 @@ def test_malformed_map_fidelity_parts_are_refused_by_name(tmp_path, runs, where,
 # ----------------------------------------------------------------------------
 # In the browser
 # ----------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def browser():
-    h = _browser_module()
-    h.require_browser()  # SKIP without chromium/playwright, FAIL under CI
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=h.CHROMIUM, headless=True, args=h.CHROMIUM_ARGS)
-        yield b
-        b.close()
-
-
 @pytest.fixture
 def tab(browser, runs):
     t = _browser_module().BrowserPage(browser, Path(runs["page"]).as_uri())

@@ -224,18 +224,6 @@ def test_missing_and_null_mixed_parts_are_accepted(tmp_path, runs):
 # ----------------------------------------------------------------------------
 # In the browser
 # ----------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def browser():
-    h = _browser_module()
-    h.require_browser()  # SKIP without chromium/playwright, FAIL under CI
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=h.CHROMIUM, headless=True, args=h.CHROMIUM_ARGS)
-        yield b
-        b.close()
-
-
 def _open(browser, path, hash_=""):
     return _browser_module().BrowserPage(browser, Path(path).as_uri() + hash_)
 

@@ -325,3 +325,22 @@ def test_a_mission_without_types_has_no_mixed_block(tmp_path):
     assert "mixed" not in json.loads((out / "run.json").read_text())
     assert "## Mixed teams" not in (out / "summary.md").read_text()
     assert not (out / "sim_mixed").exists()
+
+
+def test_an_unfinished_scouting_reading_names_the_segments_that_did_not_finish():
+    from types import SimpleNamespace
+
+    from rovsim.report.mixed_section import _scouting_lines
+
+    sc = {"sensing_radius_m": 3.0, "result": {"p_finished": 0.0, "n_missions": 1000}, "mean_s": float("nan"),
+          "ci95_s": [float("nan")] * 2, "route": "lead", "scouts_idle": None,
+          "segment_counts": {"corer": {"full": {"ok": 12, "blocked": 0, "unresolved": 0},
+                                       "sensing": {"ok": 11, "blocked": 0, "unresolved": 1}},
+                             "scout": {"full": {"ok": 12, "blocked": 0, "unresolved": 0},
+                                       "sensing": {"ok": 12, "blocked": 0, "unresolved": 0}}}}
+    team = SimpleNamespace(label="best_with_scout", fidelity=SimpleNamespace(scouted=sc))
+    mx = SimpleNamespace(teams=(team,), homogeneous={"team": 12, "sensing_no_scout": None},
+                         settings={"scout_segments": 12})
+    lines = _scouting_lines(mx)
+    assert ("- best with scout, scouting regime: 0.000 of 1000 composed missions finished, so it has no completion "
+            "time (segments that did not finish: corer's sensing sample 0 blocked and 1 unresolved of 12).") in lines

@@ -118,8 +118,12 @@ def _scouting_lines(mx) -> list:
         res = sc.get("result") or {}
         pf, n = res.get("p_finished"), res.get("n_missions")
         if _ok(pf) and pf < 1.0:
+            bad = [f"{k or 'the design'}'s {m} sample {c.get('blocked', 0)} blocked and {c.get('unresolved', 0)} "
+                   f"unresolved of {sum(c.values())}" for k, v in (sc.get("segment_counts") or {}).items()
+                   for m, c in v.items() if c.get("blocked", 0) or c.get("unresolved", 0)]
             L.append(f"- {name}, scouting regime: {pf:.3f} of {n} composed missions finished"
-                     + ("" if _ok(sc.get("mean_s")) else ", so it has no completion time") + ".")
+                     + ("" if _ok(sc.get("mean_s")) else ", so it has no completion time")
+                     + (f" (segments that did not finish: {'; '.join(bad)})" if bad else "") + ".")
         idle = sc.get("scouts_idle")
         if idle:
             g = idle.get("scouting_gain_s")

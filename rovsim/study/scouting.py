@@ -201,7 +201,8 @@ def scouted_reading(mission, plan, designs: dict, *, segments: int = SCOUT_SEGME
            "mean_s": c.mean, "p_finished": c.p_finished, "scouts_idle": idle,
            "ci95_s": [c.ci95_low, c.ci95_high],
            "scout_finish_mean_s": [float(_nanmean(c.robot_times[:, j])) for j in scouts],
-           "segment_eslv_m_s": {k: {m: v[m].eslv() for m in v} for k, v in samples.items()}}
+           "segment_eslv_m_s": {k: {m: v[m].eslv() for m in v} for k, v in samples.items()},
+           "segment_counts": {k: {m: v[m].counts for m in v} for k, v in samples.items()}}
     corer_types = sorted({n for j, n in enumerate(plan.robot_types) if plan.robots[j].stops})
     if scouts and route == "lead" and len(corer_types) == 1:
         kap = knowledge_factor(samples[corer_types[0]])
