@@ -47,11 +47,9 @@ def table43():
 def browser():
     """A headless chromium for the explorer's page tests (tests/test_explore_browser.py's helpers): skipped without
     chromium or playwright, a failure under CI."""
-    from pathlib import Path
+    from _explore_pages import browser_helpers
 
-    from _script_loader import load_module
-
-    h = load_module(Path(__file__).with_name("test_explore_browser.py"), "_rovsim_explore_browser_helpers_conftest")
+    h = browser_helpers()
     h.require_browser()
     from playwright.sync_api import sync_playwright
 

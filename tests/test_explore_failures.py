@@ -22,11 +22,10 @@ from __future__ import annotations
 import csv
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
-from _script_loader import load_module
+from _explore_pages import browser_helpers as _browser_module
 
 from rovsim.io.mission import MISSIONS_DIR, load_mission
 from rovsim.report import explore as ex
@@ -45,10 +44,6 @@ N = 20
 TEAMS = (1, 2)
 Z95 = 1.959963984540054  # the 97.5 % standard normal quantile
 SERIAL = ExecutorOptions(executor="serial", progress=False)
-
-
-def _browser_module():
-    return load_module(Path(__file__).with_name("test_explore_browser.py"), "_rovsim_explore_browser_helpers")
 
 
 @pytest.fixture(scope="module")

@@ -37,7 +37,9 @@ import re
 from pathlib import Path
 
 import pytest
-from _script_loader import load_module
+from _explore_pages import browser_helpers as _browser_module
+from _explore_pages import explore_helpers as _explore_helpers
+from _explore_pages import read_doc as _doc
 
 from rovsim.io.mission import MISSIONS_DIR, load_mission
 from rovsim.report import explore as ex
@@ -54,18 +56,6 @@ MISSION = BASE.replace(plans=()).replace(**{
 SERIAL = ExecutorOptions(executor="serial", progress=False)
 SEED = 5
 DISPLAY_RTOL = 5e-4  # 4 significant digits shown
-
-
-def _browser_module():
-    return load_module(Path(__file__).with_name("test_explore_browser.py"), "_rovsim_explore_browser_helpers_mixed")
-
-
-def _explore_helpers():
-    return load_module(Path(__file__).with_name("test_explore.py"), "_rovsim_explore_test_helpers_mixed")
-
-
-def _doc(path):
-    return json.loads(Path(path).read_text(encoding="utf-8"))
 
 
 def _mteam(doc, label):
