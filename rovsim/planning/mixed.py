@@ -20,7 +20,8 @@ from rovsim.planning.natural import natural_plan
 from rovsim.planning.predict import plan_estimate
 from rovsim.planning.tasks import PlanError, TeamPlan
 
-__all__ = ["MIXED_PLANNERS", "team_robot_types", "plan_mixed", "plan_time", "design_mixed_team", "composition_plan"]
+__all__ = ["MIXED_PLANNERS", "team_robot_types", "plan_mixed", "plan_time", "no_corer", "design_mixed_team",
+           "composition_plan"]
 
 #: Planners the design search can score a composition with.
 MIXED_PLANNERS = ("makespan", "natural")
@@ -50,10 +51,15 @@ def plan_time(mission, robot_types, eslv, *, planner: str = "makespan", rng=0, *
     try:
         plan = plan_mixed(mission, robot_types, eslv, planner=planner, rng=rng, **options)
     except PlanError as exc:
-        if any(f == "robot_types" and "no robot can take samples" in m for f, m in exc.problems):
+        if no_corer(exc):
             return math.inf
         raise
     return plan_estimate(plan, plan.planned_eslv).time
+
+
+def no_corer(exc: PlanError) -> bool:
+    """True when ``exc`` says the team has no robot able to core (its mission time is then inf)."""
+    return any(f == "robot_types" and "no robot can take samples" in m for f, m in exc.problems)
 
 
 def design_mixed_team(mission, *, planner: str = "makespan", rng=0, restarts: int = 6, starts: int = 8, seed=0,

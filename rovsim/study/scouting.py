@@ -322,12 +322,13 @@ def scouting_objective(mission, knowledge_factor: float, *, rng=0, restarts: int
     kf = _check_factor(knowledge_factor)
 
     def team_time(robot_types, eslv):
+        from rovsim.planning.mixed import no_corer
         from rovsim.planning.tasks import PlanError
 
         try:
             plan, led = scout_aware_plan(mission, robot_types, eslv, kf, rng=rng, restarts=restarts)
         except PlanError as exc:
-            if any(f == "robot_types" and "no robot can take samples" in m for f, m in exc.problems):
+            if no_corer(exc):
                 return math.inf
             raise
         v = {}

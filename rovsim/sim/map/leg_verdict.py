@@ -284,12 +284,10 @@ def _decide(p: LegParams, source, frame: LegFrame, opts: PlannerOptions, fixed_s
             return LegVerdict("ok", plan, W, planner.h, None, tuple(attempts))
         if cert is not None and not cert.uses_walls:
             return LegVerdict("blocked", plan, W, planner.h, cert, tuple(attempts))
-        if opts.on_blocked == "widen" and W < opts.max_corridor and out_of_work():
-            # the next corridor is not tried: recorded (once), so that the verdict says the work ran out first
-            if attempts[-1].status != "work limit":
-                attempts.append(Attempt(min(2.0 * W, float(opts.max_corridor)), h0, "work limit", ""))
-            break
         if out_of_work():
+            # a next corridor not tried is recorded (once), so that the verdict says the work ran out first
+            if opts.on_blocked == "widen" and W < opts.max_corridor and attempts[-1].status != "work limit":
+                attempts.append(Attempt(min(2.0 * W, float(opts.max_corridor)), h0, "work limit", ""))
             break
         if opts.on_blocked == "widen" and W < opts.max_corridor:
             wider = min(2.0 * W, float(opts.max_corridor))
